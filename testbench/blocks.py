@@ -1,0 +1,77 @@
+"""The small protocols every block of a run satisfies.
+
+Signals are named floats on one bus (``x``, ``y``, ``theta``, ``delta``, ``y_ref``,
+``lead_x``, ``lead_y``, ``lead_v``, ...). A block declares the names it reads and writes;
+the scheduler resolves them to bus indices once and hands each block a float array of its
+inputs in the declared order. Neither the scheduler nor these protocols know about Rerun or
+about any one controller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """A continuous model the master steps from t to t + dt (an FMU or a Python twin)."""
+
+    name: str
+    period: float
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+    def reset(self) -> None:
+        """Return to the initial state with the configured parameters."""
+
+    def set_inputs(self, values: np.ndarray) -> None:
+        """Apply input values, in the order of ``inputs``, for the next step."""
+
+    def do_step(self, t: float, dt: float) -> None:
+        """Advance the model from ``t`` to ``t + dt``; raise ``RunError`` if it cannot."""
+
+    def get_outputs(self) -> np.ndarray:
+        """Current output values, in the order of ``outputs``."""
+
+    def close(self) -> None:
+        """Release the model (free the FMU instance, unload the library)."""
+
+
+@dataclass
+class Diagnostics:
+    """What a controller reports about its last call, for recording and metrics.
+
+    ``scalars`` holds numbers (solve time in s, iterations, cost, largest slack, ...);
+    ``status`` the solver's word for the call ("ok", "infeasible", "fallback", ...);
+    ``arrays`` holds geometry such as the predicted trajectory ("prediction": rows of
+    t, x, y, theta) or the keep-out region ("keep_out": rows of x, y, a closed polygon).
+    """
+
+    status: str = "ok"
+    scalars: dict[str, float] = field(default_factory=dict)
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@runtime_checkable
+class DiscreteBlock(Protocol):
+    """A discrete-time block (controller, reference generator) called every ``period`` s.
+
+    ``step`` gets the block's inputs at time ``t`` and returns its outputs, which the
+    scheduler holds (zero-order hold) until the block's next call. ``diagnostics`` is the
+    report of the last call, or ``None`` for blocks with nothing to report.
+    """
+
+    name: str
+    period: float
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    diagnostics: Diagnostics | None
+
+    def reset(self) -> None:
+        """Forget all state from an earlier run."""
+
+    def step(self, t: float, inputs: np.ndarray) -> np.ndarray:
+        """Compute the outputs for time ``t`` from the inputs (ordered as ``inputs``)."""
