@@ -1,0 +1,232 @@
+"""What a run achieved: the summary table of a run, and the geometry behind it.
+
+Cars are rectangles (length x width) centred on their (x, y) and turned by their heading;
+the ego car by theta, the lead car drives straight. Clearance is the shortest distance
+between the two rectangles, zero when they overlap (a collision).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from testbench.blocks import DiscreteBlock
+from testbench.observers import Geometry, RunInfo
+
+
+def rectangle_corners(x: np.ndarray, y: np.ndarray, heading: np.ndarray,
+                      length: float, width: float) -> np.ndarray:
+    """Corners of centred, turned rectangles: shape (n, 4, 2), counter-clockwise."""
+    local = 0.5 * np.array([[length, width], [-length, width], [-length, -width], [length, -width]])
+    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    cx = x[:, None] + c * local[:, 0] - s * local[:, 1]
+    cy = y[:, None] + s * local[:, 0] + c * local[:, 1]
+    return np.stack([cx, cy], axis=-1)
+
+
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
+    closest = a + t[..., None] * ab
+    return np.linalg.norm(p - closest, axis=-1)
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Separating-axis test for pairs of convex quadrilaterals, (n, 4, 2) each."""
+    overlapping = np.ones(a.shape[0], dtype=bool)
+    for poly in (a, b):
+        for i in range(2):  # a rectangle has two edge directions
+            edge = poly[:, i + 1] - poly[:, i]
+            axis = np.stack([-edge[:, 1], edge[:, 0]], axis=-1)
+            pa = np.einsum("nkd,nd->nk", a, axis)
+            pb = np.einsum("nkd,nd->nk", b, axis)
+            separated = (pa.max(1) < pb.min(1)) | (pb.max(1) < pa.min(1))
+            overlapping &= ~separated
+    return overlapping
+
+
+def rectangle_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Shortest distance between rectangles a[i] and b[i]; 0 where they overlap."""
+    dists = []
+    for p, q in ((a, b), (b, a)):
+        for k in range(4):
+            start, end = q[:, k], q[:, (k + 1) % 4]
+            for j in range(4):
+                dists.append(_point_segment_distance(p[:, j], start, end))
+    clearance = np.min(np.stack(dists), axis=0)
+    return np.where(_overlap(a, b), 0.0, clearance)
+
+
+@dataclass
+class ControllerTiming:
+    """Compute time of one block's calls (ms) and its deadline overruns."""
+
+    calls: int
+    median_ms: float
+    p95_ms: float
+    max_ms: float
+    total_ms: float
+    overruns: int
+
+
+@dataclass
+class Summary:
+    """The summary table of a run, also written as JSON beside the recording."""
+
+    scenario: str
+    controller: str
+    plant: str
+    completed: bool
+    failure: str | None
+    simulated_time: float
+    lane_change_time: float | None
+    """First time y is within 5 % of a lane width of the passing lane centre (s)."""
+    overshoot: float
+    """How far y went beyond the passing lane centre (m, >= 0)."""
+    min_clearance: float | None
+    """Shortest distance between the two cars' rectangles (m); None without a lead car."""
+    collision: bool
+    max_abs_delta: float
+    max_abs_theta: float
+    final_y: float
+    controller_timing: ControllerTiming | None
+    fallbacks: int = 0
+    """Controller calls that fell back to a previous plan (failed or infeasible solves)."""
+    statuses: dict[str, int] = field(default_factory=dict)
+    """How many controller calls ended with each status."""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def table(self) -> str:
+        """A readable two-column table for the terminal."""
+
+        def fmt(value: object, unit: str = "") -> str:
+            if value is None:
+                return "-"
+            if isinstance(value, bool):
+                return "yes" if value else "no"
+            if isinstance(value, float):
+                return f"{value:.4g}{unit}"
+            return f"{value}{unit}"
+
+        rows = [
+            ("scenario", self.scenario), ("controller", self.controller), ("plant", self.plant),
+            ("completed", fmt(self.completed)),
+        ]
+        if self.failure:
+            rows.append(("failure", self.failure))
+        rows += [
+            ("simulated time", fmt(self.simulated_time, " s")),
+            ("lane-change time", fmt(self.lane_change_time, " s")),
+            ("overshoot", fmt(self.overshoot, " m")),
+            ("min clearance", fmt(self.min_clearance, " m")),
+            ("collision", fmt(self.collision)),
+            ("max |delta|", fmt(self.max_abs_delta, " rad")),
+            ("max |theta|", fmt(self.max_abs_theta, " rad")),
+            ("final y", fmt(self.final_y, " m")),
+        ]
+        timing = self.controller_timing
+        if timing is not None:
+            rows += [
+                ("controller calls", fmt(timing.calls)),
+                ("compute median / max", f"{timing.median_ms:.3g} / {timing.max_ms:.3g} ms"),
+                ("compute total", fmt(timing.total_ms, " ms")),
+                ("deadline overruns", fmt(timing.overruns)),
+                ("fallbacks", fmt(self.fallbacks)),
+            ]
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+class DiagnosticsLog:
+    """Observer that keeps every block's diagnostics, call by call, as arrays for results."""
+
+    def __init__(self) -> None:
+        self.times: dict[str, list[float]] = {}
+        self.statuses: dict[str, list[str]] = {}
+        self.scalars: dict[str, dict[str, list[float]]] = {}
+        self._info: RunInfo | None = None
+
+    def start(self, info: RunInfo) -> None:
+        self._info = info
+        for block in info.blocks:
+            self.times[block.name] = []
+            self.statuses[block.name] = []
+            self.scalars[block.name] = {}
+
+    def step_complete(self, tick: int) -> None:
+        pass
+
+    def block_stepped(self, tick: int, block: DiscreteBlock, wall_time: float) -> None:
+        self.times[block.name].append(float(self._info.times[tick]))
+        diagnostics = block.diagnostics
+        self.statuses[block.name].append(diagnostics.status if diagnostics else "ok")
+        if diagnostics is None:
+            return
+        columns = self.scalars[block.name]
+        n = len(self.times[block.name]) - 1
+        for key, value in diagnostics.scalars.items():
+            column = columns.setdefault(key, [np.nan] * n)
+            column.extend([np.nan] * (n - len(column)))
+            column.append(float(value))
+
+    def finish(self, last_tick: int, failure: str | None) -> None:
+        pass
+
+
+def summarize(
+    signals: dict[str, np.ndarray],
+    *,
+    scenario: str,
+    controller: str,
+    plant: str,
+    passing_y: float,
+    lane_width: float,
+    geometry: Geometry,
+    wall_times: list[float],
+    overruns: int,
+    statuses: list[str],
+    fallbacks: int,
+    failure: str | None,
+) -> Summary:
+    """Compute the summary of a (possibly partial) run from its signal arrays."""
+    t, y = signals["time"], signals["y"]
+    reached = np.flatnonzero(np.abs(y - passing_y) <= 0.05 * lane_width)
+    min_clearance = None
+    collision = False
+    if "lead_x" in signals and len(t):
+        ego = rectangle_corners(signals["x"], y, signals["theta"],
+                                geometry.car_length, geometry.car_width)
+        lead = rectangle_corners(signals["lead_x"], signals["lead_y"], np.zeros_like(t),
+                                 geometry.car_length, geometry.car_width)
+        clearance = rectangle_clearance(ego, lead)
+        min_clearance = float(clearance.min())
+        collision = bool(min_clearance <= 0.0)
+    timing = None
+    if wall_times:
+        ms = np.asarray(wall_times) * 1e3
+        timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
+                                  float(ms.max()), float(ms.sum()), overruns)
+    counts: dict[str, int] = {}
+    for status in statuses:
+        counts[status] = counts.get(status, 0) + 1
+    return Summary(
+        scenario=scenario,
+        controller=controller,
+        plant=plant,
+        completed=failure is None,
+        failure=failure,
+        simulated_time=float(t[-1]) if len(t) else 0.0,
+        lane_change_time=float(t[reached[0]]) if len(reached) else None,
+        overshoot=float(max(0.0, y.max() - passing_y)) if len(y) else 0.0,
+        min_clearance=min_clearance,
+        collision=collision,
+        max_abs_delta=float(np.abs(signals["delta"]).max()) if len(t) else 0.0,
+        max_abs_theta=float(np.abs(signals["theta"]).max()) if len(t) else 0.0,
+        final_y=float(y[-1]) if len(y) else float("nan"),
+        controller_timing=timing,
+        fallbacks=fallbacks,
+        statuses=counts,
+    )

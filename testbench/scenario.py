@@ -1,0 +1,284 @@
+"""Scenarios: TOML files that say everything a run needs, checked before the run starts.
+
+A scenario is read from a built-in name (``testbench/scenarios/NAME.toml``) or a file; then
+``--set key=value`` overrides are applied to the parsed tables, and only then is the whole
+checked and turned into dataclasses. Unknown keys and wrong types are errors that name the
+file and the field, with the nearest valid name as a suggestion.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from controllers.open_loop import OpenLoopSettings
+from controllers.pid import PidSettings
+from testbench.errors import ScenarioError
+
+SCENARIO_DIR = Path(__file__).parent / "scenarios"
+
+
+@dataclass
+class RoadSettings:
+    """The straight road of the study: lanes side by side, right lane first (y = 0 up)."""
+
+    lane_width: float = 5.0
+    """Width of each lane (m)."""
+    lanes: int = 2
+    """Number of lanes."""
+    friction: float = 0.8
+    """Tyre-road friction factor f of Greibe's safety distance (0.8 dry, 0.1 ice)."""
+
+    def lane_centre(self, lane: int) -> float:
+        return (lane + 0.5) * self.lane_width
+
+
+@dataclass
+class PlantSettings:
+    """Which plant to run and how; every other key of ``[plant]`` is a model parameter."""
+
+    model: str = "kinematic-bicycle"
+    """A built-in model name or the path of an .fmu file."""
+    implementation: str = "fmu"
+    """'fmu' (build and load the FMU) or 'python' (the pure-Python twin, built-in models)."""
+    fmi_version: int = 3
+    """FMI version of the built-in FMU to build: 2 or 3."""
+    period: float = 0.01
+    """Communication step of the plant (s)."""
+    map: dict[str, str] = field(default_factory=dict)
+    """Testbench signal -> FMU variable, for FMUs whose names differ (delta = "steer")."""
+    parameters: dict[str, float] = field(default_factory=dict)
+    """Model parameters and start values (v, l, y0, ...), checked against the model."""
+
+
+@dataclass
+class LeadSettings:
+    """The lead vehicle: constant speed, constant lane."""
+
+    enabled: bool = False
+    """Whether there is a lead car."""
+    gap: float = 50.0
+    """Initial distance ahead of the ego car (m, centre to centre)."""
+    y: float = 2.5
+    """Lateral position (m): the right lane centre."""
+    v: float = 20.0
+    """Speed (m/s)."""
+
+
+@dataclass
+class ReferenceSettings:
+    """The lanes a controller aims for."""
+
+    y: float = 2.5
+    """The lane the controller tracks (MPC cost, PID target): right lane 2.5, left 7.5."""
+    passing_y: float = 7.5
+    """The lane used to pass the lead car (the overtake reference switches to it)."""
+
+
+@dataclass
+class Scenario:
+    """A whole run, checked."""
+
+    name: str = "scenario"
+    description: str = ""
+    duration: float = 12.0
+    """Simulated time (s)."""
+    base_step: float = 0.01
+    """Base step of the master clock (s); every period is a whole multiple of it."""
+    controller: str = "pid"
+    """Controller used when the command line names none."""
+    latency: str | float = "zero"
+    """When the controller output reaches the plant: 'zero', 'measured' or seconds."""
+    road: RoadSettings = field(default_factory=RoadSettings)
+    plant: PlantSettings = field(default_factory=PlantSettings)
+    lead: LeadSettings = field(default_factory=LeadSettings)
+    reference: ReferenceSettings = field(default_factory=ReferenceSettings)
+    pid: PidSettings = field(default_factory=PidSettings)
+    open_loop: OpenLoopSettings = field(default_factory=OpenLoopSettings)
+    mpc: dict[str, Any] = field(default_factory=dict)
+    """The ``[mpc]`` table, checked against the MPC settings when an MPC is built."""
+    source: str = "<defaults>"
+    """Where the scenario came from (file path or built-in name), for error messages."""
+
+    def plant_parameter(self, name: str, default: float) -> float:
+        return float(self.plant.parameters.get(name, default))
+
+
+_PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
+_TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenarios that ship with the testbench."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def load_scenario(
+    name_or_path: str | Path,
+    overrides: typing.Iterable[str] = (),
+    duration: float | None = None,
+) -> Scenario:
+    """Read a built-in scenario or a TOML file, apply ``key=value`` overrides, check it."""
+    path = Path(name_or_path)
+    if not path.suffix and (SCENARIO_DIR / f"{path.name}.toml").exists():
+        path = SCENARIO_DIR / f"{path.name}.toml"
+    if not path.is_file():
+        known = ", ".join(builtin_scenarios())
+        raise ScenarioError(
+            f"scenario '{name_or_path}': no such built-in scenario or file (built-in: {known})"
+        )
+    source = str(name_or_path) if path.parent == SCENARIO_DIR else str(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"{source}: not valid TOML: {error}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(f"{source}: cannot be read: {error}") from None
+    for item in overrides:
+        apply_override(data, item)
+    if duration is not None:
+        data["duration"] = duration
+    return scenario_from_dict(data, source)
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value as TOML would read it (25, 0.3, true, "wet", [1, 2]); else text."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_override(data: dict[str, Any], item: str) -> None:
+    """Apply one ``--set table.key=value`` to the raw scenario tables."""
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"--set {item!r}: write it as key=value, e.g. --set plant.v=25")
+    *tables, leaf = key.split(".")
+    target = data
+    for depth, table in enumerate(tables):
+        child = target.setdefault(table, {})
+        if not isinstance(child, dict):
+            where = ".".join(tables[: depth + 1])
+            raise ScenarioError(f"--set {item!r}: '{where}' is a value, not a table")
+        target = child
+    target[leaf] = parse_value(text.strip())
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """Check raw tables and turn them into a ``Scenario``."""
+    data = dict(data)
+    tables: dict[str, Any] = {}
+    for table in _TABLES:
+        raw = data.pop(table, {})
+        if not isinstance(raw, dict):
+            raise ScenarioError(f"{source}: '{table}' must be a table ([{table}]), not a value")
+        tables[table] = raw
+    plant_raw = dict(tables["plant"])
+    parameters = {k: plant_raw.pop(k) for k in list(plant_raw) if k not in _PLANT_FIELDS}
+    for key, value in parameters.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(
+                f"{source}: plant.{key} = {value!r}: a model parameter must be a number"
+            )
+    plant_raw["parameters"] = {k: float(v) for k, v in parameters.items()}
+
+    scenario = fill_dataclass(Scenario, data, source, "", skip={"source", *_TABLES})
+    scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
+    scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
+    scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.")
+    scenario.reference = fill_dataclass(ReferenceSettings, tables["reference"], source, "reference.")
+    scenario.pid = fill_dataclass(PidSettings, tables["pid"], source, "pid.")
+    scenario.open_loop = fill_dataclass(OpenLoopSettings, tables["open_loop"], source, "open_loop.")
+    scenario.mpc = tables["mpc"]
+    scenario.source = source
+    _check(scenario)
+    return scenario
+
+
+def _check(s: Scenario) -> None:
+    """Rules that span fields; each error names the field and what to do."""
+    where = s.source
+    for name in ("duration", "base_step"):
+        value = getattr(s, name)
+        if not (value > 0 and math.isfinite(value)):
+            raise ScenarioError(f"{where}: {name} = {value!r}: must be a positive number of seconds")
+    if s.plant.implementation not in ("fmu", "python"):
+        raise ScenarioError(
+            f"{where}: plant.implementation = {s.plant.implementation!r}: use 'fmu' or 'python'"
+        )
+    if s.plant.fmi_version not in (2, 3):
+        raise ScenarioError(f"{where}: plant.fmi_version = {s.plant.fmi_version!r}: use 2 or 3")
+    if s.road.lanes < 1 or not s.road.lane_width > 0:
+        raise ScenarioError(f"{where}: road: need at least one lane of positive width")
+    if not s.road.friction > 0:
+        raise ScenarioError(f"{where}: road.friction = {s.road.friction!r}: must be > 0")
+    for name, value in (("plant.period", s.plant.period), ("pid.period", s.pid.period),
+                        ("open_loop.period", s.open_loop.period)):
+        if not value > 0:
+            raise ScenarioError(f"{where}: {name} = {value!r}: must be a positive number of seconds")
+
+
+def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,
+                   skip: typing.Collection[str] = ()) -> Any:
+    """Build ``cls`` from a table: unknown keys and wrong types are ``ScenarioError``s."""
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls) if f.name not in skip]
+    values = {}
+    for key, value in raw.items():
+        if key not in names:
+            hint = difflib.get_close_matches(key, names, n=1)
+            suggestion = f"did you mean '{prefix}{hint[0]}'?" if hint else f"valid: {', '.join(names)}"
+            raise ScenarioError(f"{source}: unknown key '{prefix}{key}': {suggestion}")
+        values[key] = _coerce(value, hints[key], source, prefix + key)
+    return cls(**values)
+
+
+def _coerce(value: Any, hint: Any, source: str, key: str) -> Any:
+    """Check one value against a field's type hint (float takes ints; None where allowed)."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if type(None) in args and (value is None or value == "none"):
+            return None
+        rest = [a for a in args if a is not type(None)]
+        errors = []
+        for arg in rest:
+            try:
+                return _coerce(value, arg, source, key)
+            except ScenarioError as error:
+                errors.append(error)
+        raise errors[0]
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a number")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a whole number")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected true or false")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a text in quotes")
+        return value
+    if origin is list:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a list like [0, 1]")
+        return [_coerce(v, args[0], source, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a table")
+        return {k: _coerce(v, args[1], source, f"{key}.{k}") for k, v in value.items()}
+    return value
