@@ -1,0 +1,37 @@
+"""Clearance and collision between the cars' rectangles: the geometry behind the summary."""
+
+import math
+
+import numpy as np
+
+from controllers.safety import greibe_distance
+from testbench.metrics import rectangle_clearance, rectangle_corners
+
+
+def _rect(x, y, heading=0.0):
+    return rectangle_corners(np.array([x]), np.array([y]), np.array([heading]), 4.7, 1.8)
+
+
+def test_clearance_side_by_side_and_nose_to_tail():
+    lead = _rect(0.0, 2.5)
+    # side by side, one lane apart: 5 m between centres minus the width
+    assert math.isclose(rectangle_clearance(_rect(0.0, 7.5), lead)[0], 5.0 - 1.8)
+    # nose to tail in the same lane
+    assert math.isclose(rectangle_clearance(_rect(-10.0, 2.5), lead)[0], 10.0 - 4.7)
+    # diagonal: corner to corner
+    d = rectangle_clearance(_rect(10.0, 7.5), lead)[0]
+    assert math.isclose(d, math.hypot(10.0 - 4.7, 5.0 - 1.8))
+
+
+def test_overlap_is_a_collision_with_zero_clearance():
+    assert rectangle_clearance(_rect(3.0, 3.0), _rect(0.0, 2.5))[0] == 0.0
+    # a turned car whose corner reaches into the other car, centres 2.1 m apart sideways
+    turned = _rect(0.0, 2.5 + 2.1, heading=math.radians(30))
+    straight = _rect(0.0, 2.5 + 2.1)
+    assert rectangle_clearance(straight, _rect(0.0, 2.5))[0] > 0.0
+    assert rectangle_clearance(turned, _rect(0.0, 2.5))[0] == 0.0
+
+
+def test_greibe_distance_takes_kmh():
+    assert math.isclose(greibe_distance(30.0, 0.8), 108.0**2 / 200.0)
+    assert math.isclose(greibe_distance(30.0, 0.1), 8 * greibe_distance(30.0, 0.8))
