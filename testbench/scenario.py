@@ -21,6 +21,7 @@ from typing import Any
 from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.errors import ScenarioError
+from testbench.timebase import TimeBase
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
 
@@ -207,10 +208,8 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
 def _check(s: Scenario) -> None:
     """Rules that span fields; each error names the field and what to do."""
     where = s.source
-    for name in ("duration", "base_step"):
-        value = getattr(s, name)
-        if not (value > 0 and math.isfinite(value)):
-            raise ScenarioError(f"{where}: {name} = {value!r}: must be a positive number of seconds")
+    if not (s.base_step > 0 and math.isfinite(s.base_step)):
+        raise ScenarioError(f"{where}: base_step = {s.base_step!r}: must be a positive number of seconds")
     if s.plant.implementation not in ("fmu", "python"):
         raise ScenarioError(
             f"{where}: plant.implementation = {s.plant.implementation!r}: use 'fmu' or 'python'"
@@ -221,10 +220,18 @@ def _check(s: Scenario) -> None:
         raise ScenarioError(f"{where}: road: need at least one lane of positive width")
     if not s.road.friction > 0:
         raise ScenarioError(f"{where}: road.friction = {s.road.friction!r}: must be > 0")
-    for name, value in (("plant.period", s.plant.period), ("pid.period", s.pid.period),
-                        ("open_loop.period", s.open_loop.period)):
-        if not value > 0:
-            raise ScenarioError(f"{where}: {name} = {value!r}: must be a positive number of seconds")
+    for name in ("duration", "plant.period", "pid.period", "open_loop.period"):
+        check_period(s, name)
+
+
+def check_period(s: Scenario, name: str) -> None:
+    """A period (or the duration) must be a whole, positive multiple of the base step."""
+    table, _, leaf = name.rpartition(".")
+    value = getattr(getattr(s, table) if table else s, leaf)
+    try:
+        TimeBase.from_seconds(s.base_step).ticks(value, name)
+    except ScenarioError as error:
+        raise ScenarioError(f"{s.source}: {error}") from None
 
 
 def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,

@@ -4,13 +4,14 @@ Order within tick k (time t_k = k * base_step), fixed for every run:
 
 1. read the outputs of every plant onto the bus (their values at t_k);
 2. apply block outputs whose latency has elapsed;
-3. call the blocks due at k (``k % period_ticks == 0``), in the order given; each reads
+3. call the blocks due at k (``k % period_ticks == 0``, k < last), in the order given; each reads
    the bus as it stands, so a reference block listed before a controller feeds it in the
    same tick. Outputs stay on the bus until the block's next call (zero-order hold);
 4. the bus is now row k of the trace; observers are told;
 5. hand every plant its inputs and step it from t_k to t_k + its period.
 
-The last tick (t = duration) is read and recorded but not stepped, so a 12 s run at 0.01 s
+The last tick (t = duration) is read and recorded, but no block is called and nothing is
+stepped, so a 12 s run at 0.01 s
 makes exactly 1200 plant steps and calls a 0.1 s controller 120 times (t = 0 ... 11.9).
 The scheduler knows nothing of Rerun or of any one controller.
 """
@@ -209,7 +210,7 @@ def simulate(
                         still.append((due, idx, out))
                 pending = still
             for w in wiring:
-                if tick % w.period_ticks:
+                if tick % w.period_ticks or tick == n_ticks:
                     continue
                 block = w.block
                 start = perf()

@@ -38,6 +38,8 @@ def test_overrides_reach_plant_parameters_tables_and_top_level():
     [
         (["lead.gapp=3"], "unknown key 'lead.gapp': did you mean 'lead.gap'?"),
         (["duration=0"], "duration = 0.0: must be a positive number of seconds"),
+        (["pid.period=0.015"], "pid.period = 0.015 s is not a whole multiple of the base step"),
+        (["duration=12.005"], "duration = 12.005 s is not a whole multiple of the base step"),
         (["pid.kc=fast"], "pid.kc = 'fast': expected a number"),
         (["plant.fmi_version=4"], "plant.fmi_version = 4: use 2 or 3"),
         (["plant.v=\"fast\""], "plant.v = 'fast': a model parameter must be a number"),
