@@ -1,0 +1,97 @@
+"""Load a plant by name or path: a built-in model's FMU (built and cached), its Python twin,
+or any Co-Simulation .fmu file."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from testbench.blocks import Plant
+from testbench.errors import ScenarioError
+from testbench.suggest import did_you_mean
+
+
+def load_plant(
+    model_or_path: str,
+    parameters: Mapping[str, float] | None = None,
+    mapping: Mapping[str, str] | None = None,
+    period: float = 0.01,
+    prefer: str = "fmu",
+    fmi_version: int = 3,
+    source: str | None = None,
+    name: str = "plant",
+    inputs: Sequence[str] | None = None,
+    outputs: Sequence[str] | None = None,
+) -> Plant:
+    """The plant for a built-in model name or an .fmu path.
+
+    A built-in name gives its cached FMU (FMI ``fmi_version``), or its Python twin when
+    ``prefer="python"``, when the model has no FMU, or when there is no C compiler (then a
+    one-line notice goes to stderr). A path gives an ``FmuPlant``. ``inputs`` / ``outputs``
+    (testbench signals) default to the model's own, or to delta -> x, y, theta for files.
+    ``source`` (the scenario file) prefixes errors in the user's settings.
+    """
+    try:
+        return _load(model_or_path, dict(parameters or {}), dict(mapping or {}), period, prefer,
+                     fmi_version, name, inputs, outputs)
+    except ScenarioError as error:
+        if source:
+            raise ScenarioError(f"{source}: {error}") from None
+        raise
+
+
+def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], period: float,
+          prefer: str, fmi_version: int, name: str, inputs: Sequence[str] | None,
+          outputs: Sequence[str] | None) -> Plant:
+    from models import BUILTIN_MODELS
+    from testbench.fmu_plant import FmuPlant
+
+    if prefer not in ("fmu", "python"):
+        raise ScenarioError(f"plant implementation {prefer!r}: use 'fmu' or 'python'")
+    spec = BUILTIN_MODELS.get(model)
+    if spec is None:
+        path = Path(model)
+        if path.suffix.lower() != ".fmu" and not path.exists():
+            raise ScenarioError(f"unknown model {model!r}{did_you_mean(model, BUILTIN_MODELS)}; "
+                                f"built-in models: {', '.join(BUILTIN_MODELS)}, or the path of "
+                                f"an .fmu file")
+        if prefer == "python":
+            raise ScenarioError(f"{model}: a Python twin exists only for built-in models "
+                                f"({', '.join(BUILTIN_MODELS)}); use implementation 'fmu'")
+        return FmuPlant(path, parameters, mapping, inputs or ("delta",),
+                        outputs or ("x", "y", "theta"), period, name)
+
+    if prefer == "fmu" and spec.has_fmu:
+        from testbench.fmu_build import NoCompilerError, cached_fmu
+
+        try:
+            fmu = cached_fmu(spec.name, fmi_version)
+        except NoCompilerError as error:
+            print(f"testbench: {error}; using the Python twin of {spec.name} instead of its FMU",
+                  file=sys.stderr)
+        else:
+            return FmuPlant(fmu, parameters, mapping, inputs or spec.inputs,
+                            outputs or spec.outputs, period, name)
+    return _twin(spec, parameters, mapping, period, name, inputs, outputs)
+
+
+def _twin(spec, parameters: dict[str, float], mapping: dict[str, str], period: float, name: str,
+          inputs: Sequence[str] | None, outputs: Sequence[str] | None) -> Plant:
+    """The Python twin, its signals renamed by ``mapping`` (signal -> model variable)."""
+    plant = spec.twin.from_parameters(parameters, period, name)
+    variables = (*spec.inputs, *spec.outputs)
+    by_variable: dict[str, str] = {}
+    for signal, variable in mapping.items():
+        if variable not in variables:
+            raise ScenarioError(f"{spec.name}: signal {signal!r} is mapped to {variable!r}, which "
+                                f"is not a variable of the model{did_you_mean(variable, variables)}"
+                                f"; its variables: {', '.join(variables)}")
+        by_variable[variable] = signal
+    plant.inputs = tuple(by_variable.get(v, v) for v in spec.inputs)
+    plant.outputs = tuple(by_variable.get(v, v) for v in spec.outputs)
+    for role, wanted, have in (("inputs", inputs, plant.inputs), ("outputs", outputs, plant.outputs)):
+        if wanted is not None and tuple(wanted) != have:
+            raise ScenarioError(f"{spec.name}: the Python twin's {role} are {', '.join(have)}, "
+                                f"not {', '.join(wanted)}; rename signals with a mapping")
+    return plant
