@@ -1,0 +1,193 @@
+"""One closed-loop run, end to end: scenario -> plant and blocks -> scheduler -> results.
+
+This is the Python API behind ``testbench run``: ``testbench.run(...)`` returns a
+``RunResult`` with numpy arrays and the summary. A run that fails midway still returns (and
+writes) its recording and summary up to the failure, marked failed.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from models.lead_vehicle import LeadVehicle
+from testbench.blocks import Plant
+from testbench.errors import ScenarioError
+from testbench.metrics import DiagnosticsLog, Summary, summarize
+from testbench.observers import Geometry, Observer
+from testbench.plants import load_plant
+from testbench.registry import make_blocks
+from testbench.scenario import Scenario, load_scenario
+from testbench.scheduler import Latency, simulate
+
+
+@dataclass
+class BlockRecord:
+    """Every call of one block: times (s), wall times (s), statuses and scalar diagnostics."""
+
+    times: np.ndarray
+    wall_times: np.ndarray
+    delay_ticks: np.ndarray
+    statuses: list[str]
+    scalars: dict[str, np.ndarray]
+    overruns: int
+
+
+@dataclass
+class RunResult:
+    """What ``testbench.run`` returns."""
+
+    scenario: Scenario
+    controller: str
+    plant: str
+    times: np.ndarray
+    signals: dict[str, np.ndarray]
+    blocks: dict[str, BlockRecord]
+    summary: Summary
+    recording: Path | None = None
+    summary_path: Path | None = None
+    failure: str | None = None
+    error: BaseException | None = field(default=None, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+
+def default_output(scenario: str, controller: str, directory: Path = Path("runs")) -> Path:
+    """A new file under ``runs/`` named after scenario, controller and the time."""
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    path = directory / f"{scenario}-{controller}-{stamp}.rrd"
+    n = 1
+    while path.exists():
+        n += 1
+        path = directory / f"{scenario}-{controller}-{stamp}-{n}.rrd"
+    return path
+
+
+def summary_path_for(recording: Path) -> Path:
+    """``run.rrd`` -> ``run.summary.json``."""
+    return recording.with_name(recording.stem + ".summary.json")
+
+
+def build_plants(scenario: Scenario) -> list[Plant]:
+    """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle."""
+    p = scenario.plant
+    plants = [load_plant(p.model, p.parameters, p.map, p.period, prefer=p.implementation,
+                         fmi_version=p.fmi_version, source=scenario.source)]
+    if scenario.lead.enabled:
+        lead = scenario.lead
+        x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
+        plants.append(LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=p.period))
+    return plants
+
+
+def plant_label(scenario: Scenario, plant: Plant) -> str:
+    """What ran as the plant, for the summary: model and implementation."""
+    info = getattr(plant, "info", None)  # an FmuPlant's model description
+    kind = f"FMU, FMI {info.description.fmiVersion}" if info else "Python twin"
+    return f"{Path(scenario.plant.model).name} ({kind})"
+
+
+def run(
+    plant: str | None = None,
+    controller: str | None = None,
+    scenario: str | Path | Scenario = "overtake",
+    *,
+    duration: float | None = None,
+    overrides: Iterable[str] = (),
+    mapping: Mapping[str, str] | None = None,
+    latency: str | float | None = None,
+    out: str | Path | None = None,
+    record: bool = True,
+    view: bool = False,
+    observers: Iterable[Observer] = (),
+) -> RunResult:
+    """Run one closed loop and return its arrays and summary.
+
+    ``plant`` is a built-in model name or an .fmu path (default: the scenario's);
+    ``controller`` a name from ``testbench list`` (default: the scenario's); ``overrides``
+    are ``key=value`` strings as for ``--set``; ``mapping`` maps testbench signals to FMU
+    variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
+    with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
+    """
+    if isinstance(scenario, Scenario):
+        if list(overrides) or duration is not None:
+            raise ScenarioError("overrides and duration apply to a scenario name or file")
+        spec = scenario
+    else:
+        extra = [*overrides]
+        if plant is not None:
+            extra.append(f"plant.model={json.dumps(str(plant))}")
+        for signal, variable in (mapping or {}).items():
+            extra.append(f"plant.map.{signal}={json.dumps(variable)}")
+        if latency is not None:
+            extra.append(f"latency={json.dumps(latency)}")
+        spec = load_scenario(scenario, extra, duration)
+    name = controller or spec.controller
+    latency_setting = Latency.parse(spec.latency)
+    blocks = make_blocks(name, spec)
+    plants = build_plants(spec)
+    label = plant_label(spec, plants[0])
+    road = spec.road
+    geometry = Geometry(road.lane_width, road.lanes, spec.plant_parameter("l", 4.7))
+
+    diagnostics = DiagnosticsLog()
+    all_observers: list[Observer] = [diagnostics, *observers]
+    recording = None
+    if record or view:
+        from testbench.recording import RerunRecorder  # rerun loads only when recording
+
+        recording = Path(out) if out is not None else default_output(spec.name, name)
+        recording.parent.mkdir(parents=True, exist_ok=True)
+        all_observers.append(RerunRecorder(recording, live=view))
+    try:
+        trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
+                         latency_setting, spec.name, name, geometry)
+    finally:
+        for p in plants:
+            p.close()
+
+    n = trace.last_tick + 1
+    signals = {"time": trace.times[:n]}
+    signals.update({s: trace.values[:n, i] for i, s in enumerate(trace.signal_names)})
+    records = {}
+    for block in blocks:
+        calls = trace.calls[block.name]
+        count = len(calls.ticks)
+        records[block.name] = BlockRecord(
+            times=np.asarray(diagnostics.times[block.name]),
+            wall_times=np.asarray(calls.wall_times),
+            delay_ticks=np.asarray(calls.delay_ticks, dtype=int),
+            statuses=diagnostics.statuses[block.name],
+            scalars={k: _padded(v, count) for k, v in diagnostics.scalars[block.name].items()},
+            overruns=calls.overruns,
+        )
+    main = records[blocks[-1].name]
+    fallbacks = main.scalars.get("fallbacks")
+    summary = summarize(
+        signals,
+        scenario=spec.name, controller=name, plant=label,
+        passing_y=spec.reference.passing_y, lane_width=road.lane_width, geometry=geometry,
+        wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
+        fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
+        failure=trace.failure,
+    )
+    summary_file = None
+    if recording is not None:
+        summary_file = summary_path_for(recording)
+        summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
+    result = RunResult(spec, name, label, signals["time"], signals, records, summary,
+                       recording, summary_file, trace.failure, trace.error)
+    if isinstance(trace.error, KeyboardInterrupt):
+        raise trace.error
+    return result
+
+
+def _padded(values: list[float], count: int) -> np.ndarray:
+    return np.asarray(values + [np.nan] * (count - len(values)), dtype=float)
