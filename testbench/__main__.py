@@ -1,0 +1,7 @@
+"""``python -m testbench`` is the ``testbench`` command."""
+
+import sys
+
+from testbench.cli import main
+
+sys.exit(main())
