@@ -58,6 +58,20 @@ def rectangle_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.where(_overlap(a, b), 0.0, clearance)
 
 
+def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
+    """The smallest clearance over all pairs, computing the exact value only where needed.
+
+    The distance of the centres bounds the clearance from above, and that distance less
+    both half-diagonals bounds it from below; only pairs whose lower bound is below the
+    smallest upper bound can hold the minimum.
+    """
+    centre_a, centre_b = a.mean(axis=1), b.mean(axis=1)
+    upper = np.linalg.norm(centre_a - centre_b, axis=1)
+    reach = np.linalg.norm(a[:, 0] - centre_a, axis=1) + np.linalg.norm(b[:, 0] - centre_b, axis=1)
+    candidates = np.flatnonzero(upper - reach <= upper.min())
+    return float(rectangle_clearance(a[candidates], b[candidates]).min())
+
+
 @dataclass
 class ControllerTiming:
     """Compute time of one block's calls (ms) and its deadline overruns."""
@@ -201,8 +215,7 @@ def summarize(
                                 geometry.car_length, geometry.car_width)
         lead = rectangle_corners(signals["lead_x"], signals["lead_y"], np.zeros_like(t),
                                  geometry.car_length, geometry.car_width)
-        clearance = rectangle_clearance(ego, lead)
-        min_clearance = float(clearance.min())
+        min_clearance = min_rectangle_clearance(ego, lead)
         collision = bool(min_clearance <= 0.0)
     timing = None
     if wall_times:

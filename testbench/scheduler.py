@@ -188,13 +188,14 @@ def simulate(
     failure: str | None = None
     error: BaseException | None = None
     perf = time.perf_counter
+    isfinite = math.isfinite
     try:
         for tick in range(n_ticks + 1):
             t = times[tick]
             for plant, period_ticks, out_idx, _ in plant_wiring:
                 if tick % period_ticks == 0:
                     out = plant.get_outputs()
-                    if not math.isfinite(float(np.sum(out))):
+                    if not isfinite(sum(out.tolist())):  # NaN and inf survive a sum
                         bad = [n for n, v in zip(plant.outputs, out) if not math.isfinite(v)]
                         raise RunError(
                             f"t = {t:.6g} s: output {', '.join(bad)} of '{plant.name}' "

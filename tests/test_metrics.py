@@ -35,3 +35,16 @@ def test_overlap_is_a_collision_with_zero_clearance():
 def test_greibe_distance_takes_kmh():
     assert math.isclose(greibe_distance(30.0, 0.8), 108.0**2 / 200.0)
     assert math.isclose(greibe_distance(30.0, 0.1), 8 * greibe_distance(30.0, 0.8))
+
+
+def test_pruned_minimum_equals_the_full_minimum():
+    from testbench.metrics import min_rectangle_clearance
+
+    rng = np.random.default_rng(1)
+    n = 500
+    ego = rectangle_corners(rng.uniform(-30, 30, n), rng.uniform(0, 10, n),
+                            rng.uniform(-0.5, 0.5, n), 4.7, 1.8)
+    lead = rectangle_corners(np.zeros(n), np.full(n, 2.5), np.zeros(n), 4.7, 1.8)
+    assert min_rectangle_clearance(ego, lead) == rectangle_clearance(ego, lead).min()
+    far = rectangle_corners(np.linspace(20, 60, n), np.full(n, 7.5), np.zeros(n), 4.7, 1.8)
+    assert min_rectangle_clearance(far, lead) == rectangle_clearance(far, lead).min()
