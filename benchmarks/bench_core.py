@@ -70,9 +70,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--all-cores", action="store_true", help="do not pin to one core")
     args = parser.parse_args()
+    print(f"machine: {machine()}" + ("" if args.all_cores else "; pinned to one core"))
     if not args.all_cores:
         pin_to_one_core()
-    print(f"machine: {machine()}")
     n = args.repeats
     per_step = 1e6 / STEPS
 
