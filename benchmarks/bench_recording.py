@@ -1,0 +1,110 @@
+"""How much recording to Rerun adds to a run.
+
+A synthetic 12 s run at 0.01 s (1201 ticks x 10 signals, a fake MPC called every 0.1 s
+with prediction and keep-out, a second block every 0.5 s) is driven N times without and
+with a ``RerunRecorder`` writing a real .rrd file. Printed: the recording overhead
+(recorded run minus the median unrecorded run) as median / p95 / max, the ratio against the
+unrecorded synthetic run and against the ~35 ms real run the budget is set for, and where
+the recorder spends its time (start: stream, sinks, blueprint, static scene; run: the
+chunks sent while running; finish: last chunk, outcome, flush and close of the file).
+
+The first recorded run in a process also pays one-time initialisation inside rerun and
+pyarrow; it is printed separately and left out of the statistics.
+
+    python benchmarks/bench_recording.py [-n 50]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from testbench.recording import RerunRecorder
+from testbench.recording.demo import drive, make_run, overtaking_trace
+
+REAL_RUN_MS = 35.0
+
+
+class _PhaseTimer:
+    """Wraps a recorder and adds up the time spent in each of its observer calls."""
+
+    def __init__(self, inner: RerunRecorder) -> None:
+        self.inner = inner
+        self.start_s = self.run_s = self.finish_s = 0.0
+
+    def start(self, info):
+        t0 = time.perf_counter()
+        self.inner.start(info)
+        self.start_s += time.perf_counter() - t0
+
+    def step_complete(self, tick):
+        t0 = time.perf_counter()
+        self.inner.step_complete(tick)
+        self.run_s += time.perf_counter() - t0
+
+    def block_stepped(self, tick, block, wall_time):
+        t0 = time.perf_counter()
+        self.inner.block_stepped(tick, block, wall_time)
+        self.run_s += time.perf_counter() - t0
+
+    def finish(self, last_tick, failure):
+        t0 = time.perf_counter()
+        self.inner.finish(last_tick, failure)
+        self.finish_s += time.perf_counter() - t0
+
+
+def _timed_run(path: Path | None) -> tuple[float, _PhaseTimer | None]:
+    info = make_run()
+    observers = [] if path is None else [_PhaseTimer(RerunRecorder(path))]
+    t0 = time.perf_counter()
+    drive(info, observers)
+    return time.perf_counter() - t0, (observers[0] if observers else None)
+
+
+def _stats(ms: list[float]) -> str:
+    a = np.asarray(ms)
+    return f"median {np.median(a):6.2f}  p95 {np.percentile(a, 95):6.2f}  max {a.max():6.2f} ms"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("-n", type=int, default=50, help="repeats (default 50)")
+    args = parser.parse_args()
+    overtaking_trace(make_run().times)  # warm numpy
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        cold, cold_phases = _timed_run(folder / "cold.rrd")
+        base, rec, phases = [], [], []
+        for i in range(args.n):
+            base.append(_timed_run(None)[0] * 1e3)
+            t, ph = _timed_run(folder / f"run{i}.rrd")
+            rec.append(t * 1e3)
+            phases.append(ph)
+        size = (folder / "run0.rrd").stat().st_size
+
+    base_ms = statistics.median(base)
+    over = [r - base_ms for r in rec]
+    print(f"synthetic 12 s run, {args.n} repeats, .rrd of {size / 1024:.0f} KiB")
+    print(f"  without recording   {_stats(base)}")
+    print(f"  with recording      {_stats(rec)}")
+    print(f"  recording overhead  {_stats(over)}")
+    med = float(np.median(over))
+    print(f"  ratio recorded / unrecorded synthetic run: {np.median(rec) / base_ms:.2f}")
+    print(f"  ratio against a {REAL_RUN_MS:.0f} ms real run: {(REAL_RUN_MS + med) / REAL_RUN_MS:.2f}"
+          f" (budget 1.30)")
+    for name in ("start", "run", "finish"):
+        vals = [getattr(p, f"{name}_s") * 1e3 for p in phases]
+        print(f"    {name:<7} {_stats(vals)}")
+    print(f"  first run in the process (one-time init): {(cold * 1e3) - base_ms:.1f} ms overhead "
+          f"(start {cold_phases.start_s * 1e3:.1f}, run {cold_phases.run_s * 1e3:.1f}, "
+          f"finish {cold_phases.finish_s * 1e3:.1f})")
+
+
+if __name__ == "__main__":
+    main()

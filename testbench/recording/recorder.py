@@ -1,0 +1,403 @@
+"""``RerunRecorder``: the observer that writes a run to a Rerun recording (.rrd).
+
+Everything time-varying is sent in columns (``send_columns``) on the ``sim_time`` duration
+timeline, in chunks of about one second of simulated time: a live viewer sees the run
+progress, a crash loses at most one chunk, and a 12 s run costs a few dozen sends instead of
+thousands of ``rr.log`` calls. Controller calls are buffered the same way and sent with the
+signal chunk they fall into.
+
+Entity layout (paths as logged; the viewer shows them with a leading ``/``):
+
+- ``signals/<name>``: every bus signal, one Scalars row per tick.
+- ``controllers/<block>/<key>``: the block's scalar diagnostics and ``wall_time`` (s) at
+  each call; ``controllers/<block>/status``: a TextLog row per call (WARN unless "ok").
+- ``map/road`` (static): road edges and dashed lane dividers, lengthened as cars go.
+- ``map/ego``, ``map/lead``: the cars as closed outlines, every tick.
+- ``map/<block>/prediction``, ``map/<block>/keep_out``: the controller's predicted path and
+  keep-out polygon at each call (held until the next call, cleared when a call has none).
+- ``map/trajectory/ego``, ``map/trajectory/lead`` (static, written at the end): the paths
+  driven, for an overview of the whole manoeuvre.
+- ``map_relative``: a frame that moves with the ego car (translation = ego x each tick), so
+  a view with that origin follows the car while showing the same ``map`` entities.
+- ``run/status`` (static TextDocument) and ``run/log`` (TextLog at the last time): how the
+  run ended, with the failure text if it failed.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from testbench.blocks import DiscreteBlock, Diagnostics
+from testbench.observers import RunInfo
+from testbench.recording import columns as col
+from testbench.recording import scene
+from testbench.recording.blueprint import build_blueprint
+
+APP_ID = "testbench"
+VIEWER_PORT = 9876
+# The arrays of Diagnostics that are drawn on the map; others are not recorded.
+PREDICTION = "prediction"
+KEEP_OUT = "keep_out"
+# Which columns of those arrays are the (x, y) points: prediction rows are t, x, y, theta.
+_SHAPE_COLUMNS = {PREDICTION: slice(1, 3), KEEP_OUT: slice(0, 2)}
+# Seconds to wait for a live viewer to take the last data before closing anyway.
+LIVE_FLUSH_TIMEOUT = 10.0
+
+_log = logging.getLogger(__name__)
+
+# (colour, line half-width in m) of the map entities.
+_STYLES: dict[str, tuple[tuple[int, ...], float]] = {
+    "edges": ((200, 200, 200), 0.08),
+    "lanes": ((200, 200, 200), 0.06),
+    "ego": ((60, 140, 255), 0.08),
+    "lead": ((255, 90, 60), 0.08),
+    "ego_path": ((60, 140, 255, 110), 0.04),
+    "lead_path": ((255, 90, 60, 110), 0.04),
+    PREDICTION: ((80, 220, 120), 0.06),
+    KEEP_OUT: ((255, 170, 0), 0.06),
+}
+
+
+@dataclass
+class _Series:
+    """Buffered (tick, value) pairs of one entity, sent and cleared at each flush."""
+
+    ticks: list[int] = field(default_factory=list)
+    values: list = field(default_factory=list)
+
+    def add(self, tick: int, value: object) -> None:
+        self.ticks.append(tick)
+        self.values.append(value)
+
+    def take(self) -> tuple[np.ndarray, list]:
+        ticks, values = np.asarray(self.ticks, dtype=np.intp), self.values
+        self.ticks, self.values = [], []
+        return ticks, values
+
+
+@dataclass
+class _BlockCalls:
+    """What one block reported at its calls since the last flush."""
+
+    path: str
+    scalars: dict[str, _Series] = field(default_factory=dict)
+    status: _Series = field(default_factory=_Series)
+    shapes: dict[str, _Series] = field(default_factory=dict)
+
+    def add(self, tick: int, wall_time: float, diagnostics: Diagnostics | None) -> None:
+        self.scalars.setdefault("wall_time", _Series()).add(tick, wall_time)
+        if diagnostics is None:
+            return
+        for key, value in diagnostics.scalars.items():
+            series = self.scalars.get(key)
+            if series is None:
+                series = self.scalars[key] = _Series()
+            series.add(tick, value)
+        self.status.add(tick, diagnostics.status)
+        arrays = diagnostics.arrays
+        for key in _SHAPE_COLUMNS:
+            arr = arrays.get(key)
+            series = self.shapes.get(key)
+            if arr is None:
+                # Once a block has drawn a shape, a call without one clears it.
+                if series is not None:
+                    series.add(tick, None)
+                continue
+            if series is None:
+                series = self.shapes[key] = _Series()
+            # Copy now: a controller may reuse its arrays at the next call.
+            series.add(tick, np.array(arr, dtype=np.float64))
+
+
+def _shape_points(key: str, arr: np.ndarray | None) -> np.ndarray:
+    """The (n, 2) points drawn for a diagnostics array; empty if absent or malformed."""
+    cols = _SHAPE_COLUMNS[key]
+    if arr is None:
+        return np.zeros((0, 2))
+    if arr.ndim != 2 or arr.shape[1] < cols.stop:
+        _log.warning("%s: ignoring array of shape %s (need rows of >= %d columns)", key, arr.shape, cols.stop)
+        return np.zeros((0, 2))
+    pts = arr[:, cols]
+    return scene.closed(pts) if key == KEEP_OUT else pts
+
+
+class RerunRecorder:
+    """Records every signal, controller call and a map of a run to a Rerun recording.
+
+    ``path`` is the .rrd file to write (parent folders are created); ``live`` also streams to
+    a Rerun viewer, spawned on port 9876 unless one already listens there, or the one at
+    ``viewer_url`` (``rerun+http://host:port/proxy``).
+
+    Rows are sent in chunks of ``flush_interval`` simulated seconds, but no more often than
+    every ``min_flush_wall`` seconds of wall-clock time: each chunk costs ~30-40 us per
+    entity in rerun (about 1 ms for the ~20 entities of a run), so a run much faster than
+    real time (12 s in ~35 ms) goes out as one chunk per entity at ``finish``, while a run
+    slow enough to watch, or to crash on, is sent about every simulated second.
+    ``min_flush_wall=0`` always sends every ``flush_interval``. One recorder records one
+    run at a time; ``start`` again after ``finish`` records the next.
+    """
+
+    def __init__(
+        self,
+        path: Path | str | None,
+        live: bool = False,
+        *,
+        viewer_url: str | None = None,
+        flush_interval: float = 1.0,
+        min_flush_wall: float = 0.1,
+    ) -> None:
+        if path is None and not live:
+            raise ValueError("RerunRecorder needs a file path, live=True, or both")
+        if flush_interval <= 0:
+            raise ValueError(f"flush_interval must be > 0 s, got {flush_interval}")
+        self.path = Path(path) if path is not None else None
+        self.live = live
+        self.viewer_url = viewer_url
+        self.flush_interval = flush_interval
+        self.min_flush_wall = min_flush_wall
+        self._rec: rr.RecordingStream | None = None
+
+    # --- Observer protocol -------------------------------------------------------------
+
+    def start(self, info: RunInfo) -> None:
+        """Open the stream and its sinks, send the layout and the static scene."""
+        if self._rec is not None:
+            raise RuntimeError("RerunRecorder.start called twice without finish")
+        self._info = info
+        self._geometry = info.geometry
+        names = info.signal_names
+        self._index = {n: i for i, n in enumerate(names)}
+        self._signal_paths = [f"signals/{rr.escape_entity_path_part(n)}" for n in names]
+        self._calls: dict[str, _BlockCalls] = {}
+        self._road: tuple[float, float] | None = None
+        self._flushed = 0
+        self._rows_per_flush = max(1, round(self.flush_interval / info.base_step))
+        self._next_flush = self._rows_per_flush - 1
+        self._last_flush_wall = time.perf_counter()
+
+        rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
+        sinks: list[rr.FileSink | rr.GrpcSink] = []
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(self.path))
+        if self.live:
+            sinks.append(self._viewer_sink(rec))
+        rec.set_sinks(*sinks)
+        self._rec = rec
+        rec.send_recording_name(f"{info.scenario} / {info.controller}")
+        block_names = [rr.escape_entity_path_part(b.name) for b in info.blocks]
+        rec.send_blueprint(build_blueprint(names, block_names, info.geometry))
+        self._log_static_scene()
+
+    def step_complete(self, tick: int) -> None:
+        """Send the rows gathered so far once ``flush_interval`` of them are final."""
+        if tick >= self._next_flush:
+            if time.perf_counter() - self._last_flush_wall >= self.min_flush_wall:
+                self._flush(tick + 1)
+            else:
+                self._next_flush = tick + self._rows_per_flush
+
+    def block_stepped(self, tick: int, block: DiscreteBlock, wall_time: float) -> None:
+        """Buffer what the block reported; it is sent with the next chunk."""
+        calls = self._calls.get(block.name)
+        if calls is None:
+            calls = self._calls[block.name] = _BlockCalls(rr.escape_entity_path_part(block.name))
+        calls.add(tick, wall_time, block.diagnostics)
+
+    def finish(self, last_tick: int, failure: str | None) -> None:
+        """Send the remaining rows and the outcome, then close the file (also after errors)."""
+        rec = self._rec
+        if rec is None:
+            return
+        try:
+            self._flush(last_tick + 1)
+            self._log_trajectories(last_tick + 1)
+            self._log_outcome(last_tick, failure)
+        finally:
+            self._rec = None
+            self._close(rec)
+
+    # --- sinks ---------------------------------------------------------------------------
+
+    def _viewer_sink(self, rec: rr.RecordingStream) -> rr.GrpcSink:
+        """A sink to the live viewer; spawns one (or reuses one already on the port)."""
+        if self.viewer_url is not None:
+            return rr.GrpcSink(self.viewer_url)
+        rr.spawn(port=VIEWER_PORT, connect=False, recording=rec)
+        return rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")
+
+    def _close(self, rec: rr.RecordingStream) -> None:
+        """Flush every sink and close them; the file gets its footer here."""
+        if self.live:
+            try:
+                rec.flush(timeout_sec=LIVE_FLUSH_TIMEOUT)
+            except Exception as exc:  # noqa: BLE001 - the viewer's fate must not lose the file
+                _log.warning("live viewer did not take all data within %.0f s: %s", LIVE_FLUSH_TIMEOUT, exc)
+        rec.disconnect()
+
+    # --- sending ---------------------------------------------------------------------------
+
+    def _send(self, path: str, times: col.TimeCol | None, *columns: col.Col) -> None:
+        """One chunk: ``times`` None makes it static."""
+        indexes = [] if times is None else [times]
+        self._rec.send_columns(path, indexes=indexes, columns=columns, strict=True)
+
+    def _flush(self, end: int) -> None:
+        """Send rows [flushed, end) of the trace and the buffered controller calls."""
+        start = self._flushed
+        if end > start:
+            info = self._info
+            times = col.TimeCol(info.times[start:end])
+            signals = np.ascontiguousarray(info.trace[start:end].T)
+            self._log_signals(times, signals)
+            self._log_cars(times, signals)
+            self._log_road(signals)
+            self._flushed = end
+        self._next_flush = max(end, start) + self._rows_per_flush - 1
+        self._last_flush_wall = time.perf_counter()
+        self._log_calls()
+
+    def _signal(self, signals: np.ndarray, name: str) -> np.ndarray | None:
+        i = self._index.get(name)
+        return None if i is None else signals[i]
+
+    def _log_signals(self, times: col.TimeCol, signals: np.ndarray) -> None:
+        for path, values in zip(self._signal_paths, signals):
+            self._send(path, times, col.scalars(values))
+
+    def _log_outlines(self, path: str, times: col.TimeCol, outlines: np.ndarray, style: tuple) -> None:
+        n = len(outlines)
+        color, radius = style
+        self._send(
+            path,
+            times,
+            col.strips(outlines.reshape(-1, 2), np.full(n, outlines.shape[1], dtype=np.int32)),
+            col.colors(color, n),
+            col.radii(radius, n),
+        )
+
+    def _log_cars(self, times: col.TimeCol, signals: np.ndarray) -> None:
+        n = signals.shape[1]
+        x, y = self._signal(signals, "x"), self._signal(signals, "y")
+        if x is not None and y is not None:
+            ego = scene.car_outlines(x, y, self._signal(signals, "theta"), self._geometry)
+            self._log_outlines("map/ego", times, ego, _STYLES["ego"])
+            self._send("map_relative", times, col.translations(np.column_stack([x, np.zeros((n, 2))])))
+        lead_x = self._signal(signals, "lead_x")
+        if lead_x is not None:
+            lead_y = self._signal(signals, "lead_y")
+            if lead_y is None:
+                lead_y = np.full(n, 0.5 * self._geometry.lane_width)
+            lead = scene.car_outlines(lead_x, lead_y, None, self._geometry)
+            self._log_outlines("map/lead", times, lead, _STYLES["lead"])
+
+    def _log_strips(self, path: str, times: col.TimeCol | None, shapes: list[np.ndarray], style: tuple) -> None:
+        """Rows of one strip each (static if ``times`` is None); empty shapes clear the row."""
+        lengths = np.array([len(s) for s in shapes], dtype=np.int32)
+        points = np.concatenate(shapes) if lengths.sum() else np.zeros((0, 2))
+        color, radius = style
+        n = len(shapes)
+        self._send(path, times, col.strips(points, lengths), col.colors(color, n), col.radii(radius, n))
+
+    def _log_road(self, signals: np.ndarray) -> None:
+        """Draw (or lengthen) the road so that it covers every car position seen so far."""
+        xs = [v for v in (self._signal(signals, "x"), self._signal(signals, "lead_x")) if v is not None]
+        if not xs:
+            return
+        xs_all = np.concatenate(xs)
+        xs_all = xs_all[np.isfinite(xs_all)]
+        if xs_all.size == 0:
+            return
+        lo, hi = scene.road_span(float(xs_all.min()), float(xs_all.max()))
+        if self._road is not None:
+            if lo >= self._road[0] and hi <= self._road[1]:
+                return
+            lo, hi = min(lo, self._road[0]), max(hi, self._road[1])
+        self._road = (lo, hi)
+        edges, edge_lengths = scene.road_edges(self._geometry, lo, hi)
+        dashes, dash_lengths = scene.lane_dashes(self._geometry, lo, hi)
+        lengths = np.concatenate([edge_lengths, dash_lengths])
+        (edge_color, edge_radius), (_, lane_radius) = _STYLES["edges"], _STYLES["lanes"]
+        widths = np.r_[np.full(len(edge_lengths), edge_radius), np.full(len(dash_lengths), lane_radius)]
+        self._send(
+            "map/road",
+            None,
+            col.strips(np.concatenate([edges, dashes]), lengths, [len(lengths)]),
+            col.colors(edge_color, 1),
+            col.radii_row(widths),
+        )
+
+    def _log_calls(self) -> None:
+        times_of = self._info.times
+        for calls in self._calls.values():
+            # Scalars of one block are mostly reported at the same calls: share their times.
+            time_cols: dict[bytes, col.TimeCol] = {}
+
+            def times_for(ticks: np.ndarray) -> col.TimeCol:
+                key = ticks.tobytes()
+                if key not in time_cols:
+                    time_cols[key] = col.TimeCol(times_of[ticks])
+                return time_cols[key]
+
+            for key, series in calls.scalars.items():
+                if series.ticks:
+                    ticks, values = series.take()
+                    path = f"controllers/{calls.path}/{rr.escape_entity_path_part(key)}"
+                    self._send(path, times_for(ticks), col.scalars(np.asarray(values, dtype=np.float64)))
+            if calls.status.ticks:
+                ticks, texts = calls.status.take()
+                levels = ["INFO" if s == "ok" else "WARN" for s in texts]
+                self._send(
+                    f"controllers/{calls.path}/status",
+                    times_for(ticks),
+                    col.texts(col.TEXT, texts),
+                    col.texts(col.LEVEL, levels),
+                )
+            for key, series in calls.shapes.items():
+                if series.ticks:
+                    ticks, arrays = series.take()
+                    shapes = [_shape_points(key, a) for a in arrays]
+                    self._log_strips(f"map/{calls.path}/{key}", times_for(ticks), shapes, _STYLES[key])
+
+    # --- static and final entities ----------------------------------------------------------
+
+    def _log_static_scene(self) -> None:
+        """The y flip of the map: the 2-D view draws y downwards, the left lane belongs on top."""
+        self._send("map", None, col.scales(np.array([[1.0, -1.0, 1.0]])))
+
+    def _log_trajectories(self, rows: int) -> None:
+        """The whole driven paths, static, so the overview shows the manoeuvre at a glance."""
+        if rows < 2:
+            return
+        trace = self._info.trace[:rows]
+        for who, xs, ys in (("ego", "x", "y"), ("lead", "lead_x", "lead_y")):
+            ix, iy = self._index.get(xs), self._index.get(ys)
+            if ix is not None and iy is not None:
+                style = _STYLES[f"{who}_path"]
+                self._log_strips(f"map/trajectory/{who}", None, [trace[:, [ix, iy]]], style)
+
+    def _log_outcome(self, last_tick: int, failure: str | None) -> None:
+        """How the run ended: a static summary and a log line at the last valid time."""
+        info = self._info
+        t_last = float(info.times[last_tick]) if last_tick >= 0 else 0.0
+        if failure is None:
+            summary = f"completed: {last_tick + 1} ticks, t = 0 .. {t_last:.3f} s"
+            level = "INFO"
+        else:
+            summary = f"failed at t = {t_last:.3f} s (tick {last_tick}): {failure}"
+            level = "ERROR"
+        doc = f"# {info.scenario} / {info.controller}\n\n**{summary}**\n"
+        self._send("run/status", None, col.texts(col.DOC_TEXT, [doc]), col.texts(col.DOC_MEDIA, ["text/markdown"]))
+        self._send(
+            "run/log",
+            col.TimeCol(np.array([t_last])),
+            col.texts(col.TEXT, [summary]),
+            col.texts(col.LEVEL, [level]),
+        )

@@ -1,0 +1,384 @@
+"""RerunRecorder: real .rrd files written in tmp_path and read back with Rerun's own reader.
+
+The run is synthetic (testbench.recording.demo): a car at 30 m/s changing lane past a lead
+car, a fake MPC every 0.1 s with prediction and keep-out, a block without diagnostics every
+0.5 s, driven in the scheduler's call order.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pytest
+from rerun.chunk import RrdReader
+
+from testbench.blocks import Diagnostics
+from testbench.errors import ScenarioError
+from testbench.observers import Geometry
+from testbench.recording import APP_ID, RerunRecorder, open_viewer, read_recording, read_texts
+from testbench.recording import reader as reader_module
+from testbench.recording.demo import SIGNALS, FakeMpc, QuietBlock, drive, make_run
+
+
+class Spy:
+    """An observer that keeps what each block reported, to compare with the recording."""
+
+    def __init__(self) -> None:
+        self.calls: dict[str, list[tuple[int, Diagnostics | None]]] = {}
+
+    def start(self, info):
+        self.info = info
+
+    def step_complete(self, tick):
+        pass
+
+    def block_stepped(self, tick, block, wall_time):
+        d = block.diagnostics
+        copy = None
+        if d is not None:
+            copy = Diagnostics(d.status, dict(d.scalars), {k: np.array(v) for k, v in d.arrays.items()})
+        self.calls.setdefault(block.name, []).append((tick, copy))
+
+    def finish(self, last_tick, failure):
+        pass
+
+
+def record(path: Path, fail_at: int | None = None, **kwargs):
+    info = make_run()
+    spy = Spy()
+    last = drive(info, [spy, RerunRecorder(path, **kwargs)], fail_at=fail_at)
+    return info, spy, last
+
+
+def rows(path: Path, entity: str, component: str) -> tuple[list[float | None], list]:
+    """(times in s or None for static, Python values per row) of one component of one entity."""
+    times: list[float | None] = []
+    values: list = []
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path != "/" + entity:
+            continue
+        batch = chunk.to_record_batch()
+        names = {(f.metadata or {}).get(b"rerun:component", b"").decode(): i for i, f in enumerate(batch.schema)}
+        if component not in names:
+            continue
+        col = batch.column(names[component]).to_pylist()
+        if "sim_time" in batch.schema.names:
+            times += (batch.column("sim_time").cast(pa.int64()).to_numpy() / 1e9).tolist()
+        else:
+            times += [None] * len(col)
+        values += col
+    return times, values
+
+
+def chunk_count(path: Path, entity: str) -> int:
+    return sum(1 for c in RrdReader(path).stream() if c.entity_path == "/" + entity)
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "run.rrd"
+    info, spy, last = record(path, min_flush_wall=0.0)
+    return path, info, spy, last
+
+
+def test_every_signal_has_one_row_per_tick_and_round_trips(full_run):
+    path, info, _, last = full_run
+    data = read_recording(path)
+    assert last == info.n_ticks == 1200
+    for j, name in enumerate(SIGNALS):
+        times, values = data[f"signals/{name}"]
+        assert len(times) == info.n_ticks + 1
+        # Time-exact on the ns grid: rounded, not truncated (0.07 s is 70_000_000 ns).
+        np.testing.assert_array_equal(np.rint(times * 1e9), np.arange(info.n_ticks + 1) * 10_000_000)
+        np.testing.assert_array_equal(times, info.times)
+        np.testing.assert_array_equal(values, info.trace[:, j])
+
+
+def test_rows_go_out_in_chunks_of_about_one_simulated_second(full_run):
+    path, *_ = full_run
+    # 1201 rows at 0.01 s in chunks of 100: 12 full chunks and the last row at finish.
+    assert chunk_count(path, "signals/y") == 13
+    assert chunk_count(path, "map/ego") == 13
+
+
+def test_a_fast_run_is_sent_in_one_chunk_per_entity(tmp_path):
+    path = tmp_path / "fast.rrd"
+    info, _, _ = record(path, min_flush_wall=60.0)
+    assert chunk_count(path, "signals/y") == 1
+    assert len(read_recording(path)["signals/y"][0]) == info.n_ticks + 1
+
+
+def test_controller_diagnostics_are_at_the_call_times(full_run):
+    path, info, spy, _ = full_run
+    data = read_recording(path)
+    calls = spy.calls["mpc"]
+    call_times = info.times[[tick for tick, _ in calls]]
+    assert len(calls) == 120  # every 0.1 s, t = 0 ... 11.9
+    times, wall = data["controllers/mpc/wall_time"]
+    np.testing.assert_array_equal(times, call_times)
+    assert np.all(wall > 0)
+    for key in ("solve_time", "iterations", "cost"):
+        times, values = data[f"controllers/mpc/{key}"]
+        np.testing.assert_array_equal(times, call_times)
+        np.testing.assert_array_equal(values, [d.scalars[key] for _, d in calls])
+    # A block without diagnostics still gets its timing, and nothing else.
+    quiet = [k for k in data if k.startswith("controllers/reference/")]
+    assert quiet == ["controllers/reference/wall_time"]
+    np.testing.assert_array_equal(data["controllers/reference/wall_time"][0], np.arange(24) * 0.5)
+
+
+def test_controller_status_is_logged_per_call_with_a_warning_level_unless_ok(full_run):
+    path, info, spy, _ = full_run
+    calls = spy.calls["mpc"]
+    times, texts = rows(path, "controllers/mpc/status", "TextLog:text")
+    _, levels = rows(path, "controllers/mpc/status", "TextLog:level")
+    assert times == info.times[[t for t, _ in calls]].tolist()
+    assert [t[0] for t in texts] == [d.status for _, d in calls]
+    assert "fallback" in [t[0] for t in texts]
+    assert {(t[0], lv[0]) for t, lv in zip(texts, levels)} == {("ok", "INFO"), ("fallback", "WARN")}
+
+
+def test_prediction_and_keep_out_are_drawn_at_each_call(full_run):
+    path, info, spy, _ = full_run
+    calls = spy.calls["mpc"]
+    times, strips = rows(path, "map/mpc/prediction", "LineStrips2D:strips")
+    assert times == info.times[[t for t, _ in calls]].tolist()
+    for (_, d), row in zip(calls, strips):
+        (strip,) = row
+        np.testing.assert_allclose(strip, d.arrays["prediction"][:, 1:3], rtol=1e-6, atol=1e-4)
+    _, polygons = rows(path, "map/mpc/keep_out", "LineStrips2D:strips")
+    first = np.array(polygons[0][0])
+    assert len(first) == 5 and np.array_equal(first[0], first[-1])  # closed
+    np.testing.assert_allclose(first[:4], calls[0][1].arrays["keep_out"], atol=1e-4)
+
+
+def test_cars_are_rotated_rectangles_every_tick(full_run):
+    path, info, _, _ = full_run
+    g = Geometry()
+    times, outlines = rows(path, "map/ego", "LineStrips2D:strips")
+    assert len(times) == info.n_ticks + 1
+    x, y, theta = (info.trace[:, SIGNALS.index(n)] for n in ("x", "y", "theta"))
+    k = int(np.argmax(np.abs(theta)))  # mid lane change: visibly rotated
+    corners = np.array(outlines[k][0])
+    assert corners.shape == (5, 2) and np.array_equal(corners[0], corners[-1])
+    np.testing.assert_allclose(corners[:4].mean(axis=0), [x[k], y[k]], atol=1e-3)
+    front = corners[0] - corners[1]  # front-left minus rear-left: the car's length axis
+    np.testing.assert_allclose(np.hypot(*front), g.car_length, rtol=1e-5)
+    np.testing.assert_allclose(np.arctan2(front[1], front[0]), theta[k], atol=1e-5)
+    side = corners[1] - corners[2]
+    np.testing.assert_allclose(np.hypot(*side), g.car_width, rtol=1e-5)
+    _, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    lead0 = np.array(lead[0][0])
+    np.testing.assert_allclose(lead0[:4].mean(axis=0), [50.0, 2.5], atol=1e-4)
+    np.testing.assert_allclose(np.ptp(lead0[:, 0]), g.car_length, rtol=1e-6)
+
+
+def test_map_relative_follows_the_ego_car(full_run):
+    path, info, _, _ = full_run
+    times, translations = rows(path, "map_relative", "Transform3D:translation")
+    assert times == info.times.tolist()
+    np.testing.assert_allclose([t[0][0] for t in translations], info.trace[:, 0], rtol=1e-6)
+
+
+def test_road_covers_the_run_and_is_static(full_run):
+    path, info, _, _ = full_run
+    times, strips = rows(path, "map/road", "LineStrips2D:strips")
+    assert set(times) == {None}
+    points = np.concatenate([np.array(s) for s in strips[-1]])
+    xs = info.trace[:, [SIGNALS.index("x"), SIGNALS.index("lead_x")]]
+    assert points[:, 0].min() <= xs.min() and points[:, 0].max() >= xs.max()
+    assert set(np.unique(points[:, 1])) == {0.0, 5.0, 10.0}  # edges and the dashed divider
+
+
+def test_failed_run_has_exactly_k_plus_one_rows_and_the_failure_text(tmp_path):
+    path = tmp_path / "failed.rrd"
+    k = 345
+    info, _, last = record(path, fail_at=k)
+    assert last == k
+    data = read_recording(path)
+    for name in SIGNALS:
+        times, values = data[f"signals/{name}"]
+        assert len(times) == k + 1
+        assert times[-1] == pytest.approx(info.times[k])
+    texts = read_texts(path)
+    (t_log, log_text), = texts["run/log"]
+    assert t_log == pytest.approx(info.times[k])
+    assert "became NaN" in log_text and "failed" in log_text
+    (t_status, status), = texts["run/status"]
+    assert t_status is None and "became NaN" in status
+    _, levels = rows(path, "run/log", "TextLog:level")
+    assert levels == [["ERROR"]]
+
+
+def test_failure_before_the_first_row_still_writes_a_readable_file(tmp_path):
+    path = tmp_path / "early.rrd"
+    recorder = RerunRecorder(path)
+    recorder.start(make_run())
+    recorder.finish(-1, "model failed to initialise")
+    assert "initialise" in read_texts(path)["run/status"][0][1]
+    assert not any(k.startswith("signals/") for k in read_recording(path))
+
+
+def test_completed_run_says_so(full_run):
+    path, *_ = full_run
+    (_, status), = read_texts(path)["run/status"]
+    assert "completed" in status and "1201 ticks" in status
+
+
+def test_recording_and_blueprint_stores_are_in_the_file(full_run):
+    path, *_ = full_run
+    reader = RrdReader(path)
+    (recording,) = reader.recordings()
+    (blueprint,) = reader.blueprints()
+    assert recording.application_id == APP_ID and blueprint.application_id == APP_ID
+    entities = {c.entity_path for c in reader.stream(store=blueprint)}
+    assert any(e.startswith("/view/") for e in entities)
+    assert any(e.startswith("/container/") for e in entities)
+    _, names = rows(path, "__properties", "RecordingInfo:name")
+    assert names == [["synthetic_overtake / fake_mpc"]]
+
+
+def test_diagnostics_arrays_are_copied_at_the_call(tmp_path):
+    """A controller that reuses its arrays must not rewrite what was recorded."""
+
+    class Reusing(FakeMpc):
+        def step(self, t, inputs):
+            out = super().step(t, inputs)
+            if self.calls > 1:
+                self.buffer[:] = self.diagnostics.arrays["prediction"]
+                self.diagnostics.arrays["prediction"] = self.buffer
+            else:
+                self.buffer = self.diagnostics.arrays["prediction"].copy()
+                self.diagnostics.arrays["prediction"] = self.buffer
+            return out
+
+    path = tmp_path / "reuse.rrd"
+    info = make_run(duration=1.0, blocks=[Reusing()])
+    drive(info, [RerunRecorder(path)])
+    _, strips = rows(path, "map/mpc/prediction", "LineStrips2D:strips")
+    starts = [row[0][0][0] for row in strips]
+    assert len(set(starts)) == len(starts) == 10  # each call's own prediction
+
+
+def test_a_call_without_a_shape_clears_the_previous_one(tmp_path):
+    class Sometimes(FakeMpc):
+        def step(self, t, inputs):
+            out = super().step(t, inputs)
+            if self.calls % 2 == 0:
+                del self.diagnostics.arrays["keep_out"]
+            return out
+
+    path = tmp_path / "clear.rrd"
+    drive(make_run(duration=1.0, blocks=[Sometimes()]), [RerunRecorder(path)])
+    _, polygons = rows(path, "map/mpc/keep_out", "LineStrips2D:strips")
+    assert [len(p[0]) for p in polygons] == [5, 0] * 5
+
+
+def test_block_names_and_odd_signal_names_are_escaped(tmp_path):
+    path = tmp_path / "odd.rrd"
+    info = make_run(duration=0.5, blocks=[QuietBlock(name="ref gen")])
+    info.signal_names = SIGNALS[:-1] + ("yaw rate",)
+    drive(info, [RerunRecorder(path)])
+    data = read_recording(path)
+    # Keys are Rerun's entity paths, so odd characters stay escaped.
+    assert len(data["signals/yaw\\ rate"][0]) == 51
+    assert len(data["controllers/ref\\ gen/wall_time"][0]) == 1
+
+
+def test_recorder_needs_somewhere_to_write():
+    with pytest.raises(ValueError, match="path"):
+        RerunRecorder(None)
+
+
+def test_finish_without_start_and_twice_is_harmless(tmp_path):
+    RerunRecorder(tmp_path / "never.rrd").finish(-1, None)
+    path = tmp_path / "twice.rrd"
+    recorder = RerunRecorder(path)
+    drive(make_run(duration=0.2), [recorder])
+    recorder.finish(20, "again")
+    assert "failed" not in read_texts(path)["run/status"][0][1]
+
+
+def test_one_recorder_records_runs_one_after_the_other(tmp_path):
+    recorder = RerunRecorder(tmp_path / "a.rrd")
+    drive(make_run(duration=0.5), [recorder])
+    recorder.path = tmp_path / "b.rrd"
+    drive(make_run(duration=1.0), [recorder])
+    assert len(read_recording(tmp_path / "a.rrd")["signals/x"][0]) == 51
+    assert len(read_recording(tmp_path / "b.rrd")["signals/x"][0]) == 101
+
+
+def test_read_recording_names_a_missing_file(tmp_path):
+    with pytest.raises(ScenarioError, match="missing.rrd"):
+        read_recording(tmp_path / "missing.rrd")
+
+
+def test_open_viewer_starts_the_bundled_viewer_on_the_file(tmp_path, monkeypatch):
+    path = tmp_path / "v.rrd"
+    drive(make_run(duration=0.2), [RerunRecorder(path)])
+    seen = {}
+
+    class FakePopen:
+        def __init__(self, args):
+            seen["args"] = args
+
+        def wait(self):
+            seen["waited"] = True
+
+    monkeypatch.setattr(reader_module.subprocess, "Popen", FakePopen)
+    open_viewer(path)
+    assert seen["args"] == [sys.executable, "-m", "rerun_cli", str(path)] and seen["waited"]
+    with pytest.raises(ScenarioError, match="nope.rrd"):
+        open_viewer(tmp_path / "nope.rrd")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
+    """A headless Rerun gRPC server on localhost stands in for the viewer and saves what it
+    receives; both it and the file must hold the whole run."""
+    port = _free_port()
+    received = tmp_path / "received.rrd"
+    server = subprocess.Popen(
+        [sys.executable, "-m", "rerun_cli", "--serve-grpc", "--bind", "127.0.0.1", "--port", str(port),
+         "--save", str(received)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 20
+        while True:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            assert time.monotonic() < deadline, "rerun gRPC server did not start"
+            time.sleep(0.1)
+        path = tmp_path / "live.rrd"
+        info, _, _ = record(path, live=True, viewer_url=f"rerun+http://127.0.0.1:{port}/proxy")
+        assert len(read_recording(path)["signals/y"][0]) == info.n_ticks + 1
+        while True:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # no footer yet: the server is still writing
+                    got = read_recording(received).get("signals/y", ((),))[0]
+            except (OSError, ValueError, RuntimeError):  # mid-write; retry until the deadline
+                got = ()
+            if len(got) == info.n_ticks + 1:
+                break
+            assert time.monotonic() < deadline + 20, f"live server got {len(got)} rows"
+            time.sleep(0.2)
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=10)
