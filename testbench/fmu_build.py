@@ -342,6 +342,7 @@ def _zip_tree(root: Path, target: Path) -> None:
             for path in sorted(root.rglob("*")):
                 if path.is_file():
                     zf.write(path, path.relative_to(root).as_posix())
+        os.chmod(tmp_name, 0o644)  # mkstemp creates 0600; an .fmu is an ordinary artifact
         os.replace(tmp_name, target)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -2,9 +2,9 @@
 
 The FMU is checked, extracted and instantiated once; ``reset`` uses the FMU's own reset and
 re-applies the parameters. The per-step path (``set_inputs``, ``do_step``, ``get_outputs``)
-calls the FMI functions through ctypes with arrays built once, not fmpy's ``setReal`` /
-``getReal`` (which build new arrays and lists on every call): that takes a step from about
-8-18 us to about 2-4 us on this kind of machine (see ``benchmarks/fmu_step.py``).
+calls the FMI functions through ctypes with every argument built once, not fmpy's
+``setReal`` / ``getReal`` (which build new arrays and lists on every call): a step costs
+about 2-3 us instead of 5-8 us on this kind of machine (``benchmarks/fmu_step.py``).
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import collections
 import contextlib
 import ctypes
 import itertools
+import math
 import shutil
 import tempfile
 import weakref
@@ -170,6 +171,7 @@ class FmuPlant:
     ``mapping`` maps a testbench signal to an FMU variable (identity by default), e.g.
     ``{"delta": "steer"}``; ``inputs`` / ``outputs`` are testbench signal names;
     ``parameters`` are set (by FMU variable name) before every initialization.
+    ``start_time`` is the FMU's start time; the master's first step should start there.
     """
 
     def __init__(
@@ -182,8 +184,11 @@ class FmuPlant:
         period: float = 0.01,
         name: str = "plant",
         start_time: float = 0.0,
+        label: str | None = None,
     ) -> None:
         self.path = Path(path)
+        self.label = label or str(self.path)
+        """How messages name the FMU (the path; a built-in model's name for cached builds)."""
         self.name = name
         self.period = period
         self.inputs = tuple(inputs)
@@ -204,7 +209,7 @@ class FmuPlant:
         for signal in self.mapping:
             if signal not in self.inputs and signal not in self.outputs:
                 raise ScenarioError(
-                    f"{self.path}: the mapping names signal {signal!r}, which is neither an "
+                    f"{self.label}: the mapping names signal {signal!r}, which is neither an "
                     f"input ({', '.join(self.inputs) or 'none'}) nor an output "
                     f"({', '.join(self.outputs)}) of plant {self.name!r}")
         self._parameter_vars = [self._parameter_variable(k) for k in self.parameters]
@@ -217,10 +222,14 @@ class FmuPlant:
                                            self._fmi2_keys)
         from fmpy import extract
 
-        extract(str(self.path), unzipdir=str(self._tmpdir))
-        self._build_buffers()
-        self._instantiate()
-        self._initialize()
+        try:
+            extract(str(self.path), unzipdir=str(self._tmpdir))
+            self._build_buffers()
+            self._instantiate()
+            self._initialize()
+        except BaseException:
+            self._finalizer()  # free the instance and the files now, not at garbage collection
+            raise
 
     # -- checks of names, causality, type --
 
@@ -241,24 +250,24 @@ class FmuPlant:
         if variable is None:
             if signal in self.mapping:
                 raise ScenarioError(
-                    f"{self.path}: {role} signal {signal!r} is mapped to FMU variable "
+                    f"{self.label}: {role} signal {signal!r} is mapped to FMU variable "
                     f"{variable_name!r}, which does not exist{self._suggest(variable_name, allowed)}")
             raise ScenarioError(
-                f"{self.path}: no FMU variable {variable_name!r} for {role} signal {signal!r}"
+                f"{self.label}: no FMU variable {variable_name!r} for {role} signal {signal!r}"
                 f"{self._suggest(variable_name, allowed)}; map the signal to the FMU's variable "
                 f"(plant.map.{signal} = \"<variable>\")")
         if variable.causality not in allowed:
             need = "causality 'input'" if role == "input" else "causality 'output' or 'local'"
             raise ModelError(
-                f"{self.path}: FMU variable {variable_name!r} (for {role} signal {signal!r}) has "
+                f"{self.label}: FMU variable {variable_name!r} (for {role} signal {signal!r}) has "
                 f"causality {variable.causality!r}; an {role} needs {need}"
                 f"{self._suggest(variable_name, allowed)}")
         if variable.type not in _REAL_TYPES:
             raise ModelError(
-                f"{self.path}: FMU variable {variable_name!r} (for {role} signal {signal!r}) has "
+                f"{self.label}: FMU variable {variable_name!r} (for {role} signal {signal!r}) has "
                 f"type {variable.type}; signals must be {'Float64' if self._v3 else 'Real'}")
-        if variable.shape or variable.dimensions:
-            raise ModelError(f"{self.path}: FMU variable {variable_name!r} is an array; signals "
+        if getattr(variable, "shape", None) or getattr(variable, "dimensions", None):
+            raise ModelError(f"{self.label}: FMU variable {variable_name!r} is an array; signals "
                              f"must be scalars")
         return variable
 
@@ -267,19 +276,19 @@ class FmuPlant:
         if variable is None:
             known = [v.name for v in self._variables.values() if v.causality == "parameter"]
             raise ScenarioError(
-                f"{self.path}: unknown parameter {name!r}{did_you_mean(name, known)}; "
+                f"{self.label}: unknown parameter {name!r}{did_you_mean(name, known)}; "
                 f"parameters of this FMU: {', '.join(known) or 'none'}")
         if variable.causality != "parameter":
             raise ScenarioError(
-                f"{self.path}: {name!r} is not a parameter (causality {variable.causality!r}); "
+                f"{self.label}: {name!r} is not a parameter (causality {variable.causality!r}); "
                 f"only variables with causality 'parameter' can be set"
                 f"{self._suggest(name, ('parameter',))}")
         if variable.type not in (*_REAL_TYPES, "Integer", "Int32", "Boolean"):
-            raise ModelError(f"{self.path}: parameter {name!r} has type {variable.type}, which "
+            raise ModelError(f"{self.label}: parameter {name!r} has type {variable.type}, which "
                              f"cannot be set from a number")
         value = self.parameters[name]
-        if variable.type not in _REAL_TYPES and float(value) != int(value):
-            raise ScenarioError(f"{self.path}: parameter {name!r} is {variable.type}; "
+        if variable.type not in _REAL_TYPES and not (math.isfinite(value) and value == int(value)):
+            raise ScenarioError(f"{self.label}: parameter {name!r} is {variable.type}; "
                                 f"{value!r} is not a whole number")
         return variable
 
@@ -314,7 +323,7 @@ class FmuPlant:
             if slave is not None and getattr(slave, "dll", None) is not None:
                 with contextlib.suppress(Exception):
                     slave.freeLibrary()
-            raise ModelError(f"{self.path}: cannot instantiate the FMU: {error}"
+            raise ModelError(f"{self.label}: cannot instantiate the FMU: {error}"
                              f"{self._last_message()}") from None
         self._state["slave"] = slave
         self._bind(slave)
@@ -331,25 +340,24 @@ class FmuPlant:
         self._n_out = ctypes.c_size_t(n_out)
         self._flags = [ctypes.c_bool() for _ in range(3)]
         self._last_time = ctypes.c_double()
-        self._flag_ptrs = [ctypes.addressof(f) for f in (*self._flags, self._last_time)]
+        self._t = ctypes.c_double()
+        self._dt = ctypes.c_double()
+        self._true = ctypes.c_bool(True) if self._v3 else ctypes.c_int(1)
+        # Prebuilt c_void_p arguments: the cheapest way to pass pointers through ctypes.
+        (self._p_event, self._p_terminate, self._p_early, self._p_last) = (
+            ctypes.c_void_p(ctypes.addressof(f)) for f in (*self._flags, self._last_time))
 
     def _bind(self, slave: Any) -> None:
-        """Fresh ctypes function objects (fmpy's have argtypes and a Python wrapper)."""
+        """Fresh ctypes function objects without argtypes (fmpy's convert every argument):
+        every argument is a prebuilt ctypes object, so a call converts nothing."""
         dll = slave.dll
         raw = lambda fn: dll._FuncPtr((fn, dll))  # noqa: E731
         self._c = ctypes.c_void_p(slave.component)
-        if self._v3:
-            self._fmi_set, self._fmi_get = raw("fmi3SetFloat64"), raw("fmi3GetFloat64")
-            self._fmi_step = raw("fmi3DoStep")
-            self._fmi_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
-                                       ctypes.c_bool] + [ctypes.c_void_p] * 4
-            self._fmi_reset = raw("fmi3Reset")
-        else:
-            self._fmi_set, self._fmi_get = raw("fmi2SetReal"), raw("fmi2GetReal")
-            self._fmi_step = raw("fmi2DoStep")
-            self._fmi_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
-                                       ctypes.c_int]
-            self._fmi_reset = raw("fmi2Reset")
+        prefix = "fmi3" if self._v3 else "fmi2"
+        self._fmi_set = raw("fmi3SetFloat64" if self._v3 else "fmi2SetReal")
+        self._fmi_get = raw("fmi3GetFloat64" if self._v3 else "fmi2GetReal")
+        self._fmi_step = raw(prefix + "DoStep")
+        self._fmi_reset = raw(prefix + "Reset")
         for fn in (self._fmi_set, self._fmi_get, self._fmi_step, self._fmi_reset):
             fn.restype = ctypes.c_int
 
@@ -371,10 +379,10 @@ class FmuPlant:
         except FMICallException as error:
             given = ", ".join(f"{k}={v:g}" for k, v in self.parameters.items())
             if given:
-                raise ScenarioError(f"{self.path}: the FMU rejected parameters {given}: "
+                raise ScenarioError(f"{self.label}: the FMU rejected parameters {given}: "
                                     f"{error.function} returned {_status_name(error.status)}"
                                     f"{self._last_message()}") from None
-            raise ModelError(f"{self.path}: initialization failed: {error.function} returned "
+            raise ModelError(f"{self.label}: initialization failed: {error.function} returned "
                              f"{_status_name(error.status)}{self._last_message()}") from None
         self._state["initialized"] = True
 
@@ -398,7 +406,7 @@ class FmuPlant:
     def reset(self) -> None:
         """Back to the initial state: the FMU's reset (or a fresh instance if that fails)."""
         if self._state["slave"] is None:
-            raise RunError(f"{self.path}: plant {self.name!r} is closed")
+            raise RunError(f"{self.label}: plant {self.name!r} is closed")
         self._state["initialized"] = False
         if self._fmi_reset(self._c) > 1:
             slave = self._state["slave"]
@@ -419,22 +427,25 @@ class FmuPlant:
         else:
             status = self._fmi_set(self._c, self._in_vr, self._n_in, self._in_buf)
         if status > 1:
-            raise RunError(f"{self.path}: setting inputs {', '.join(self.inputs)} failed "
+            raise RunError(f"{self.label}: setting inputs {', '.join(self.inputs)} failed "
                            f"({_status_name(status)}){self._last_message()}")
 
     def do_step(self, t: float, dt: float) -> None:
+        self._t.value = t
+        self._dt.value = dt
         if self._v3:
-            status = self._fmi_step(self._c, t, dt, True, *self._flag_ptrs)
+            status = self._fmi_step(self._c, self._t, self._dt, self._true, self._p_event,
+                                    self._p_terminate, self._p_early, self._p_last)
             if status <= 1 and not self._flags[1]:
                 return
             if status <= 1:
-                raise RunError(f"{self.path}: the FMU asked to terminate the simulation at "
+                raise RunError(f"{self.label}: the FMU asked to terminate the simulation at "
                                f"t = {t:.6g} s{self._last_message()}")
         else:
-            status = self._fmi_step(self._c, t, dt, 1)
+            status = self._fmi_step(self._c, self._t, self._dt, self._true)
             if status <= 1:
                 return
-        raise RunError(f"{self.path}: doStep from t = {t:.6g} s (step {dt:g} s) failed with "
+        raise RunError(f"{self.label}: doStep from t = {t:.6g} s (step {dt:g} s) failed with "
                        f"status {_status_name(status)}{self._last_message()}")
 
     def get_outputs(self) -> np.ndarray:
@@ -443,7 +454,7 @@ class FmuPlant:
         else:
             status = self._fmi_get(self._c, self._out_vr, self._n_out, self._out_buf)
         if status > 1:
-            raise RunError(f"{self.path}: reading outputs {', '.join(self.outputs)} failed "
+            raise RunError(f"{self.label}: reading outputs {', '.join(self.outputs)} failed "
                            f"({_status_name(status)}){self._last_message()}")
         return self._out_view.copy()
 

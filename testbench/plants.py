@@ -72,7 +72,8 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
                   file=sys.stderr)
         else:
             return FmuPlant(fmu, parameters, mapping, inputs or spec.inputs,
-                            outputs or spec.outputs, period, name)
+                            outputs or spec.outputs, period, name,
+                            label=f"{spec.name} (FMI {fmi_version} FMU)")
     return _twin(spec, parameters, mapping, period, name, inputs, outputs)
 
 

@@ -1,0 +1,181 @@
+"""Building the kinematic bicycle FMU: valid FMI 2/3 source+binary FMUs, the cache, errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import shutil
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+import models
+from testbench import fmu_build
+from testbench.errors import ModelError, ScenarioError
+from testbench.fmu_build import NoCompilerError, build_fmu, cached_fmu, find_c_compiler
+from testbench.fmu_plant import FmuPlant
+from testbench.plants import load_plant
+
+pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
+
+SOURCE_DIR = models.BUILTIN_MODELS["kinematic-bicycle"].source_dir
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory: pytest.TempPathFactory):
+    """A private cache directory for this module, so builds never touch ~/.cache."""
+    path = tmp_path_factory.mktemp("cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TESTBENCH_CACHE_DIR", str(path))
+        yield path
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
+    out = tmp_path_factory.mktemp("built")
+    return {v: build_fmu("kinematic-bicycle", v, out) for v in (2, 3)}
+
+
+@pytest.fixture
+def no_compiler(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """A PATH without any compiler (the fault injected: no mock of our own code)."""
+    empty = tmp_path / "empty-bin"
+    empty.mkdir()
+    monkeypatch.setenv("PATH", str(empty))
+    monkeypatch.delenv("CC", raising=False)
+
+
+def _with_sources(monkeypatch: pytest.MonkeyPatch, source_dir: Path) -> None:
+    """Point the built-in model at a copy of its sources."""
+    spec = models.BUILTIN_MODELS["kinematic-bicycle"]
+    monkeypatch.setitem(models.BUILTIN_MODELS, "kinematic-bicycle",
+                        dataclasses.replace(spec, source_dir=source_dir))
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_built_fmu_validates_and_carries_sources_and_binary(built, version):
+    path = built[version]
+    assert validate_fmu(str(path)) == []
+    names = set(zipfile.ZipFile(path).namelist())
+    platform = fmpy.platform if version == 2 else fmpy.platform_tuple
+    assert f"binaries/{platform}/kinematic_bicycle{fmpy.sharedLibraryExtension}" in names
+    assert {"modelDescription.xml", "sources/model.c", "sources/model.h",
+            f"sources/fmi{version}_api.c"} <= names
+    assert ("sources/buildDescription.xml" in names) == (version == 3)
+    assert "c-code" in fmpy.supported_platforms(str(path))
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_simulate_fmu_constant_steering_gives_the_analytic_circle(built, version):
+    delta, v, l, y0 = 0.02, 30.0, 4.7, 2.5
+    signal = np.array([(0.0, delta), (12.0, delta)], dtype=[("time", float), ("delta", float)])
+    result = fmpy.simulate_fmu(str(built[version]), stop_time=12.0, output_interval=0.01,
+                               input=signal, output=["x", "y", "theta"])
+    t = result["time"]
+    radius = l / math.tan(delta)
+    theta = v * t / radius
+    assert len(t) == 1201
+    np.testing.assert_allclose(result["theta"], theta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(result["x"], radius * np.sin(theta), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(result["y"], y0 + radius * (1 - np.cos(theta)), rtol=0, atol=1e-9)
+
+
+def test_cache_hit_does_not_rebuild(cache, monkeypatch, tmp_path):
+    first = cached_fmu("kinematic-bicycle", 3)
+    stamp = first.stat().st_mtime_ns
+    assert first.parent.parent == cache
+    # Without any compiler, the cached FMU is still found and left untouched.
+    empty = tmp_path / "empty-bin"
+    empty.mkdir()
+    monkeypatch.setenv("PATH", str(empty))
+    monkeypatch.delenv("CC", raising=False)
+    assert cached_fmu("kinematic-bicycle", 3) == first
+    assert first.stat().st_mtime_ns == stamp
+    assert [p.name for p in first.parent.iterdir() if p.name.startswith(".")] == []
+
+
+def test_cache_rebuilds_after_a_source_edit(cache, monkeypatch, tmp_path):
+    before = cached_fmu("kinematic-bicycle", 2)
+    copy = tmp_path / "src"
+    shutil.copytree(SOURCE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(copy / "model.c", "a") as handle:
+        handle.write("\n/* an edit */\n")
+    _with_sources(monkeypatch, copy)
+    after = cached_fmu("kinematic-bicycle", 2)
+    assert after != before and after.is_file() and before.is_file()
+
+
+def test_no_compiler_raises_one_line_model_error(no_compiler, tmp_path):
+    assert find_c_compiler() is None
+    with pytest.raises(NoCompilerError) as info:
+        build_fmu("kinematic-bicycle", 3, tmp_path)
+    assert isinstance(info.value, ModelError)
+    assert "no C compiler" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_no_compiler_falls_back_to_the_python_twin_with_a_notice(no_compiler, monkeypatch,
+                                                                tmp_path, capsys):
+    monkeypatch.setenv("TESTBENCH_CACHE_DIR", str(tmp_path / "empty-cache"))
+    plant = load_plant("kinematic-bicycle", {"v": 25.0})
+    assert type(plant).__name__ == "KinematicBicycle"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no C compiler" in err[0] and "Python twin" in err[0]
+
+
+def test_prefer_python_forces_the_twin(cache, capsys):
+    plant = load_plant("kinematic-bicycle", prefer="python")
+    assert type(plant).__name__ == "KinematicBicycle"
+    assert capsys.readouterr().err == ""
+
+
+def test_compiler_error_names_the_file_and_the_first_error(monkeypatch, tmp_path):
+    copy = tmp_path / "src"
+    shutil.copytree(SOURCE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    text = (copy / "model.c").read_text().replace("m->phase = PHASE_TERMINATED;",
+                                                  "m->phase = PHASE_TERMINATED")
+    (copy / "model.c").write_text(text)
+    _with_sources(monkeypatch, copy)
+    with pytest.raises(ModelError) as info:
+        build_fmu("kinematic-bicycle", 3, tmp_path / "out")
+    message = str(info.value)
+    assert "\n" not in message
+    assert f"{copy}/model.c:" in message and "error" in message
+    assert not (tmp_path / "out" / "kinematic-bicycle-fmi3.fmu").exists()
+
+
+def test_unknown_model_and_version_are_scenario_errors(tmp_path):
+    with pytest.raises(ScenarioError, match="did you mean 'kinematic-bicycle'"):
+        build_fmu("kinematic-bicyle", 3, tmp_path)
+    with pytest.raises(ScenarioError, match="FMI version 1"):
+        build_fmu("kinematic-bicycle", 1, tmp_path)
+    with pytest.raises(ScenarioError, match="Python-only"):
+        build_fmu("lead-vehicle", 3, tmp_path)
+
+
+def test_source_fmu_without_binary_can_be_built(built, tmp_path):
+    """A third-party source FMU: refused with a hint, then compiled by build_fmu(path)."""
+    stripped = tmp_path / "third_party.fmu"
+    with zipfile.ZipFile(built[3]) as src, zipfile.ZipFile(stripped, "w") as dst:
+        for item in src.infolist():
+            if not item.filename.startswith("binaries/"):
+                dst.writestr(item, src.read(item))
+    with pytest.raises(ModelError, match="no binary for this platform.*testbench fmu build"):
+        FmuPlant(stripped)
+    out = build_fmu(str(stripped), out_dir=tmp_path / "out")
+    assert out == tmp_path / "out" / "third_party.fmu"
+    assert validate_fmu(str(out)) == []
+    with FmuPlant(out, {"v": 10.0}) as plant:
+        plant.set_inputs(np.array([0.0]))
+        plant.do_step(0.0, 0.5)
+        assert plant.get_outputs()[0] == pytest.approx(5.0, abs=1e-12)
+
+
+def test_build_is_written_atomically(built):
+    """No temporary files are left next to the result."""
+    leftovers = [p for p in built[3].parent.iterdir() if p.suffix == ".tmp"]
+    assert leftovers == [] and os.path.getsize(built[3]) > 0
