@@ -202,20 +202,17 @@ def _build_builtin(spec, fmi_version: int, target: Path) -> None:
 
 def compile_source_fmu(fmu: Path, target: Path | None = None) -> Path:
     """Add this platform's binary to a source FMU; write it to ``target`` (default: in place)."""
+    from testbench.fmu_plant import read_fmu
+
     fmu = Path(fmu)
     target = Path(target) if target is not None else fmu
-    if not fmu.is_file():
-        raise ModelError(f"{fmu}: no such file")
-    if not zipfile.is_zipfile(fmu):
-        raise ModelError(f"{fmu}: not an FMU (an FMU is a zip archive)")
+    read_fmu(fmu)  # the same file checks (zip, modelDescription.xml, FMI version) as loading
     cc = _require_compiler()
     with tempfile.TemporaryDirectory(prefix="testbench-fmu-") as tmp:
         root = Path(tmp)
         with zipfile.ZipFile(fmu) as zf:
             _safe_extract(zf, root, fmu)
-        if not (root / "modelDescription.xml").is_file():
-            raise ModelError(f"{fmu}: not an FMU: it has no modelDescription.xml")
-        inputs = _build_inputs(root, f"{fmu}")
+        inputs = _build_inputs(root, str(fmu))
         _compile(root, inputs, cc, origin=f"{fmu}!sources", label=str(fmu))
         _zip_tree(root, target)
     return target
