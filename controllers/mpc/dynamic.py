@@ -1,0 +1,56 @@
+"""Dynamic keep-out constraint, eqs. (23)-(24): a QP with ymin computed outside the optimiser.
+
+For each predicted step, ``ymin(k) = min(gamma2, gamma2 + S (x_s - |x(k) - xL(k)|))`` with
+gamma2 = lead_y + y_s, S = tan(slope angle), x(k) = x0 + k v T (eq. (10): independent of
+the inputs) and xL(k) = lead_x + k T lead_v (constant-speed lead); then ``y(k) + s >= ymin(k)``.
+A 90-degree angle is the straight edge: ymin = gamma2 where |x - xL| <= x_s, no
+constraint elsewhere (tan(90 deg) would give inf * 0 at the corner).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from controllers.mpc.ocp import INF, Lead, MpcSettings, QpMpcBlock, profile_arrays
+
+
+def dynamic_ymin(xk: np.ndarray, xLk: np.ndarray, gamma2: float, x_s: float,
+                 slope_deg: float) -> np.ndarray:
+    """ymin of eq. (23) at each predicted step (-INF where the straight edge is absent)."""
+    dist = np.abs(xk - xLk)
+    if slope_deg >= 90.0:
+        return np.where(dist <= x_s, gamma2, -INF)
+    S = math.tan(math.radians(slope_deg))
+    return np.minimum(gamma2, gamma2 + S * (x_s - dist))
+
+
+class DynamicMpc(QpMpcBlock):
+    """``mpc-straight`` (90 degrees) and ``mpc-sloped`` (22.5 degrees by default)."""
+
+    n_extra = 1
+
+    def __init__(self, name: str, settings: MpcSettings, slope_deg: float) -> None:
+        super().__init__(name, settings)
+        self.slope_deg = float(slope_deg)
+
+    def keep_out_bounds(self, t: float, xk: np.ndarray, lead: Lead):
+        xLk = lead.x_at(self.model.k * self.settings.T)
+        gamma2 = lead.y + self.settings.y_s
+        return [dynamic_ymin(xk, xLk, gamma2, self.x_s, self.slope_deg)], None
+
+    def keep_out_arrays(self, t, xk, lead, bounds):
+        """The forbidden region at the call time around the lead (map frame), and the
+        ymin vector the optimiser used at the predicted x (path frame)."""
+        gamma2 = lead.y + self.settings.y_s
+        floor = min(self.settings.gamma1_value, gamma2)
+        xs = self.x_s
+        if self.slope_deg >= 90.0:
+            run = 0.0
+        else:
+            run = (gamma2 - floor) / math.tan(math.radians(self.slope_deg))
+        xs_poly = [lead.x - xs - run, lead.x - xs, lead.x + xs, lead.x + xs + run, lead.x - xs - run]
+        ys_poly = [floor, gamma2, gamma2, floor, floor]
+        return {"keep_out": np.array([xs_poly, ys_poly]),
+                "keep_out_bound": profile_arrays(xk, bounds[0])}
