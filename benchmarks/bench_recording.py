@@ -58,12 +58,17 @@ class _PhaseTimer:
         self.finish_s += time.perf_counter() - t0
 
 
-def _timed_run(path: Path | None) -> tuple[float, _PhaseTimer | None]:
+def _timed_run(path: Path | None, phases: bool = True) -> tuple[float, float, _PhaseTimer | None]:
+    """(wall s, CPU s of the whole process incl. rerun's threads, phase times) of one run."""
     info = make_run()
-    observers = [] if path is None else [_PhaseTimer(RerunRecorder(path))]
-    t0 = time.perf_counter()
+    observers = []
+    if path is not None:
+        recorder = RerunRecorder(path)
+        observers = [_PhaseTimer(recorder) if phases else recorder]
+    c0, t0 = time.process_time(), time.perf_counter()
     drive(info, observers)
-    return time.perf_counter() - t0, (observers[0] if observers else None)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall, cpu, (observers[0] if phases and observers else None)
 
 
 def _stats(ms: list[float]) -> str:
@@ -79,13 +84,17 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        cold, cold_phases = _timed_run(folder / "cold.rrd")
-        base, rec, phases = [], [], []
+        cold, _, cold_phases = _timed_run(folder / "cold.rrd")
+        base, rec, base_cpu, rec_cpu, phases = [], [], [], [], []
         for i in range(args.n):
-            base.append(_timed_run(None)[0] * 1e3)
-            t, ph = _timed_run(folder / f"run{i}.rrd")
-            rec.append(t * 1e3)
-            phases.append(ph)
+            wall, cpu, _ = _timed_run(None)
+            base.append(wall * 1e3)
+            base_cpu.append(cpu * 1e3)
+            # Plain recorder for the totals; a second, wrapped one for the phase split.
+            wall, cpu, _ = _timed_run(folder / f"run{i}.rrd", phases=False)
+            rec.append(wall * 1e3)
+            rec_cpu.append(cpu * 1e3)
+            phases.append(_timed_run(folder / f"phases{i}.rrd")[2])
         size = (folder / "run0.rrd").stat().st_size
 
     base_ms = statistics.median(base)
@@ -94,10 +103,13 @@ def main() -> None:
     print(f"  without recording   {_stats(base)}")
     print(f"  with recording      {_stats(rec)}")
     print(f"  recording overhead  {_stats(over)}")
+    cpu_over = np.median(rec_cpu) - np.median(base_cpu)
+    print(f"  recording CPU time (all threads; steadier on a busy machine): median {cpu_over:.2f} ms")
     med = float(np.median(over))
     print(f"  ratio recorded / unrecorded synthetic run: {np.median(rec) / base_ms:.2f}")
     print(f"  ratio against a {REAL_RUN_MS:.0f} ms real run: {(REAL_RUN_MS + med) / REAL_RUN_MS:.2f}"
           f" (budget 1.30)")
+    print("  phases (a separate, instrumented run each):")
     for name in ("start", "run", "finish"):
         vals = [getattr(p, f"{name}_s") * 1e3 for p in phases]
         print(f"    {name:<7} {_stats(vals)}")

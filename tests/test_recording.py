@@ -108,6 +108,7 @@ def test_rows_go_out_in_chunks_of_about_one_simulated_second(full_run):
     # 1201 rows at 0.01 s in chunks of 100: 12 full chunks and the last row at finish.
     assert chunk_count(path, "signals/y") == 13
     assert chunk_count(path, "map/ego") == 13
+    assert chunk_count(path, "controllers/mpc/wall_time") == 12  # no call at the last tick
 
 
 def test_a_fast_run_is_sent_in_one_chunk_per_entity(tmp_path):
@@ -161,13 +162,15 @@ def test_prediction_and_keep_out_are_drawn_at_each_call(full_run):
     np.testing.assert_allclose(first[:4], calls[0][1].arrays["keep_out"], atol=1e-4)
 
 
-def test_cars_are_rotated_rectangles_every_tick(full_run):
+def test_cars_are_rotated_rectangles_every_map_step(full_run):
     path, info, _, _ = full_run
     g = Geometry()
     times, outlines = rows(path, "map/ego", "LineStrips2D:strips")
-    assert len(times) == info.n_ticks + 1
-    x, y, theta = (info.trace[:, SIGNALS.index(n)] for n in ("x", "y", "theta"))
+    ticks = np.arange(0, info.n_ticks + 1, 5)  # every 0.05 s, the last row included
+    assert times == info.times[ticks].tolist()
+    x, y, theta = (info.trace[ticks, SIGNALS.index(n)] for n in ("x", "y", "theta"))
     k = int(np.argmax(np.abs(theta)))  # mid lane change: visibly rotated
+    assert abs(theta[k]) > 0.05
     corners = np.array(outlines[k][0])
     assert corners.shape == (5, 2) and np.array_equal(corners[0], corners[-1])
     np.testing.assert_allclose(corners[:4].mean(axis=0), [x[k], y[k]], atol=1e-3)
@@ -176,17 +179,25 @@ def test_cars_are_rotated_rectangles_every_tick(full_run):
     np.testing.assert_allclose(np.arctan2(front[1], front[0]), theta[k], atol=1e-5)
     side = corners[1] - corners[2]
     np.testing.assert_allclose(np.hypot(*side), g.car_width, rtol=1e-5)
-    _, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    lead_times, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    assert lead_times == times
     lead0 = np.array(lead[0][0])
     np.testing.assert_allclose(lead0[:4].mean(axis=0), [50.0, 2.5], atol=1e-4)
     np.testing.assert_allclose(np.ptp(lead0[:, 0]), g.car_length, rtol=1e-6)
 
 
+def test_map_step_zero_draws_every_tick(tmp_path):
+    path = tmp_path / "dense.rrd"
+    info, _, _ = record(path, map_step=0.0)
+    times, _ = rows(path, "map/ego", "LineStrips2D:strips")
+    assert times == info.times.tolist()
+
+
 def test_map_relative_follows_the_ego_car(full_run):
     path, info, _, _ = full_run
     times, translations = rows(path, "map_relative", "Transform3D:translation")
-    assert times == info.times.tolist()
-    np.testing.assert_allclose([t[0][0] for t in translations], info.trace[:, 0], rtol=1e-6)
+    assert times == info.times[::5].tolist()
+    np.testing.assert_allclose([t[0][0] for t in translations], info.trace[::5, 0], rtol=1e-6)
 
 
 def test_road_covers_the_run_and_is_static(full_run):
@@ -201,7 +212,7 @@ def test_road_covers_the_run_and_is_static(full_run):
 
 def test_failed_run_has_exactly_k_plus_one_rows_and_the_failure_text(tmp_path):
     path = tmp_path / "failed.rrd"
-    k = 345
+    k = 347  # not on the map's 0.05 s grid: the map still ends at the failure
     info, _, last = record(path, fail_at=k)
     assert last == k
     data = read_recording(path)
@@ -217,6 +228,8 @@ def test_failed_run_has_exactly_k_plus_one_rows_and_the_failure_text(tmp_path):
     assert t_status is None and "became NaN" in status
     _, levels = rows(path, "run/log", "TextLog:level")
     assert levels == [["ERROR"]]
+    map_times, _ = rows(path, "map/ego", "LineStrips2D:strips")
+    assert map_times[-2:] == [info.times[345], info.times[347]]
 
 
 def test_failure_before_the_first_row_still_writes_a_readable_file(tmp_path):

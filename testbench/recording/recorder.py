@@ -12,12 +12,12 @@ Entity layout (paths as logged; the viewer shows them with a leading ``/``):
 - ``controllers/<block>/<key>``: the block's scalar diagnostics and ``wall_time`` (s) at
   each call; ``controllers/<block>/status``: a TextLog row per call (WARN unless "ok").
 - ``map/road`` (static): road edges and dashed lane dividers, lengthened as cars go.
-- ``map/ego``, ``map/lead``: the cars as closed outlines, every tick.
+- ``map/ego``, ``map/lead``: the cars as closed outlines, every ``map_step`` (0.05 s).
 - ``map/<block>/prediction``, ``map/<block>/keep_out``: the controller's predicted path and
   keep-out polygon at each call (held until the next call, cleared when a call has none).
 - ``map/trajectory/ego``, ``map/trajectory/lead`` (static, written at the end): the paths
   driven, for an overview of the whole manoeuvre.
-- ``map_relative``: a frame that moves with the ego car (translation = ego x each tick), so
+- ``map_relative``: a frame that moves with the ego car (translation = ego x), so
   a view with that origin follows the car while showing the same ``map`` entities.
 - ``run/status`` (static TextDocument) and ``run/log`` (TextLog at the last time): how the
   run ended, with the failure text if it failed.
@@ -38,7 +38,7 @@ from testbench.blocks import DiscreteBlock, Diagnostics
 from testbench.observers import RunInfo
 from testbench.recording import columns as col
 from testbench.recording import scene
-from testbench.recording.blueprint import build_blueprint
+from testbench.recording.blueprint import send_blueprint
 
 APP_ID = "testbench"
 VIEWER_PORT = 9876
@@ -116,16 +116,34 @@ class _BlockCalls:
             series.add(tick, np.array(arr, dtype=np.float64))
 
 
-def _shape_points(key: str, arr: np.ndarray | None) -> np.ndarray:
-    """The (n, 2) points drawn for a diagnostics array; empty if absent or malformed."""
+def _shape_rows(key: str, arrays: list[np.ndarray | None]) -> tuple[np.ndarray, np.ndarray]:
+    """The points drawn for one diagnostics array per call: (points (n, 2), points per call).
+
+    None (no shape at that call) and malformed arrays give an empty row. Keep-out polygons
+    are closed. Vectorised over the calls: a run has hundreds of them.
+    """
     cols = _SHAPE_COLUMNS[key]
-    if arr is None:
-        return np.zeros((0, 2))
-    if arr.ndim != 2 or arr.shape[1] < cols.stop:
-        _log.warning("%s: ignoring array of shape %s (need rows of >= %d columns)", key, arr.shape, cols.stop)
-        return np.zeros((0, 2))
-    pts = arr[:, cols]
-    return scene.closed(pts) if key == KEEP_OUT else pts
+    good = []
+    for arr in arrays:
+        if arr is not None and (arr.ndim != 2 or arr.shape[1] < cols.stop):
+            _log.warning("%s: ignoring array of shape %s (need rows of >= %d columns)", key, arr.shape, cols.stop)
+            arr = None
+        good.append(arr)
+    lengths = np.array([0 if a is None else len(a) for a in good], dtype=np.int64)
+    if not lengths.any():
+        return np.zeros((0, 2)), lengths.astype(np.int32)
+    width = min(a.shape[1] for a in good if a is not None)
+    points = np.concatenate([a[:, :width] for a in good if a is not None])[:, cols]
+    if key == KEEP_OUT:
+        ends = np.cumsum(lengths)
+        starts = ends - lengths
+        filled = lengths > 0
+        open_ = np.zeros(len(lengths), dtype=bool)
+        open_[filled] = np.any(points[starts[filled]] != points[ends[filled] - 1], axis=1) & (lengths[filled] > 1)
+        if open_.any():
+            points = np.insert(points, ends[open_], points[starts[open_]], axis=0)
+            lengths = lengths + open_
+    return points, lengths.astype(np.int32)
 
 
 class RerunRecorder:
@@ -140,8 +158,14 @@ class RerunRecorder:
     entity in rerun (about 1 ms for the ~20 entities of a run), so a run much faster than
     real time (12 s in ~35 ms) goes out as one chunk per entity at ``finish``, while a run
     slow enough to watch, or to crash on, is sent about every simulated second.
-    ``min_flush_wall=0`` always sends every ``flush_interval``. One recorder records one
-    run at a time; ``start`` again after ``finish`` records the next.
+    ``min_flush_wall=0`` always sends every ``flush_interval``.
+
+    Signals and controller calls are recorded at every tick and call. The car outlines and
+    the follow frame are drawn every ``map_step`` seconds (default 0.05 s: every 5th tick at
+    0.01 s, 1.5 m of travel at 30 m/s) and at the run's last row, each at its tick's exact
+    time: they are the heaviest rows of a run, and a map at 20 Hz is smooth to scrub.
+    ``map_step=0`` draws every tick. One recorder records one run at a time; ``start``
+    again after ``finish`` records the next.
     """
 
     def __init__(
@@ -152,6 +176,7 @@ class RerunRecorder:
         viewer_url: str | None = None,
         flush_interval: float = 1.0,
         min_flush_wall: float = 0.1,
+        map_step: float = 0.05,
     ) -> None:
         if path is None and not live:
             raise ValueError("RerunRecorder needs a file path, live=True, or both")
@@ -162,6 +187,7 @@ class RerunRecorder:
         self.viewer_url = viewer_url
         self.flush_interval = flush_interval
         self.min_flush_wall = min_flush_wall
+        self.map_step = map_step
         self._rec: rr.RecordingStream | None = None
 
     # --- Observer protocol -------------------------------------------------------------
@@ -179,6 +205,7 @@ class RerunRecorder:
         self._road: tuple[float, float] | None = None
         self._flushed = 0
         self._rows_per_flush = max(1, round(self.flush_interval / info.base_step))
+        self._map_stride = max(1, round(self.map_step / info.base_step))
         self._next_flush = self._rows_per_flush - 1
         self._last_flush_wall = time.perf_counter()
 
@@ -193,7 +220,7 @@ class RerunRecorder:
         self._rec = rec
         rec.send_recording_name(f"{info.scenario} / {info.controller}")
         block_names = [rr.escape_entity_path_part(b.name) for b in info.blocks]
-        rec.send_blueprint(build_blueprint(names, block_names, info.geometry))
+        send_blueprint(rec, names, block_names, info.geometry)
         self._log_static_scene()
 
     def step_complete(self, tick: int) -> None:
@@ -217,7 +244,7 @@ class RerunRecorder:
         if rec is None:
             return
         try:
-            self._flush(last_tick + 1)
+            self._flush(last_tick + 1, final=True)
             self._log_trajectories(last_tick + 1)
             self._log_outcome(last_tick, failure)
         finally:
@@ -249,7 +276,7 @@ class RerunRecorder:
         indexes = [] if times is None else [times]
         self._rec.send_columns(path, indexes=indexes, columns=columns, strict=True)
 
-    def _flush(self, end: int) -> None:
+    def _flush(self, end: int, final: bool = False) -> None:
         """Send rows [flushed, end) of the trace and the buffered controller calls."""
         start = self._flushed
         if end > start:
@@ -257,7 +284,13 @@ class RerunRecorder:
             times = col.TimeCol(info.times[start:end])
             signals = np.ascontiguousarray(info.trace[start:end].T)
             self._log_signals(times, signals)
-            self._log_cars(times, signals)
+            # The map every map_step (and the last row of the run), at the ticks' exact times.
+            stride = self._map_stride
+            ticks = np.arange(-(-start // stride) * stride, end, stride)
+            if final and (len(ticks) == 0 or ticks[-1] != end - 1):
+                ticks = np.append(ticks, end - 1)
+            if len(ticks):
+                self._log_cars(col.TimeCol(info.times[ticks]), signals[:, ticks - start])
             self._log_road(signals)
             self._flushed = end
         self._next_flush = max(end, start) + self._rows_per_flush - 1
@@ -298,12 +331,12 @@ class RerunRecorder:
             lead = scene.car_outlines(lead_x, lead_y, None, self._geometry)
             self._log_outlines("map/lead", times, lead, _STYLES["lead"])
 
-    def _log_strips(self, path: str, times: col.TimeCol | None, shapes: list[np.ndarray], style: tuple) -> None:
-        """Rows of one strip each (static if ``times`` is None); empty shapes clear the row."""
-        lengths = np.array([len(s) for s in shapes], dtype=np.int32)
-        points = np.concatenate(shapes) if lengths.sum() else np.zeros((0, 2))
+    def _log_strips(
+        self, path: str, times: col.TimeCol | None, points: np.ndarray, lengths: np.ndarray, style: tuple
+    ) -> None:
+        """Rows of one strip each (static if ``times`` is None); an empty strip clears the row."""
         color, radius = style
-        n = len(shapes)
+        n = len(lengths)
         self._send(path, times, col.strips(points, lengths), col.colors(color, n), col.radii(radius, n))
 
     def _log_road(self, signals: np.ndarray) -> None:
@@ -363,8 +396,8 @@ class RerunRecorder:
             for key, series in calls.shapes.items():
                 if series.ticks:
                     ticks, arrays = series.take()
-                    shapes = [_shape_points(key, a) for a in arrays]
-                    self._log_strips(f"map/{calls.path}/{key}", times_for(ticks), shapes, _STYLES[key])
+                    points, lengths = _shape_rows(key, arrays)
+                    self._log_strips(f"map/{calls.path}/{key}", times_for(ticks), points, lengths, _STYLES[key])
 
     # --- static and final entities ----------------------------------------------------------
 
@@ -381,7 +414,7 @@ class RerunRecorder:
             ix, iy = self._index.get(xs), self._index.get(ys)
             if ix is not None and iy is not None:
                 style = _STYLES[f"{who}_path"]
-                self._log_strips(f"map/trajectory/{who}", None, [trace[:, [ix, iy]]], style)
+                self._log_strips(f"map/trajectory/{who}", None, trace[:, [ix, iy]], np.array([rows]), style)
 
     def _log_outcome(self, last_tick: int, failure: str | None) -> None:
         """How the run ended: a static summary and a log line at the last valid time."""

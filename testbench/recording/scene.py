@@ -69,10 +69,3 @@ def car_outlines(
     out[:, :, 1] = y[:, None] + s * local[None, :, 0] + c * local[None, :, 1]
     return out
 
-
-def closed(polygon: np.ndarray) -> np.ndarray:
-    """The polygon's (x, y) rows with the first point repeated at the end, if not already."""
-    pts = np.asarray(polygon, dtype=np.float64)[:, :2]
-    if len(pts) > 1 and not np.array_equal(pts[0], pts[-1]):
-        pts = np.vstack([pts, pts[:1]])
-    return pts
