@@ -75,3 +75,24 @@ class DiscreteBlock(Protocol):
 
     def step(self, t: float, inputs: np.ndarray) -> np.ndarray:
         """Compute the outputs for time ``t`` from the inputs (ordered as ``inputs``)."""
+
+
+@runtime_checkable
+class Manipulator(Protocol):
+    """Changes what blocks see or what plants get, never the truth on the bus (faults).
+
+    ``stage`` is ``"measure"`` (the copy of the bus the blocks read: sensor faults) or
+    ``"actuate"`` (the copy of the bus the plants get their inputs from: actuator faults).
+    ``signal`` is the one signal it changes; the changed value is recorded beside the true
+    one as ``<signal>.measured`` or ``<signal>.applied``.
+    """
+
+    name: str
+    stage: str
+    signal: str
+
+    def reset(self) -> None:
+        """Back to the start of a run (re-seed random numbers: same seed, same run)."""
+
+    def apply(self, tick: int, t: float, value: float) -> float:
+        """The value blocks see (measure) or the plant gets (actuate) instead of ``value``."""

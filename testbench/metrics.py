@@ -109,6 +109,9 @@ class Summary:
     """Controller calls that fell back to a previous plan (failed or infeasible solves)."""
     statuses: dict[str, int] = field(default_factory=dict)
     """How many controller calls ended with each status."""
+    controller_errors: int = 0
+    """Controller calls that raised (their output was held); the last one's message below."""
+    last_controller_error: str | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -150,6 +153,9 @@ class Summary:
                 ("deadline overruns", fmt(timing.overruns)),
                 ("fallbacks", fmt(self.fallbacks)),
             ]
+        if self.controller_errors:
+            rows += [("controller errors", fmt(self.controller_errors)),
+                     ("last error", self.last_controller_error)]
         width = max(len(name) for name, _ in rows)
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
@@ -204,6 +210,8 @@ def summarize(
     statuses: list[str],
     fallbacks: int,
     failure: str | None,
+    errors: int = 0,
+    last_error: str | None = None,
 ) -> Summary:
     """Compute the summary of a (possibly partial) run from its signal arrays."""
     t, y = signals["time"], signals["y"]
@@ -242,4 +250,6 @@ def summarize(
         controller_timing=timing,
         fallbacks=fallbacks,
         statuses=counts,
+        controller_errors=errors,
+        last_controller_error=last_error,
     )

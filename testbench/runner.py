@@ -18,6 +18,7 @@ import numpy as np
 from models.lead_vehicle import LeadVehicle
 from testbench.blocks import Plant
 from testbench.errors import ScenarioError
+from testbench.faults import LeadBrakeFault, LeadLaneChangeFault, make_manipulators
 from testbench.metrics import DiagnosticsLog, Summary, summarize
 from testbench.observers import Geometry, Observer
 from testbench.plants import load_plant
@@ -83,7 +84,17 @@ def build_plants(scenario: Scenario) -> list[Plant]:
     if scenario.lead.enabled:
         lead = scenario.lead
         x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
-        plants.append(LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=p.period))
+        manoeuvres: dict[str, float] = {}
+        for fault in scenario.faults:
+            if isinstance(fault, LeadBrakeFault):
+                manoeuvres.update(brake_at=fault.at, decel=fault.decel, min_speed=fault.min_speed)
+            elif isinstance(fault, LeadLaneChangeFault):
+                manoeuvres.update(lane_change_at=fault.at, lane_change_y=fault.y,
+                                  lane_change_duration=fault.duration)
+        plants.append(LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=p.period, **manoeuvres))
+    elif any(isinstance(f, (LeadBrakeFault, LeadLaneChangeFault)) for f in scenario.faults):
+        raise ScenarioError(f"{scenario.source}: a lead-car fault needs a lead car: "
+                            "set lead.enabled = true")
     return plants
 
 
@@ -148,7 +159,8 @@ def run(
         all_observers.append(RerunRecorder(recording, live=view))
     try:
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
-                         latency_setting, spec.name, name, geometry)
+                         latency_setting, spec.name, name, geometry,
+                         make_manipulators(spec.faults, spec.base_step))
     finally:
         for p in plants:
             p.close()
@@ -177,6 +189,8 @@ def run(
         wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
         fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
         failure=trace.failure,
+        errors=trace.calls[blocks[-1].name].errors,
+        last_error=trace.calls[blocks[-1].name].last_error,
     )
     summary_file = None
     if recording is not None:

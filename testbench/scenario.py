@@ -21,6 +21,7 @@ from typing import Any
 from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.errors import ScenarioError
+from testbench.faults import parse_faults
 from testbench.timebase import TimeBase
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
@@ -105,6 +106,8 @@ class Scenario:
     open_loop: OpenLoopSettings = field(default_factory=OpenLoopSettings)
     mpc: dict[str, Any] = field(default_factory=dict)
     """The ``[mpc]`` table, checked against the MPC settings when an MPC is built."""
+    faults: list[Any] = field(default_factory=list)
+    """The ``[[faults]]`` list: sensor, actuator and lead-car faults (testbench.faults)."""
     source: str = "<defaults>"
     """Where the scenario came from (file path or built-in name), for error messages."""
 
@@ -192,7 +195,9 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
             )
     plant_raw["parameters"] = {k: float(v) for k, v in parameters.items()}
 
-    scenario = fill_dataclass(Scenario, data, source, "", skip={"source", *_TABLES})
+    raw_faults = data.pop("faults", [])
+    scenario = fill_dataclass(Scenario, data, source, "", skip={"source", "faults", *_TABLES})
+    scenario.faults = parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
     scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.")

@@ -4,10 +4,12 @@ Order within tick k (time t_k = k * base_step), fixed for every run:
 
 1. read the outputs of every plant onto the bus (their values at t_k);
 2. apply block outputs whose latency has elapsed;
+   sensor faults (manipulators, stage "measure") change a copy of the bus the blocks read;
 3. call the blocks due at k (``k % period_ticks == 0``, k < last), in the order given; each reads
    the bus as it stands, so a reference block listed before a controller feeds it in the
    same tick. Outputs stay on the bus until the block's next call (zero-order hold);
-4. the bus is now row k of the trace; observers are told;
+4. actuator faults (stage "actuate") change a copy of the bus the plants take inputs from;
+   the bus, and each changed signal, is now row k of the trace; observers are told;
 5. hand every plant its inputs and step it from t_k to t_k + its period.
 
 The last tick (t = duration) is read and recorded, but no block is called and nothing is
@@ -25,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from testbench.blocks import DiscreteBlock, Plant
+from testbench.blocks import Diagnostics, DiscreteBlock, Manipulator, Plant
 from testbench.errors import RunError, ScenarioError, TestbenchError
 from testbench.observers import Geometry, Observer, RunInfo
 from testbench.timebase import TimeBase
@@ -69,6 +71,9 @@ class BlockCalls:
     wall_times: list[float] = field(default_factory=list)
     delay_ticks: list[int] = field(default_factory=list)
     overruns: int = 0
+    errors: int = 0
+    """Calls that raised; the block's outputs were held instead."""
+    last_error: str | None = None
 
 
 @dataclass
@@ -132,13 +137,16 @@ def simulate(
     scenario: str = "",
     controller: str = "",
     geometry: Geometry = Geometry(),
+    manipulators: Sequence[Manipulator] = (),
 ) -> Trace:
     """Run plants and blocks together for ``duration`` seconds and return the trace.
 
-    A ``RunError`` (a plant step fails, a plant output is not finite, a block raises) or
-    Ctrl-C stops the run at that tick and is not raised: the trace comes back with the rows
-    completed so far, ``failure`` saying why and ``error`` holding the exception, and every
-    observer has been finished with those rows. Errors in the setup are raised.
+    A ``RunError`` (a plant step fails, a plant output is not finite) or Ctrl-C stops the
+    run at that tick and is not raised: the trace comes back with the rows completed so
+    far, ``failure`` saying why and ``error`` holding the exception, and every observer has
+    been finished with those rows. A block that raises does not stop the run: its outputs
+    stay as they were (held), the call is counted in ``BlockCalls.errors`` and its
+    diagnostics say so. Errors in the setup are raised.
     """
     clock = TimeBase.from_seconds(base_step)
     n_ticks = clock.ticks(duration, "duration")
@@ -170,17 +178,35 @@ def simulate(
     measured = latency.mode == "measured"
     fixed_delay = math.ceil(round(latency.seconds / clock.base_step, 9))
 
+    # Faults act on copies of the bus; each changed signal gets a column of its own.
+    sensors, actuators, extra = [], [], []
+    for m in manipulators:
+        if m.signal not in index:
+            raise ScenarioError(
+                f"fault '{m.name}' acts on signal '{m.signal}', which no block provides "
+                f"(signals: {', '.join(names)})"
+            )
+        if m.stage not in ("measure", "actuate"):
+            raise ScenarioError(f"fault '{m.name}': stage {m.stage!r} is not 'measure' or 'actuate'")
+        column = f"{m.signal}.{'measured' if m.stage == 'measure' else 'applied'}"
+        if column not in extra:
+            extra.append(column)
+        stage = sensors if m.stage == "measure" else actuators
+        stage.append((m, index[m.signal], len(names) + extra.index(column)))
+    all_names = names + tuple(extra)
+
     times = np.arange(n_ticks + 1) * clock.base_ns / 1e9
-    values = np.full((n_ticks + 1, len(names)), np.nan)
-    bus = np.zeros(len(names))
+    values = np.full((n_ticks + 1, len(all_names)), np.nan)
+    n_bus = len(names)
+    bus = np.zeros(n_bus)
+    seen = np.zeros(n_bus) if sensors else bus  # what the blocks read
+    applied = np.zeros(n_bus) if actuators else bus  # what the plants get
     pending: list[tuple[int, np.ndarray, np.ndarray]] = []
-    info = RunInfo(scenario, controller, clock.base_step, n_ticks, names, times, values,
+    info = RunInfo(scenario, controller, clock.base_step, n_ticks, all_names, times, values,
                    list(blocks), geometry)
 
-    for plant in plants:
-        plant.reset()
-    for block in blocks:
-        block.reset()
+    for part in (*plants, *blocks, *manipulators):
+        part.reset()
     for observer in observers:
         observer.start(info)
 
@@ -192,6 +218,7 @@ def simulate(
     try:
         for tick in range(n_ticks + 1):
             t = times[tick]
+            row = values[tick]
             for plant, period_ticks, out_idx, _ in plant_wiring:
                 if tick % period_ticks == 0:
                     out = plant.get_outputs()
@@ -210,29 +237,41 @@ def simulate(
                     else:
                         still.append((due, idx, out))
                 pending = still
+            if sensors:
+                seen[:] = bus
+                for m, i, col in sensors:
+                    seen[i] = row[col] = m.apply(tick, t, seen[i])
             for w in wiring:
                 if tick % w.period_ticks or tick == n_ticks:
                     continue
                 block = w.block
-                start = perf()
-                out = _call_block(block, t, bus[w.input_idx])
-                wall = perf() - start
                 log = calls[block.name]
+                start = perf()
+                out = _call_block(block, t, seen[w.input_idx], log)
+                wall = perf() - start
                 log.ticks.append(tick)
                 log.wall_times.append(wall)
                 if wall > block.period:
                     log.overruns += 1
                 delay = 0
-                if w.delayed:
+                if w.delayed and out is not None:
                     delay = math.ceil(wall / clock.base_step) if measured else fixed_delay
                 log.delay_ticks.append(delay)
-                if delay:
+                if out is None:
+                    pass  # the block failed: its outputs stay as they were
+                elif delay:
                     pending.append((tick + delay, w.output_idx, out))
                 else:
                     bus[w.output_idx] = out
+                    if sensors:
+                        seen[w.output_idx] = out
                 for observer in observers:
                     observer.block_stepped(tick, block, wall)
-            values[tick] = bus
+            if actuators:
+                applied[:] = bus
+                for m, i, col in actuators:
+                    applied[i] = row[col] = m.apply(tick, t, applied[i])
+            row[:n_bus] = bus
             completed = tick
             for observer in observers:
                 observer.step_complete(tick)
@@ -240,7 +279,7 @@ def simulate(
                 break
             for plant, period_ticks, _, in_idx in plant_wiring:
                 if tick % period_ticks == 0:
-                    plant.set_inputs(bus[in_idx])
+                    plant.set_inputs(applied[in_idx])
                     plant.do_step(t, plant.period)
     except TestbenchError as caught:
         failure, error = str(caught), caught
@@ -250,16 +289,21 @@ def simulate(
     finally:
         for observer in observers:
             observer.finish(completed, failure)
-    return Trace(times, names, values, calls, completed, failure, error)
+    return Trace(times, all_names, values, calls, completed, failure, error)
 
 
-def _call_block(block: DiscreteBlock, t: float, inputs: np.ndarray) -> np.ndarray:
-    """Call a block; a bug inside it becomes a ``RunError`` that names it and the time."""
+def _call_block(block: DiscreteBlock, t: float, inputs: np.ndarray,
+                log: BlockCalls) -> np.ndarray | None:
+    """Call a block; if it raises, count it, say so in its diagnostics and return None."""
     try:
-        return np.asarray(block.step(t, inputs), dtype=float)
-    except TestbenchError:
-        raise
-    except Exception as caught:  # noqa: BLE001 - any failure of user code stops the run cleanly
-        raise RunError(
-            f"t = {t:.6g} s: block '{block.name}' raised {type(caught).__name__}: {caught}"
-        ) from caught
+        out = np.asarray(block.step(t, inputs), dtype=float)
+        if out.shape != (len(block.outputs),):
+            raise ValueError(f"returned {out.shape[0] if out.ndim else 'a scalar'} values "
+                             f"for outputs {', '.join(block.outputs)}")
+        return out
+    except Exception as caught:  # noqa: BLE001 - a failing controller must not stop the run
+        message = f"t = {t:.6g} s: {type(caught).__name__}: {caught}"
+        log.errors += 1
+        log.last_error = message
+        block.diagnostics = Diagnostics("error", {"errors": float(log.errors)})
+        return None

@@ -1,0 +1,124 @@
+"""Faults on purpose: each acts as documented, the same seed gives the same run, and a
+controller that raises does not stop the run."""
+
+import math
+
+import numpy as np
+import pytest
+
+import testbench
+from controllers.pid import Pid, PidSettings
+from controllers.reference import LaneReference
+from models.kinematic_bicycle import KinematicBicycle
+from testbench.errors import ScenarioError
+from testbench.scenario import load_scenario, scenario_from_dict
+
+
+def _run(faults, controller="pid", scenario="overtake", duration=None, **scenario_changes):
+    spec = load_scenario(scenario, duration=duration)
+    data = {"faults": faults}
+    spec.faults = scenario_from_dict(data, "test").faults
+    for key, value in scenario_changes.items():
+        setattr(spec, key, value)
+    return testbench.run(controller=controller, scenario=spec, record=False)
+
+
+def test_sensor_noise_is_seeded_and_only_the_controller_sees_it():
+    faults = [{"kind": "noise", "signal": "y", "std": 0.2, "seed": 7}]
+    a, b = _run(faults), _run(faults)
+    other = _run([{**faults[0], "seed": 8}])
+    np.testing.assert_array_equal(a.signals["y.measured"], b.signals["y.measured"])
+    np.testing.assert_array_equal(a.signals["y"], b.signals["y"])
+    assert not np.array_equal(a.signals["y.measured"], other.signals["y.measured"])
+    noise = a.signals["y.measured"] - a.signals["y"]
+    assert abs(np.std(noise) - 0.2) < 0.02
+    assert a.ok and not a.summary.collision
+
+
+def test_bias_acts_only_inside_its_window():
+    r = _run([{"kind": "bias", "signal": "y", "value": 0.5, "start": 2.0, "end": 4.0}])
+    t, diff = r.times, r.signals["y.measured"] - r.signals["y"]
+    inside = (t >= 2.0) & (t < 4.0)
+    np.testing.assert_allclose(diff[inside], 0.5, atol=1e-12)
+    assert np.all(diff[~inside] == 0.0)
+
+
+def test_dropout_holds_the_last_delivered_measurement():
+    r = _run([{"kind": "dropout", "signal": "y", "start": 1.0, "end": 2.0}])
+    t, seen, y = r.times, r.signals["y.measured"], r.signals["y"]
+    window = (t >= 1.0) & (t < 2.0)
+    assert np.all(seen[window] == y[np.flatnonzero(t < 1.0)[-1]])
+    assert np.all(seen[~window] == y[~window])
+
+
+def test_measurement_delay_is_whole_base_steps():
+    r = _run([{"kind": "delay", "signal": "x", "delay": 0.1}])
+    seen, x = r.signals["x.measured"], r.signals["x"]
+    np.testing.assert_array_equal(seen[10:], x[:-10])
+
+
+def test_actuator_saturation_and_stuck_actuator_change_what_the_plant_gets():
+    sat = _run([{"kind": "saturation", "signal": "delta", "min": -0.05, "max": 0.05}])
+    applied, command = sat.signals["delta.applied"], sat.signals["delta"]
+    assert np.all(np.abs(applied) <= 0.05) and np.abs(command).max() > 0.3
+    free = _run([])
+    assert sat.summary.lane_change_time > free.summary.lane_change_time  # slower on a weak actuator
+    stuck = _run([{"kind": "stuck", "signal": "delta", "start": 0.5}])
+    held = stuck.signals["delta.applied"][stuck.times >= 0.5]
+    assert np.all(held == held[0])
+    assert stuck.ok  # the run survives even though the car cannot steer
+
+
+def test_lead_car_brakes_and_changes_lane():
+    r = _run([{"kind": "lead-brake", "at": 3.0, "decel": 4.0, "min_speed": 10.0},
+              {"kind": "lead-lane-change", "at": 1.0, "y": 7.5, "duration": 2.0}])
+    t, v, y = r.times, r.signals["lead_v"], r.signals["lead_y"]
+    assert v[t <= 3.0].min() == 20.0 and v[-1] == 10.0
+    i = int(np.flatnonzero(np.isclose(t, 4.0))[0])
+    assert r.signals["lead_x"][i] == pytest.approx(50 + 20 * 3 + 20 * 1 - 0.5 * 4 * 1)
+    assert y[t <= 1.0].max() == 2.5 and y[-1] == pytest.approx(7.5)
+
+
+@pytest.mark.parametrize(
+    "faults, words",
+    [
+        ([{"kind": "nosie"}], "faults[0].kind = 'nosie': use one of noise"),
+        ([{"kind": "noise", "stdd": 1}], "unknown key 'faults[0].stdd': did you mean 'faults[0].std'?"),
+        ([{"kind": "saturation", "min": 1.0, "max": -1.0}], "min = 1.0 is above max = -1.0"),
+        ([{"kind": "bias", "start": 3.0, "end": 2.0}], "need 0 <= start < end"),
+        ([{"kind": "noise", "signal": "z"}], "acts on signal 'z', which no block provides"),
+        ("noise", "must be a list of tables"),
+    ],
+)
+def test_bad_faults_are_refused_before_the_run(faults, words):
+    with pytest.raises(ScenarioError) as error:
+        _run(faults)
+    assert words in str(error.value)
+
+
+def test_lead_faults_need_a_lead_car():
+    with pytest.raises(ScenarioError, match="a lead-car fault needs a lead car"):
+        _run([{"kind": "lead-brake"}], scenario="lane-change")
+
+
+class FailingPid(Pid):
+    """The real PID, made to raise between 0.3 and 0.6 s (an injected fault)."""
+
+    def step(self, t, inputs):
+        if 0.3 <= t < 0.6:
+            raise ZeroDivisionError("injected")
+        return super().step(t, inputs)
+
+
+def test_a_controller_that_raises_is_counted_and_its_output_held():
+    from testbench.scheduler import simulate
+
+    blocks = [LaneReference(7.5, 0.1), FailingPid(PidSettings())]
+    trace = simulate([KinematicBicycle()], blocks, duration=1.0, base_step=0.01)
+    assert trace.failure is None and trace.last_tick == 100
+    calls = trace.calls["pid"]
+    assert calls.errors == 3 and "ZeroDivisionError: injected" in calls.last_error
+    delta = trace.signal("delta")
+    assert np.all(delta[20:60] == delta[20])  # held from the last good call at 0.2 s
+    assert delta[60] != delta[20]  # and back to work at 0.6 s
+    assert math.isfinite(delta[-1])
