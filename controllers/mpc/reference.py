@@ -17,6 +17,8 @@ import os
 import sys
 from dataclasses import dataclass, field
 
+import ctypes
+
 import casadi as ca
 import numpy as np
 
@@ -205,9 +207,17 @@ def _quiet():
         os.dup2(devnull, 1)
         yield
     finally:
+        _flush_c_stdout()  # what the C code buffered goes to /dev/null, not to the caller
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)
+
+
+def _flush_c_stdout() -> None:
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C runtime to flush (non-POSIX): best effort
+        pass
 
 
 def _violation(layout, bounds, wopt: np.ndarray) -> float:
@@ -233,15 +243,19 @@ def _result(layout, bounds, sol, solver) -> RefResult:
                                            "t_wall_total": stats.get("t_wall_total")})
 
 
+def _fix_modes(bounds: dict, start: int, N: int, modes) -> None:
+    """Fix the binaries to the modes 1/2/3 per step (mode i: f_i = 0, the others 1)."""
+    fixed = np.ones((N, 3))
+    fixed[np.arange(N), np.asarray(modes, dtype=int) - 1] = 0.0
+    bounds["lbx"][start: start + 3 * N] = fixed.ravel()
+    bounds["ubx"][start: start + 3 * N] = fixed.ravel()
+
+
 def solve_qp(formulation: str, s: MpcSettings, prob: Problem, modes: np.ndarray | None = None) -> RefResult:
     """A QP formulation (or the MIQP with its modes 1/2/3 per step fixed) by qpOASES."""
     nlp, bounds, layout = build(formulation, s, prob)
     if modes is not None:
-        start = layout["n_bin_start"]
-        fixed = np.ones((s.N, 3))
-        fixed[np.arange(s.N), np.asarray(modes) - 1] = 0.0
-        bounds["lbx"][start: start + 3 * s.N] = fixed.ravel()
-        bounds["ubx"][start: start + 3 * s.N] = fixed.ravel()
+        _fix_modes(bounds, layout["n_bin_start"], s.N, modes)
     with _quiet():
         solver = ca.qpsol("ref", "qpoases", nlp, {"printLevel": "none", "error_on_fail": False})
         sol = solver(**bounds)
@@ -277,17 +291,26 @@ def solve_miqp_bonmin(s: MpcSettings, prob: Problem, u_guess: np.ndarray | None 
 
 
 def solve_miqp_enumerate(s: MpcSettings, prob: Problem) -> tuple[RefResult, tuple[int, ...]]:
-    """The MIQP by trying all 3^N binary patterns (one qpOASES QP each): small N only."""
+    """The MIQP by trying all 3^N binary patterns (one qpOASES QP each): small N only.
+
+    A pattern that eq. (20) excludes shows up as a failed or constraint-violating QP.
+    """
+    nlp, bounds, layout = build("mpc-mixed-integer", s, prob)
+    with _quiet():
+        solver = ca.qpsol("ref", "qpoases", nlp, {"printLevel": "none", "error_on_fail": False})
     best: RefResult | None = None
     best_modes: tuple[int, ...] = ()
     for modes in itertools.product((1, 2, 3), repeat=s.N):
-        r = solve_qp("mpc-mixed-integer", s, prob, modes=np.array(modes))
+        _fix_modes(bounds, layout["n_bin_start"], s.N, modes)
+        with _quiet():
+            sol = solver(**bounds)
+        r = _result(layout, bounds, sol, solver)
         if not r.success or r.max_violation > 1e-6:
-            continue  # eq. (20) excludes this pattern
+            continue
         if best is None or r.objective < best.objective:
             best, best_modes = r, modes
     if best is None:
-        raise RuntimeError("no feasible binary pattern")
+        raise RuntimeError("no binary pattern satisfies eq. (20)")
     return best, best_modes
 
 
