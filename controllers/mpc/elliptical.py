@@ -22,7 +22,6 @@ bounds, the side the ego is on.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
