@@ -395,3 +395,44 @@ def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
+
+
+def view_names(path: Path) -> list[str]:
+    """The display names of the views and containers in the file's blueprint store."""
+    reader = RrdReader(path)
+    (blueprint,) = reader.blueprints()
+    names = []
+    for chunk in reader.stream(store=blueprint):
+        batch = chunk.to_record_batch()
+        for i, f in enumerate(batch.schema):
+            if (f.metadata or {}).get(b"rerun:component", b"").endswith(b":display_name"):
+                names += [n for row in batch.column(i).to_pylist() for n in row or []]
+    return sorted(names)
+
+
+def test_the_layout_is_in_every_file_also_when_reused(tmp_path):
+    """The first run of a configuration sends the blueprint the public way, later ones reuse
+    its chunks: every file must hold the same complete layout."""
+    names = []
+    for i in range(3):
+        path = tmp_path / f"r{i}.rrd"
+        drive(make_run(duration=0.3, blocks=[FakeMpc(name="layout_probe")]), [RerunRecorder(path)])
+        names.append(view_names(path))
+    assert names[0] == names[1] == names[2]
+    for view in ("Road (whole run)", "Road around ego (x relative to ego)", "Lateral position y (m)",
+                 "Steering angle delta (rad)", "Heading theta (rad)", "Controller wall time (s)",
+                 "Controller diagnostics", "Other signals", "Controller status, run log"):
+        assert view in names[0]
+
+
+def test_malformed_diagnostics_arrays_are_skipped_not_fatal(tmp_path, caplog):
+    class Broken(FakeMpc):
+        def step(self, t, inputs):
+            out = super().step(t, inputs)
+            self.diagnostics.arrays["prediction"] = np.zeros(7)  # not rows of t, x, y, theta
+            return out
+
+    path = tmp_path / "broken.rrd"
+    drive(make_run(duration=0.3, blocks=[Broken()]), [RerunRecorder(path)])
+    assert "ignoring array of shape (7,)" in caplog.text
+    assert len(read_recording(path)["controllers/mpc/cost"][0]) == 3

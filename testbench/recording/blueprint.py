@@ -2,13 +2,13 @@
 
 Two maps: the whole road (an overview: hundreds of metres long, 10 m wide, so the cars are
 small) and a window that follows the ego car (the same entities seen from ``map_relative``,
-whose transform moves with the ego car every tick), then the time series a reviewer of the
-overtaking study looks at first.
+whose transform moves with the ego car), then the time series a reviewer of the overtaking
+study looks at first: lateral position, steering, heading, controller timing and diagnostics,
+the other signals, and the controller status / run log.
 """
 
 from __future__ import annotations
 
-import functools
 import logging
 import tempfile
 from collections.abc import Sequence
@@ -33,7 +33,7 @@ HEADING = ("theta",)
 
 
 def _series(name: str, signals: Sequence[str], wanted: Sequence[str]) -> rrb.TimeSeriesView | None:
-    paths = [f"/signals/{s}" for s in wanted if s in signals]
+    paths = [f"/signals/{rr.escape_entity_path_part(s)}" for s in wanted if s in signals]
     if not paths:
         return None
     return rrb.TimeSeriesView(name=name, origin="/signals", contents=paths)
@@ -42,7 +42,8 @@ def _series(name: str, signals: Sequence[str], wanted: Sequence[str]) -> rrb.Tim
 def build_blueprint(
     signals: Sequence[str], blocks: Sequence[str], geometry: Geometry
 ) -> rrb.Blueprint:
-    """The layout for a run with these signal and block names."""
+    """The layout for a run with these signal names (as on the bus) and block names (already
+    escaped as entity path parts)."""
     road_width = geometry.n_lanes * geometry.lane_width
     # The map is drawn with y flipped (the viewer's 2-D y axis points down), so the road
     # occupies y in [-road_width, 0] in the frames these views look from.
@@ -66,38 +67,50 @@ def build_blueprint(
         )
         if v is not None
     ]
-    controllers: list[rrb.View] = []
+    shown = set(LATERAL + STEERING + HEADING)
+    rest = [f"/signals/{rr.escape_entity_path_part(s)}" for s in signals if s not in shown]
+    controllers: list[rrb.View | rrb.Container] = []
+    tabs: list[rrb.View] = []
     if blocks:
         timing = [f"/controllers/{b}/wall_time" for b in blocks]
         controllers.append(rrb.TimeSeriesView(name="Controller wall time (s)", origin="/controllers", contents=timing))
-        controllers.append(
+        tabs.append(
             rrb.TimeSeriesView(
                 name="Controller diagnostics",
                 origin="/controllers",
                 contents=["$origin/**", *(f"- {p}" for p in timing)],
             )
         )
+    if rest:
+        tabs.append(rrb.TimeSeriesView(name="Other signals", origin="/signals", contents=rest))
+    if tabs:
+        controllers.append(rrb.Tabs(*tabs))
     controllers.append(
         rrb.TextLogView(name="Controller status, run log", origin="/", contents=["/controllers/**", "/run/**"])
     )
     lower = rrb.Horizontal(rrb.Vertical(*series), rrb.Vertical(*controllers)) if series else rrb.Vertical(*controllers)
-    return rrb.Blueprint(rrb.Vertical(overview, follow, lower, row_shares=[1, 2, 5]))
+    # Panels collapsed: the views get the screen; the simplified time panel still scrubs.
+    return rrb.Blueprint(rrb.Vertical(overview, follow, lower, row_shares=[1, 2, 5]), collapse_panels=True)
 
 
 # --- sending it cheaply ---------------------------------------------------------------------
 #
 # ``RecordingStream.send_blueprint`` logs the layout row by row through rerun's Python
-# archetype layer into a new blueprint store every time: ~3.5 ms, a third of the recording
-# budget. The layout only depends on the signal and block names and the road, so per
-# process and configuration it is built once, read back as chunks with rerun's own reader,
-# and kept with one blueprint stream (a new one costs ~1.3 ms of thread hand-over); each
-# recording then gets those chunks as its default, active blueprint (~0.5 ms). Recordings of
-# one configuration made by one process so share their blueprint store id, which is what a
-# layout is: the same for all of them. This leans on rerun internals
-# (``create_in_memory_blueprint``, ``rerun_bindings.new_blueprint``/``send_blueprint``) of the
-# exactly pinned rerun-sdk; if they change, the public ``send_blueprint`` is used instead.
+# archetype layer into a new blueprint store every time: ~3.5 ms warm, a third of the
+# recording budget (~15 ms the first time in a process, while rerun warms up). The layout only
+# depends on the signal and block names and the road, so when a process records a second
+# run of the same configuration, the layout is built once more, read back as chunks with
+# rerun's own reader and kept with one blueprint stream (a new one costs ~1.3 ms of thread
+# hand-over); from then on each recording gets those chunks as its default, active blueprint
+# in ~0.5 ms. The first run of a configuration uses the public call, which is the cheaper one
+# for a process that records only once (the CLI). Recordings that reuse a layout share its
+# blueprint store id, which is what a layout is: the same for all of them. This leans on
+# rerun internals (``create_in_memory_blueprint``, ``rerun_bindings.new_blueprint`` /
+# ``send_blueprint``) of the exactly pinned rerun-sdk; if they change, every run falls back
+# to the public call.
 
 _log = logging.getLogger(__name__)
+_MAX_LAYOUTS = 8
 
 
 class _Layout:
@@ -124,18 +137,35 @@ class _Layout:
         rerun_bindings.send_blueprint(self.memory.storage, True, True, recording=rec.to_native())
 
 
-@functools.lru_cache(maxsize=8)
-def _layout(application_id: str, signals: tuple[str, ...], blocks: tuple[str, ...], geometry: Geometry) -> _Layout:
-    return _Layout(application_id, build_blueprint(signals, blocks, geometry))
+# Per configuration: _SENT_ONCE after a first, public send; then a reusable _Layout, or
+# _UNAVAILABLE if building one failed (the public way is then used for good).
+_SENT_ONCE = object()
+_UNAVAILABLE = object()
+_layouts: dict[tuple, object] = {}
 
 
 def send_blueprint(
     rec: rr.RecordingStream, signals: Sequence[str], blocks: Sequence[str], geometry: Geometry
 ) -> None:
     """Send the layout for these names to ``rec`` as its default and active blueprint."""
-    application_id = rec.get_application_id()
-    try:
-        _layout(application_id, tuple(signals), tuple(blocks), geometry).send_to(rec)
-    except (AttributeError, TypeError, ValueError, RuntimeError) as exc:
-        _log.debug("cached blueprint unavailable (%s); sending it the slow way", exc)
-        rec.send_blueprint(build_blueprint(signals, blocks, geometry), make_active=True, make_default=True)
+    key = (rec.get_application_id(), tuple(signals), tuple(blocks), geometry)
+    state = _layouts.get(key)
+    if state is _SENT_ONCE:
+        try:
+            state = _Layout(key[0], build_blueprint(signals, blocks, geometry))
+        except (AttributeError, TypeError, ValueError, RuntimeError, OSError) as exc:
+            _log.debug("reusable blueprint unavailable (%s); sending it the public way", exc)
+            state = _UNAVAILABLE
+        _layouts[key] = state
+    if isinstance(state, _Layout):
+        try:
+            state.send_to(rec)
+            return
+        except (AttributeError, TypeError, ValueError, RuntimeError) as exc:
+            _log.debug("reusable blueprint failed (%s); sending it the public way", exc)
+            _layouts[key] = _UNAVAILABLE
+    if state is None:
+        while len(_layouts) >= _MAX_LAYOUTS:
+            del _layouts[next(iter(_layouts))]
+        _layouts[key] = _SENT_ONCE
+    rec.send_blueprint(build_blueprint(signals, blocks, geometry), make_active=True, make_default=True)

@@ -1,10 +1,11 @@
 """``RerunRecorder``: the observer that writes a run to a Rerun recording (.rrd).
 
 Everything time-varying is sent in columns (``send_columns``) on the ``sim_time`` duration
-timeline, in chunks of about one second of simulated time: a live viewer sees the run
-progress, a crash loses at most one chunk, and a 12 s run costs a few dozen sends instead of
-thousands of ``rr.log`` calls. Controller calls are buffered the same way and sent with the
-signal chunk they fall into.
+timeline, in chunks of about one simulated second (but at most every 0.1 s of wall-clock
+time): a live viewer sees the run progress, a crash loses little, and a 12 s run costs a few
+dozen sends instead of thousands of ``rr.log`` calls. Controller calls are buffered the same
+way and sent with the chunk they fall into. ``finish`` sends the rest and closes the file,
+also after a failure.
 
 Entity layout (paths as logged; the viewer shows them with a leading ``/``):
 
@@ -102,44 +103,41 @@ class _BlockCalls:
             series.add(tick, value)
         self.status.add(tick, diagnostics.status)
         arrays = diagnostics.arrays
-        for key in _SHAPE_COLUMNS:
+        for key, cols in _SHAPE_COLUMNS.items():
             arr = arrays.get(key)
             series = self.shapes.get(key)
+            if arr is not None:
+                arr = np.asarray(arr)
+                if arr.ndim != 2 or arr.shape[1] < cols.stop:
+                    _log.warning("%s: ignoring array of shape %s (rows need >= %d columns)", key, arr.shape, cols.stop)
+                    arr = None
             if arr is None:
                 # Once a block has drawn a shape, a call without one clears it.
                 if series is not None:
-                    series.add(tick, None)
+                    series.add(tick, _NO_POINTS)
                 continue
             if series is None:
                 series = self.shapes[key] = _Series()
-            # Copy now: a controller may reuse its arrays at the next call.
-            series.add(tick, np.array(arr, dtype=np.float64))
+            # Copy the (x, y) columns now: a controller may reuse its arrays at the next call.
+            series.add(tick, np.array(arr[:, cols], dtype=np.float64))
 
 
-def _shape_rows(key: str, arrays: list[np.ndarray | None]) -> tuple[np.ndarray, np.ndarray]:
-    """The points drawn for one diagnostics array per call: (points (n, 2), points per call).
+_NO_POINTS = np.zeros((0, 2))
 
-    None (no shape at that call) and malformed arrays give an empty row. Keep-out polygons
-    are closed. Vectorised over the calls: a run has hundreds of them.
+
+def _shape_rows(key: str, shapes: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """All calls' (x, y) points of one shape: (points (n, 2), points per call).
+
+    Keep-out polygons are closed. Vectorised over the calls: a run has hundreds of them.
     """
-    cols = _SHAPE_COLUMNS[key]
-    good = []
-    for arr in arrays:
-        if arr is not None and (arr.ndim != 2 or arr.shape[1] < cols.stop):
-            _log.warning("%s: ignoring array of shape %s (need rows of >= %d columns)", key, arr.shape, cols.stop)
-            arr = None
-        good.append(arr)
-    lengths = np.array([0 if a is None else len(a) for a in good], dtype=np.int64)
-    if not lengths.any():
-        return np.zeros((0, 2)), lengths.astype(np.int32)
-    width = min(a.shape[1] for a in good if a is not None)
-    points = np.concatenate([a[:, :width] for a in good if a is not None])[:, cols]
-    if key == KEEP_OUT:
+    lengths = np.fromiter((len(s) for s in shapes), dtype=np.int64, count=len(shapes))
+    points = np.concatenate(shapes)
+    if key == KEEP_OUT and len(points):
         ends = np.cumsum(lengths)
         starts = ends - lengths
-        filled = lengths > 0
         open_ = np.zeros(len(lengths), dtype=bool)
-        open_[filled] = np.any(points[starts[filled]] != points[ends[filled] - 1], axis=1) & (lengths[filled] > 1)
+        drawn = lengths > 1
+        open_[drawn] = np.any(points[starts[drawn]] != points[ends[drawn] - 1], axis=1)
         if open_.any():
             points = np.insert(points, ends[open_], points[starts[open_]], axis=0)
             lengths = lengths + open_
@@ -265,7 +263,7 @@ class RerunRecorder:
         if self.live:
             try:
                 rec.flush(timeout_sec=LIVE_FLUSH_TIMEOUT)
-            except Exception as exc:  # noqa: BLE001 - the viewer's fate must not lose the file
+            except RuntimeError as exc:  # rerun's "Flush timed out"; the file sink is flushed anyway
                 _log.warning("live viewer did not take all data within %.0f s: %s", LIVE_FLUSH_TIMEOUT, exc)
         rec.disconnect()
 
@@ -395,8 +393,8 @@ class RerunRecorder:
                 )
             for key, series in calls.shapes.items():
                 if series.ticks:
-                    ticks, arrays = series.take()
-                    points, lengths = _shape_rows(key, arrays)
+                    ticks, shapes = series.take()
+                    points, lengths = _shape_rows(key, shapes)
                     self._log_strips(f"map/{calls.path}/{key}", times_for(ticks), points, lengths, _STYLES[key])
 
     # --- static and final entities ----------------------------------------------------------
