@@ -85,12 +85,12 @@ def test_passes_on_the_side_with_room():
     s = MpcSettings()
     block = make_mpc("mpc-elliptical", s)
     block.step(0.0, np.array([0.0, 2.5, 0.0, 0.0, 50.0, 2.5, 20.0]))
-    y = block.diagnostics.arrays["prediction"][2]
+    y = block.diagnostics.arrays["prediction"][:, 2]
     assert y[-1] > 2.5 + 1.0  # moving left, away from the road edge
     # a lead in the left lane is passed on the right
     block.reset()
     block.step(0.0, np.array([0.0, 7.5, 0.0, 0.0, 50.0, 7.5, 20.0]))
-    assert block.diagnostics.arrays["prediction"][2][-1] < 7.5 - 1.0
+    assert block.diagnostics.arrays["prediction"][-1, 2] < 7.5 - 1.0
 
 
 def test_far_lead_is_the_plain_qp():
@@ -103,4 +103,4 @@ def test_far_lead_is_the_plain_qp():
     np.testing.assert_allclose(ell.diagnostics.arrays["plan"], plain.diagnostics.arrays["plan"],
                                atol=1e-9)
     assert ell.diagnostics.scalars["qp_solves"] <= 2
-    assert np.isnan(ell.diagnostics.arrays["keep_out_bound"][1]).all()
+    assert np.isnan(ell.diagnostics.arrays["keep_out_bound"][:, 1]).all()

@@ -101,7 +101,7 @@ def test_relative_degree_first_step_is_fixed():
     d = call(block, ref.Problem(0.0, 2.5, 0.0, 0.0, (20.0, 2.5, 20.0)))
     assert d.status == "slack"
     assert d.scalars["max_slack"] >= 4.5 - 1e-9
-    assert d.arrays["prediction"][2, 1] == pytest.approx(2.5)
+    assert d.arrays["prediction"][1, 2] == pytest.approx(2.5)
 
 
 def test_dynamic_ymin_profiles():
@@ -123,7 +123,7 @@ def test_keep_out_geometry(name):
     block = make_mpc(name, s)
     block.step(0.0, np.array([0.0, 2.5, 0.0, 0.0, 50.0, 2.5, 20.0]))
     d = block.diagnostics
-    poly = d.arrays["keep_out"]
+    poly = d.arrays["keep_out"].T  # rows of the array are (x, y) vertices
     assert poly.shape[0] == 2 and poly.shape[1] >= 4
     np.testing.assert_allclose(poly[:, 0], poly[:, -1])  # closed
     xs, gamma2 = s.x_safety, 2.5 + s.y_s
@@ -136,7 +136,7 @@ def test_keep_out_geometry(name):
         run = (gamma2 - 1.5) / math.tan(math.radians(22.5))
         assert poly[0].min() == pytest.approx(50.0 - xs - run)
     bound = d.arrays["keep_out_bound"]
-    np.testing.assert_allclose(bound[0], d.arrays["prediction"][1, 1:])
+    np.testing.assert_allclose(bound[:, 0], d.arrays["prediction"][1:, 1])
 
 
 def test_predictions_start_at_the_state_and_follow_the_models():
@@ -147,7 +147,7 @@ def test_predictions_start_at_the_state_and_follow_the_models():
     d = block.diagnostics
     u = d.arrays["plan"]
     for key in ("prediction", "prediction_nonlinear"):
-        p = d.arrays[key]
+        p = d.arrays[key].T  # the array's rows are (t, x, y, theta) points
         assert p.shape == (4, s.N + 1)
         np.testing.assert_allclose(p[:, 0], [2.4, 10.0, 3.0, 0.05])
         np.testing.assert_allclose(p[0], 2.4 + s.T * np.arange(s.N + 1))
@@ -155,7 +155,7 @@ def test_predictions_start_at_the_state_and_follow_the_models():
     z = np.array(state[:3])
     for k in range(s.N):
         z = np.array([z[0] + s.v * s.T, z[1] + s.v * s.T * z[2], z[2] + s.v / s.l * s.T * u[k]])
-        np.testing.assert_allclose(d.arrays["prediction"][1:, k + 1], z, atol=1e-9)
+        np.testing.assert_allclose(d.arrays["prediction"][k + 1, 1:], z, atol=1e-9)
     # nonlinear: eq. (2) integrated finely
     x, y, th = state[:3]
     n_sub = 3000
@@ -164,7 +164,7 @@ def test_predictions_start_at_the_state_and_follow_the_models():
             dt = s.T / n_sub
             x, y, th = (x + s.v * math.cos(th) * dt, y + s.v * math.sin(th) * dt,
                         th + s.v / s.l * math.tan(u[k]) * dt)
-    np.testing.assert_allclose(d.arrays["prediction_nonlinear"][1:, -1], [x, y, th], atol=2e-2)
+    np.testing.assert_allclose(d.arrays["prediction_nonlinear"][-1, 1:], [x, y, th], atol=2e-2)
 
 
 def test_nonlinear_prediction_straight_line():

@@ -52,7 +52,11 @@ def test_blocks_satisfy_the_protocol(name):
     assert isinstance(d, Diagnostics)
     for key in ("solve_time", "iterations", "cost", "max_slack", "fallbacks"):
         assert key in d.scalars
-    assert d.arrays["prediction"].shape == (4, 16)
+    assert d.arrays["prediction"].shape == (16, 4)  # rows (t, x, y, theta)
+    if name == "mpc":
+        assert "keep_out" not in d.arrays
+    else:
+        assert d.arrays["keep_out"].shape[1] == 2  # rows (x, y)
     block.reset()
     assert block.diagnostics is None
 

@@ -52,5 +52,5 @@ class DynamicMpc(QpMpcBlock):
             run = (gamma2 - floor) / math.tan(math.radians(self.slope_deg))
         xs_poly = [lead.x - xs - run, lead.x - xs, lead.x + xs, lead.x + xs + run, lead.x - xs - run]
         ys_poly = [floor, gamma2, gamma2, floor, floor]
-        return {"keep_out": np.array([xs_poly, ys_poly]),
+        return {"keep_out": np.column_stack((xs_poly, ys_poly)),
                 "keep_out_bound": profile_arrays(xk, bounds[0])}

@@ -108,7 +108,7 @@ class EllipticalMpc(QpMpcBlock):
         slacks.append(np.maximum(1.0 - dx2 - ((y - yL) / ys) ** 2, 0.0))
         cost, max_slack = self.paper_cost(y, slacks)
         status = ("ok" if max_slack <= SLACK_REPORT else "slack") if converged else "ok-not-converged"
-        profile = np.vstack((xk, np.where(spans, yL + side * h, np.nan)))
+        profile = np.column_stack((xk, np.where(spans, yL + side * h, np.nan)))
         return Plan(u, status, True, cost=cost, max_slack=max_slack, solve_time=total_time,
                     iterations=total_iter,
                     scalars={"qp_solves": float(n_qp), "converged": float(converged)},

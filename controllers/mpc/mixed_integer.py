@@ -82,7 +82,7 @@ class MixedIntegerMpc(QpMpcBlock):
         gamma1, gamma2 = s.gamma1_value, lead.y + s.y_s
         lo, hi = min(gamma1, gamma2), max(gamma1, gamma2)
         p1, p2 = lead.x - self.x_s, lead.x + self.x_s
-        poly = np.array([[p1, p1, p2, p2, p1], [lo, hi, hi, lo, lo]])
+        poly = np.array([[p1, lo], [p1, hi], [p2, hi], [p2, lo], [p1, lo]])
         selected = np.where(self._modes == 2, gamma2, gamma1)
         return {"keep_out": poly, "keep_out_bound": profile_arrays(xk, selected),
                 "modes": self._modes.astype(float)}

@@ -32,6 +32,7 @@ import numpy as np
 
 import daqp
 
+from controllers.safety import greibe_distance as _greibe
 from testbench.blocks import Diagnostics
 from testbench.errors import ScenarioError
 
@@ -63,8 +64,7 @@ def greibe_distance(v_mps: float, friction: float) -> float:
     """
     if not (friction > 0.0):
         raise ScenarioError(f"friction = {friction}: must be > 0 (0.8 dry asphalt, 0.1 ice)")
-    v_kmh = 3.6 * float(v_mps)
-    return v_kmh * v_kmh / (250.0 * float(friction))
+    return _greibe(float(v_mps), float(friction))  # one formula for the whole testbench
 
 
 @dataclass
@@ -205,7 +205,7 @@ class CondensedModel:
         self.Gy = np.where(j[None, :] < kk - 1, self.vT * self.b * (kk - 1 - j[None, :]), 0.0)
 
     def predict(self, x0: float, y0: float, th0: float, u: np.ndarray) -> np.ndarray:
-        """Rows t-offset, x, y, theta for steps 0..N under the linear model."""
+        """(4, N+1): t-offset, x, y, theta (first axis) at steps 0..N under the linear model."""
         out = np.empty((4, self.N + 1))
         out[0, 0] = 0.0
         out[0, 1:] = self.k * self.T
@@ -220,7 +220,7 @@ class CondensedModel:
 
 def predict_nonlinear(x0: float, y0: float, th0: float, u: np.ndarray, T: float, v: float,
                       l: float) -> np.ndarray:
-    """Rows t-offset, x, y, theta for steps 0..N under eq. (2) with inputs held over T.
+    """(4, N+1): t-offset, x, y, theta (first axis) at steps 0..N under eq. (2), inputs held.
 
     Exact integration of the kinematic bicycle (each step a circular arc, advanced along
     its chord), to show in a recording how far the linear prediction the optimiser used is
@@ -510,6 +510,12 @@ class MpcBlock:
 
     def _diagnostics(self, t: float, x0: float, y0: float, th0: float, u: np.ndarray, plan: Plan,
                      status: str, lead: Lead | None, t_start: float) -> Diagnostics:
+        """The call's report. Arrays hold one point per row, as the recorder draws them:
+        ``prediction`` and ``prediction_nonlinear`` (N+1, 4) rows (t, x, y, theta) from the
+        current state (the linear model of eq. (10) the optimiser used, and eq. (2)
+        integrated exactly); ``plan`` the N inputs; ``keep_out`` (n, 2) a closed polygon of
+        the region forbidden at the call time around the lead's current position;
+        ``keep_out_bound`` (N, 2) rows (x(k), bound on y) at the predicted x."""
         s = self.settings
         scalars = {
             "solve_time": plan.solve_time,
@@ -535,10 +541,10 @@ class MpcBlock:
             else:
                 pred = self.model.predict(x0, y0, th0, u)
                 pred[0] += t
-            arrays["prediction"] = pred
+            arrays["prediction"] = pred.T.copy()
             nl = predict_nonlinear(x0, y0, th0, u, s.T, s.v, s.l)
             nl[0] += t
-            arrays["prediction_nonlinear"] = nl
+            arrays["prediction_nonlinear"] = nl.T.copy()
         arrays["plan"] = u.copy()
         arrays.update(plan.arrays)
         scalars["step_time"] = time.perf_counter() - t_start
@@ -648,11 +654,12 @@ class QpMpcBlock(MpcBlock):
 
 
 def ellipse_polygon(xc: float, yc: float, ax: float, ay: float, n: int = 48) -> np.ndarray:
-    """Closed polygon (rows x, y) of an axis-aligned ellipse."""
+    """Closed polygon of an axis-aligned ellipse: one (x, y) row per vertex."""
     a = np.linspace(0.0, 2.0 * math.pi, n + 1)
-    return np.vstack((xc + ax * np.cos(a), yc + ay * np.sin(a)))
+    return np.column_stack((xc + ax * np.cos(a), yc + ay * np.sin(a)))
 
 
 def profile_arrays(xk: np.ndarray, lower: np.ndarray) -> np.ndarray:
-    """Rows x, bound: the lower bound on y the optimiser used at each predicted x (NaN = none)."""
-    return np.vstack((xk, np.where(lower > -INF / 2, lower, np.nan)))
+    """One (x, bound) row per step: the bound on y the optimiser used at each predicted x
+    (NaN where there is none)."""
+    return np.column_stack((xk, np.where(lower > -INF / 2, lower, np.nan)))
