@@ -171,3 +171,13 @@ def test_nonlinear_prediction_straight_line():
     p = predict_nonlinear(0.0, 1.0, 0.1, np.zeros(3), 0.5, 20.0, 4.0)
     np.testing.assert_allclose(p[1], 10.0 * math.cos(0.1) * np.arange(4))
     np.testing.assert_allclose(p[2], 1.0 + 10.0 * math.sin(0.1) * np.arange(4))
+
+
+def test_faster_call_period_limits_the_first_change_over_the_period():
+    s = MpcSettings(period=0.1)
+    block = make_mpc("mpc-sloped", s)
+    for prob in sample_problems(5, 4):
+        d = call(block, prob)
+        assert_matches(d, ref.solve_qp("mpc-sloped", s, prob))
+        applied = min(max(prob.delta_applied, -s.delta_max), s.delta_max)
+        assert abs(d.arrays["plan"][0] - applied) <= s.delta_rate_max * 0.1 + 1e-9

@@ -92,7 +92,8 @@ class MpcSettings:
     delta_max: float | None = math.pi / 8
     """Hard limit on |delta|, rad, eq. (25a); None = absent."""
     delta_rate_max: float | None = 0.05
-    """Hard limit on |delta(k) - delta(k-1)| / T, rad/s, eq. (25c); None = absent."""
+    """Hard limit on |delta(k) - delta(k-1)| / T, rad/s, eq. (25c); None = absent. The
+    first step compares with the applied input over the call period (= T by default)."""
     y_min: float | None = 1.5
     """Soft lower bound on y, m, eq. (25b); None = absent."""
     y_max: float | None = 8.5
@@ -326,6 +327,7 @@ class HorizonQP:
             self.bu[:N] = s.delta_max
             self.bl[:N] = -s.delta_max
         self.rate_step = (s.delta_rate_max * s.T) if s.delta_rate_max is not None else None
+        self.rate_first = (s.delta_rate_max * s.call_period) if s.delta_rate_max is not None else None
         if self.rate_slice is not None:
             self.bu[self.rate_slice] = self.rate_step
             self.bl[self.rate_slice] = -self.rate_step
@@ -336,6 +338,10 @@ class HorizonQP:
 
     def setup(self) -> None:
         """(Re)create the workspace: forgets the working set of earlier solves."""
+        if not hasattr(daqp, "Model") or not hasattr(daqp.Model, "soft_weights"):
+            raise ScenarioError(
+                f"mpc: daqp {getattr(daqp, '__version__', '(unknown version)')} lacks "
+                "per-constraint soft weights (daqp.Model.soft_weights): pip install 'daqp>=0.11'")
         self.daqp = daqp.Model()
         f0 = np.zeros(self.N)
         flag, _ = self.daqp.setup(self.H, f0, self.A, self.bu.copy(), self.bl.copy(), self.sense.copy())
@@ -467,12 +473,14 @@ class MpcBlock:
         """One MPC call: solve, apply the first input of the plan (or fall back)."""
         t_start = time.perf_counter()
         s = self.settings
+        x0 = y0 = th0 = math.nan
+        u_applied = 0.0
+        lead = None
         try:
-            x0, y0, th0, u_applied = (float(inputs[0]), float(inputs[1]), float(inputs[2]),
-                                      float(inputs[3]))
+            x0, y0, th0 = float(inputs[0]), float(inputs[1]), float(inputs[2])
+            u_applied = float(inputs[3])
             if not math.isfinite(u_applied):
                 u_applied = 0.0
-            lead = None
             if self.uses_lead and len(inputs) >= 7:
                 lx, ly, lv = float(inputs[4]), float(inputs[5]), float(inputs[6])
                 if math.isfinite(lx) and math.isfinite(ly) and math.isfinite(lv):
@@ -483,9 +491,6 @@ class MpcBlock:
                 plan = self._plan(t, x0, y0, th0, self.clip_applied(u_applied), lead)
         except Exception as exc:  # never let a solver problem end the run
             plan = Plan(np.zeros(s.N), f"error:{type(exc).__name__}", False)
-            x0 = y0 = th0 = math.nan
-            u_applied = float(inputs[3]) if len(inputs) > 3 and math.isfinite(float(inputs[3])) else 0.0
-            lead = None
         if plan.ok:
             self._plan_u = plan.u.copy()
             self._plan_t = t
@@ -591,8 +596,8 @@ class QpMpcBlock(MpcBlock):
         bu, bl = self._bu, self._bl
         if qp.rate_slice is not None:
             i = qp.rate_slice.start
-            bu[i] = u_prev + qp.rate_step
-            bl[i] = u_prev - qp.rate_step
+            bu[i] = u_prev + qp.rate_first
+            bl[i] = u_prev - qp.rate_first
         if qp.ybox_slice is not None:
             bl[qp.ybox_slice] = (s.y_min - y_free[1:]) if s.y_min is not None else -INF
             bu[qp.ybox_slice] = (s.y_max - y_free[1:]) if s.y_max is not None else INF

@@ -111,7 +111,9 @@ def build(formulation: str, s: MpcSettings, prob: Problem):
         if s.delta_max is not None:
             u_prev = min(max(u_prev, -s.delta_max), s.delta_max)
         prev = ca.vertcat(u_prev, U[:-1])
-        g.append((U - prev) / T)
+        dt = np.full(N, T)
+        dt[0] = s.call_period  # the applied input has been held for one call period
+        g.append((U - prev) / ca.DM(dt))
         lbg.append(-s.delta_rate_max * np.ones(N))
         ubg.append(s.delta_rate_max * np.ones(N))
     yk = Z[1, :].T
