@@ -53,6 +53,7 @@ _DAQP_STATUS = {
     -4: "iteration_limit",
     -5: "nonconvex",
     -6: "overdetermined_initial_active_set",
+    -100: "non_finite",
 }
 
 
@@ -202,8 +203,9 @@ class CondensedModel:
         self.kvT = k * self.vT
         j = np.arange(N)
         kk = np.arange(1, N + 1)[:, None]
-        self.Gth = np.where(j[None, :] < kk, self.b, 0.0)
-        self.Gy = np.where(j[None, :] < kk - 1, self.vT * self.b * (kk - 1 - j[None, :]), 0.0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            self.Gth = np.where(j[None, :] < kk, self.b, 0.0)
+            self.Gy = np.where(j[None, :] < kk - 1, self.vT * self.b * (kk - 1 - j[None, :]), 0.0)
 
     def predict(self, x0: float, y0: float, th0: float, u: np.ndarray) -> np.ndarray:
         """(4, N+1): t-offset, x, y, theta (first axis) at steps 0..N under the linear model."""
@@ -286,11 +288,17 @@ class HorizonQP:
         self.W = float(s.slack_weight)
         self.rho = 1.0 / (2.0 * self.W)
         Gy2 = model.Gy[1:]  # rows y(2..N); y(1) cannot be influenced
-        H = 2.0 * s.q * (Gy2.T @ Gy2)
-        H[N - 1, N - 1] += 2.0 * s.r_last
+        with np.errstate(over="ignore", invalid="ignore"):
+            H = 2.0 * s.q * (Gy2.T @ Gy2)
+            H[N - 1, N - 1] += 2.0 * s.r_last
+            # f = F @ (y_free(2..N) - y_ref)
+            self.F = 2.0 * s.q * Gy2.T
+        if not (np.isfinite(H).all() and np.isfinite(model.Gth).all() and math.isfinite(self.rho)):
+            raise ScenarioError(
+                f"mpc settings v = {s.v}, l = {s.l}, T = {s.T}, N = {s.N}, q = {s.q}, "
+                f"slack_weight = {s.slack_weight}: the condensed QP overflows; use physical "
+                "values (m, s, rad; e.g. l = 4.7, T = 0.3, q = 1, slack_weight = 1e5)")
         self.H = H
-        # f = F @ (y_free(2..N) - y_ref)
-        self.F = 2.0 * s.q * Gy2.T
         rows: list[np.ndarray] = []
         soft: list[bool] = []
         self.rate_slice = self.ybox_slice = self.theta_slice = None
@@ -346,7 +354,9 @@ class HorizonQP:
         f0 = np.zeros(self.N)
         flag, _ = self.daqp.setup(self.H, f0, self.A, self.bu.copy(), self.bl.copy(), self.sense.copy())
         if flag < 0:
-            raise ScenarioError(f"mpc: DAQP setup failed (exitflag {flag}); check the settings")
+            raise ScenarioError(
+                f"mpc: DAQP cannot set up the QP (exitflag {flag}): the settings q, "
+                "slack_weight, r_last, v, l, T are too far apart in scale; use physical values")
         self.daqp.settings = {"iter_limit": self.iter_limit}
         self.daqp.soft_weights(rho_l=self._rho_default, rho_u=self._rho_default)
         self._rho_current = self._rho_default.copy()
@@ -362,8 +372,11 @@ class HorizonQP:
             self.daqp.soft_weights(rho_l=self._rho_default, rho_u=self._rho_default)
             self._rho_current = self._rho_default
         x, fval, flag, info = self.daqp.solve()
-        result = QpResult(np.array(x, dtype=float), float(fval), int(flag),
-                          float(info["solve_time"]), int(info["iterations"]))
+        x = np.array(x, dtype=float)
+        if flag > 0 and not np.isfinite(x).all():
+            flag = -100  # "non_finite": e.g. a state so large that the vectors overflowed
+        result = QpResult(x, float(fval), int(flag), float(info["solve_time"]),
+                          int(info["iterations"]))
         if flag < 0:
             self.setup()  # do not hot-start the next call from a failed working set
         return result
@@ -471,6 +484,10 @@ class MpcBlock:
     # -- the block interface ----------------------------------------------------------
     def step(self, t: float, inputs: np.ndarray) -> np.ndarray:
         """One MPC call: solve, apply the first input of the plan (or fall back)."""
+        with np.errstate(all="ignore"):  # overflow shows as a failed call, not a warning
+            return self._step(t, inputs)
+
+    def _step(self, t: float, inputs: np.ndarray) -> np.ndarray:
         t_start = time.perf_counter()
         s = self.settings
         x0 = y0 = th0 = math.nan
