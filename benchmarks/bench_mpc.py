@@ -1,7 +1,7 @@
 """MPC figures: per-call latency of every formulation, the 12 s overtake's total controller
 time against the thesis' Table II, and the solution quality against reference solvers.
 
-Run: python benchmarks/bench_mpc.py [--repeats N] [--no-check]
+Run: python benchmarks/bench_mpc.py [--repeats N] [--no-check] [--alternatives]
 
 Per-call latency is the scheduler's wall time of one ``step`` (Python included), gathered
 over ``--repeats`` closed-loop runs through ``testbench.run`` on one core. Two settings:
@@ -110,6 +110,52 @@ def quality(r, every: int) -> tuple[float, float, int, float]:
     return worst_rel, worst_du, checked, margin
 
 
+def alternatives(r_ell, r_mi) -> None:
+    """Per-call times of the general-purpose CasADi solvers on the same calls (solve only,
+    construction excluded), for the record of why the formulations use their own solvers."""
+    import time
+
+    import casadi as ca
+
+    def per_call(r, name, plugin, opts, every=1):
+        s = run_settings(r)
+        block = make_mpc(name, s)
+        times, rel, ok = [], 0.0, 0
+        for i, (t, inputs) in enumerate(call_inputs(r)):
+            warm = block.shifted_plan(t)
+            block.step(t, inputs)
+            if i % every:
+                continue
+            prob = ref.Problem(*inputs[:4], tuple(inputs[4:7]))
+            nlp, bounds, layout = ref.build(name, s, prob)
+            extra = {"discrete": layout["discrete"]} if plugin == "bonmin" else {}
+            with ref._quiet():
+                solver = ca.nlpsol("alt", plugin, nlp, {**opts, **extra})
+            w0 = ref._initial_guess(s, prob, warm, nlp["x"].numel(), bounds)
+            start = time.perf_counter()
+            with ref._quiet():
+                sol = solver(x0=w0, **bounds)
+            times.append(time.perf_counter() - start)
+            if solver.stats().get("success"):
+                ok += 1
+                mine = block.diagnostics.scalars["cost"]
+                rel = max(rel, abs(float(layout["cost"](sol["x"])) - mine) / max(1.0, abs(mine)))
+        med, p95, mx = stats(np.array(times), 1e3)
+        print(f"{name:<19} {plugin:<22} calls {len(times):3d}  median {med:8.2f}  p95 {p95:8.2f}"
+              f"  max {mx:8.2f} ms; converged {ok}/{len(times)}; max relative cost "
+              f"difference to ours {rel:.1e}")
+
+    quiet = {"print_time": False, "error_on_fail": False}
+    ipopt = {**quiet, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+    per_call(r_ell, "mpc-elliptical", "ipopt", ipopt)
+    per_call(r_ell, "mpc-elliptical", "sqpmethod", {
+        **quiet, "qpsol": "daqp", "convexify_strategy": "eigen-clip", "print_header": False,
+        "print_iteration": False, "print_status": False, "qpsol_options": {"error_on_fail": False}})
+    per_call(r_mi, "mpc-mixed-integer", "bonmin", {
+        **quiet, "bonmin.print_level": 0, "bonmin.bb_log_level": 0, "bonmin.nlp_log_level": 0},
+        every=8)
+
+
 def run_settings(r) -> MpcSettings:
     """The MpcSettings the run's controller had, built the way the registry builds them."""
     from testbench.registry import mpc_table
@@ -122,6 +168,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=10)
     ap.add_argument("--no-check", action="store_true", help="skip the reference-solver check")
+    ap.add_argument("--alternatives", action="store_true",
+                    help="also time ipopt, sqpmethod+daqp and bonmin on the same calls")
     args = ap.parse_args()
     where = machine()
     pin_to_one_core()
@@ -175,6 +223,10 @@ def main() -> None:
                      if np.isfinite(margin) else "")
             print(f"{name:<19} {n:3d} calls: max relative cost difference {rel:.1e}, "
                   f"max |delta(k) difference| {du:.1e} rad{extra}")
+
+    if args.alternatives:
+        print("\n## general-purpose solvers on the same calls (warm start: the shifted plan)")
+        alternatives(results["mpc-elliptical"][0], results["mpc-mixed-integer"][0])
 
     print("\n## goals")
     for v in verdicts:
