@@ -168,9 +168,10 @@ def test_predictions_start_at_the_state_and_follow_the_models():
 
 
 def test_nonlinear_prediction_straight_line():
-    p = predict_nonlinear(0.0, 1.0, 0.1, np.zeros(3), 0.5, 20.0, 4.0)
-    np.testing.assert_allclose(p[1], 10.0 * math.cos(0.1) * np.arange(4))
-    np.testing.assert_allclose(p[2], 1.0 + 10.0 * math.sin(0.1) * np.arange(4))
+    p = predict_nonlinear(1.0, 0.0, 1.0, 0.1, np.zeros(3), 0.5, 20.0, 4.0)
+    np.testing.assert_allclose(p[:, 0], 1.0 + 0.5 * np.arange(4))
+    np.testing.assert_allclose(p[:, 1], 10.0 * math.cos(0.1) * np.arange(4))
+    np.testing.assert_allclose(p[:, 2], 1.0 + 10.0 * math.sin(0.1) * np.arange(4))
 
 
 def test_faster_call_period_limits_the_first_change_over_the_period():

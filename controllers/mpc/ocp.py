@@ -207,49 +207,41 @@ class CondensedModel:
             self.Gth = np.where(j[None, :] < kk, self.b, 0.0)
             self.Gy = np.where(j[None, :] < kk - 1, self.vT * self.b * (kk - 1 - j[None, :]), 0.0)
 
-    def predict(self, x0: float, y0: float, th0: float, u: np.ndarray) -> np.ndarray:
-        """(4, N+1): t-offset, x, y, theta (first axis) at steps 0..N under the linear model."""
-        out = np.empty((4, self.N + 1))
-        out[0, 0] = 0.0
-        out[0, 1:] = self.k * self.T
-        out[1, 0] = x0
-        out[1, 1:] = x0 + self.kvT
-        out[2, 0] = y0
-        out[2, 1:] = y0 + self.kvT * th0 + self.Gy @ u
-        out[3, 0] = th0
-        out[3, 1:] = th0 + self.Gth @ u
+    def predict(self, t0: float, x0: float, y0: float, th0: float, u: np.ndarray,
+                y: np.ndarray | None = None, th: np.ndarray | None = None) -> np.ndarray:
+        """(N+1, 4): one row (t, x, y, theta) per step 0..N under the linear model; pass
+        y(1..N) and theta(1..N) if they are already computed."""
+        out = np.empty((self.N + 1, 4))
+        out[0] = (t0, x0, y0, th0)
+        out[1:, 0] = t0 + self.k * self.T
+        out[1:, 1] = x0 + self.kvT
+        out[1:, 2] = y if y is not None else y0 + self.kvT * th0 + self.Gy @ u
+        out[1:, 3] = th if th is not None else th0 + self.Gth @ u
         return out
 
 
-def predict_nonlinear(x0: float, y0: float, th0: float, u: np.ndarray, T: float, v: float,
-                      l: float) -> np.ndarray:
-    """(4, N+1): t-offset, x, y, theta (first axis) at steps 0..N under eq. (2), inputs held.
+def predict_nonlinear(t0: float, x0: float, y0: float, th0: float, u: np.ndarray, T: float,
+                      v: float, l: float) -> np.ndarray:
+    """(N+1, 4): one row (t, x, y, theta) per step 0..N under eq. (2), inputs held over T.
 
     Exact integration of the kinematic bicycle (each step a circular arc, advanced along
     its chord), to show in a recording how far the linear prediction the optimiser used is
     from the nonlinear model. A scalar loop: cheaper than numpy for N ~ 15.
     """
-    n = len(u)
     k = 0.5 * v * T / l
     vT = v * T
-    x, y, th = x0, y0, th0
-    xs, ys, ths = [x0], [y0], [th0]
+    t, x, y, th = t0, x0, y0, th0
+    rows = [(t, x, y, th)]
     for ui in u.tolist():
         h = k * math.tan(ui)  # half the heading change over the step
         chord = vT * (math.sin(h) / h) if h != 0.0 else vT
         mid = th + h
+        t += T
         x += chord * math.cos(mid)
         y += chord * math.sin(mid)
         th += 2.0 * h
-        xs.append(x)
-        ys.append(y)
-        ths.append(th)
-    out = np.empty((4, n + 1))
-    out[0] = np.arange(n + 1) * T
-    out[1] = xs
-    out[2] = ys
-    out[3] = ths
-    return out
+        rows.append((t, x, y, th))
+    return np.array(rows)
 
 
 @dataclass
@@ -549,24 +541,10 @@ class MpcBlock:
         scalars.update(plan.scalars)
         arrays: dict[str, np.ndarray] = {}
         if math.isfinite(x0):
-            if plan.ok and plan.y is not None and plan.theta is not None:
-                m = self.model
-                pred = np.empty((4, s.N + 1))
-                pred[0, 0] = t
-                pred[0, 1:] = t + m.k * s.T
-                pred[1, 0] = x0
-                pred[1, 1:] = x0 + m.kvT
-                pred[2, 0] = y0
-                pred[2, 1:] = plan.y
-                pred[3, 0] = th0
-                pred[3, 1:] = plan.theta
-            else:
-                pred = self.model.predict(x0, y0, th0, u)
-                pred[0] += t
-            arrays["prediction"] = pred.T.copy()
-            nl = predict_nonlinear(x0, y0, th0, u, s.T, s.v, s.l)
-            nl[0] += t
-            arrays["prediction_nonlinear"] = nl.T.copy()
+            own = plan.ok and plan.y is not None
+            arrays["prediction"] = self.model.predict(t, x0, y0, th0, u, plan.y if own else None,
+                                                      plan.theta if own else None)
+            arrays["prediction_nonlinear"] = predict_nonlinear(t, x0, y0, th0, u, s.T, s.v, s.l)
         arrays["plan"] = u.copy()
         arrays.update(plan.arrays)
         scalars["step_time"] = time.perf_counter() - t_start
