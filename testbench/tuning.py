@@ -471,9 +471,10 @@ def pid_tuning(scenario: str = "lane-change", settings: TuningSettings | None = 
     if settings.crossover is None:
         for pm in tradeoff:
             other = tune_pid(setup, replace(settings, phase_margin=pm))
+            real = real_step(other.gains, setup, settings.real_duration, out(f"pm{pm:g}"))
             rows.append((pm, other.crossover, other.gains,
                          linear_step(other.gains, setup, settings.real_duration).figures.rise_time,
-                         real_step(other.gains, setup, settings.real_duration).figures.rise_time))
+                         real.figures.rise_time))
     return PidTuningReport(setup, settings, tuning, ours, paper, _fraction_text(discrete_plant(setup)), rows)
 
 

@@ -153,8 +153,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add ``testbench reproduce {fig8,fig9,fig10,table2,all}`` to the CLI's subcommands."""
-    p = subparsers.add_parser("reproduce", help="rebuild the paper's Figs. 8-10 and Table II, "
-                                                "with a claim-by-claim report")
+    p = subparsers.add_parser("reproduce", help="the paper's Figs. 8-10 and Table II, claim by claim")
     p.add_argument("target", choices=[*TARGETS, "all"], help="what to reproduce")
     p.add_argument("--out", required=True, help="directory for the PNGs, CSVs, runs/ and report.md")
     p.add_argument("--reduced", action="store_true",

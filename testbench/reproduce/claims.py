@@ -558,7 +558,7 @@ def _f10_ell(ev: Evidence) -> Outcome:
 def _discussion(ev: Evidence, tag: str, extra: str) -> Metrics:
     if not ev.settings.discussion:
         raise Missing("the limit experiments of sec. VI-B are not run in the reduced form")
-    spec = next(s for s in fig10(ev.settings).extra if s.key.endswith(tag))
+    spec = next(c.spec for c in fig10(ev.settings).extra if c.spec.key.endswith(tag))
     return ev.over(spec, extra)
 
 

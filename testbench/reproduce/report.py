@@ -107,7 +107,7 @@ def _figure_section(figure: Figure, inputs: ReportInputs) -> list[str]:
     else:
         lines += ["| curve | t50 | t95 | settled (2 %) | overshoot | excess variation | reversals | "
                   "compute | recording |", "|---|---|---|---|---|---|---|---|---|"]
-    rows = [(c.label, c.spec) for c in figure.curves] + [(s.key, s) for s in figure.extra]
+    rows = [(c.label, c.spec) for c in figure.curves + figure.extra]
     for label, spec in rows:
         run = inputs.runs[spec.key]
         rec = _rel(run.recording, inputs.out)

@@ -123,11 +123,11 @@ class Figure:
     curves: list[Curve]
     xlim: tuple[float, float]
     ylim: tuple[float, float] = (2.0, 8.0)
-    extra: list[RunSpec] = field(default_factory=list)
-    """Runs the claims need that the figure does not draw."""
+    extra: list[Curve] = field(default_factory=list)
+    """Runs the claims need that the figure does not draw (listed in the report's table)."""
 
     def specs(self) -> list[RunSpec]:
-        return [c.spec for c in self.curves] + self.extra
+        return [c.spec for c in self.curves] + [c.spec for c in self.extra]
 
 
 def fig8(settings: ReproduceSettings) -> Figure:
@@ -149,10 +149,12 @@ def fig10(settings: ReproduceSettings) -> Figure:
               for c in FORMULATIONS]
     extra = []
     if settings.discussion:
-        extra = [overtake("mpc-sloped", d, extra=(f"mpc.delta_rate_max={RATE_LIMIT_HALVED!r}",),
-                          tag=f"-rate{RATE_LIMIT_HALVED:g}"),
-                 overtake("mpc-sloped", d, extra=(f"mpc.theta_max={THETA_LIMIT_HALVED!r}",),
-                          tag="-theta-pi8")]
+        extra = [Curve(f"Sloped edge, rate limit {RATE_LIMIT_HALVED:g} rad/s (not drawn)",
+                       overtake("mpc-sloped", d, extra=(f"mpc.delta_rate_max={RATE_LIMIT_HALVED!r}",),
+                                tag=f"-rate{RATE_LIMIT_HALVED:g}"), "y_sloped_rate"),
+                 Curve("Sloped edge, |theta| <= pi/8 (not drawn)",
+                       overtake("mpc-sloped", d, extra=(f"mpc.theta_max={THETA_LIMIT_HALVED!r}",),
+                                tag="-theta-pi8"), "y_sloped_theta")]
     return Figure("fig10", "Fig. 10: the four overtaking constraint types", curves, (0.0, d),
                   extra=extra)
 
