@@ -436,3 +436,13 @@ def test_malformed_diagnostics_arrays_are_skipped_not_fatal(tmp_path, caplog):
     drive(make_run(duration=0.3, blocks=[Broken()]), [RerunRecorder(path)])
     assert "ignoring array of shape (7,)" in caplog.text
     assert len(read_recording(path)["controllers/mpc/cost"][0]) == 3
+
+
+def test_driven_paths_are_static_and_end_at_the_last_row(tmp_path):
+    path = tmp_path / "paths.rrd"
+    info, _, _ = record(path, fail_at=347)
+    times, strips = rows(path, "map/trajectory/ego", "LineStrips2D:strips")
+    assert times == [None]
+    (points,) = strips[0]
+    ticks = list(range(0, 348, 5)) + [347]
+    np.testing.assert_allclose(points, info.trace[ticks][:, [0, 1]], rtol=1e-6, atol=1e-4)

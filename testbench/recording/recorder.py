@@ -404,15 +404,19 @@ class RerunRecorder:
         self._send("map", None, col.scales(np.array([[1.0, -1.0, 1.0]])))
 
     def _log_trajectories(self, rows: int) -> None:
-        """The whole driven paths, static, so the overview shows the manoeuvre at a glance."""
+        """The driven paths (every map step and the last row), static: the overview shows
+        the whole manoeuvre at a glance."""
         if rows < 2:
             return
-        trace = self._info.trace[:rows]
+        ticks = np.arange(0, rows, self._map_stride)
+        if ticks[-1] != rows - 1:
+            ticks = np.append(ticks, rows - 1)
+        trace = self._info.trace[ticks]
         for who, xs, ys in (("ego", "x", "y"), ("lead", "lead_x", "lead_y")):
             ix, iy = self._index.get(xs), self._index.get(ys)
             if ix is not None and iy is not None:
                 style = _STYLES[f"{who}_path"]
-                self._log_strips(f"map/trajectory/{who}", None, trace[:, [ix, iy]], np.array([rows]), style)
+                self._log_strips(f"map/trajectory/{who}", None, trace[:, [ix, iy]], np.array([len(ticks)]), style)
 
     def _log_outcome(self, last_tick: int, failure: str | None) -> None:
         """How the run ended: a static summary and a log line at the last valid time."""
