@@ -1,6 +1,7 @@
 """The paper reproduction: the reduced form's files, data, report and structural claims."""
 
 import argparse
+import csv
 import io
 
 import numpy as np
@@ -97,8 +98,11 @@ def test_table2_has_ours_beside_the_papers(reduced):
         assert row.paper == studies.PAPER_TABLE_II[controller]
         assert len(row.samples) == 3 and row.ours == min(row.samples) > 0
         assert row.ratio == pytest.approx(row.ours / row.paper)
-    header = (reduced.out / "table2.csv").read_text().splitlines()[0]
-    assert "ratio_ours_to_paper" in header
+    with (reduced.out / "table2.csv").open(newline="") as f:
+        table = list(csv.DictReader(f))
+    assert [r["constraint_type"] for r in table] == [rows[c].label for c in studies.FORMULATIONS]
+    for r in table:
+        assert float(r["ratio_ours_to_paper"]) == pytest.approx(rows[r["controller"]].ratio)
 
 
 def test_parallel_runs_equal_serial_runs(tmp_path):

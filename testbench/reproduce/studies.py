@@ -273,13 +273,18 @@ def table2_rows(specs: dict[str, list[RunSpec]], runs: dict[str, RunData]) -> li
 
 
 def write_table2_csv(rows: list[TimingRow], path: Path) -> None:
-    with path.open("w", encoding="utf-8") as f:
-        f.write("constraint_type,controller,paper_s,ours_best_s,ours_median_s,ours_max_s,repeats,"
-                "calls,qp_solves,qp_iterations,ours_per_call_ms,ratio_ours_to_paper\n")
+    """Table II as CSV (the csv module quotes the labels' commas)."""
+    import csv
+
+    with path.open("w", encoding="utf-8", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["constraint_type", "controller", "paper_s", "ours_best_s", "ours_median_s",
+                         "ours_max_s", "repeats", "calls", "qp_solves", "qp_iterations",
+                         "ours_per_call_ms", "ratio_ours_to_paper"])
         for r in rows:
-            f.write(f"{r.label},{r.controller},{r.paper!r},{r.ours!r},{r.median!r},"
-                    f"{max(r.samples)!r},{len(r.samples)},{r.calls},{r.qp_solves!r},{r.iterations!r},"
-                    f"{r.per_call_ms!r},{r.ratio!r}\n")
+            writer.writerow([r.label, r.controller, repr(r.paper), repr(r.ours), repr(r.median),
+                             repr(max(r.samples)), len(r.samples), r.calls, repr(r.qp_solves),
+                             repr(r.iterations), repr(r.per_call_ms), repr(r.ratio)])
 
 
 def plot_table2(rows: list[TimingRow], path: Path) -> None:
