@@ -9,7 +9,12 @@ the recorder spends its time (start: stream, sinks, blueprint, static scene; run
 chunks sent while running; finish: last chunk, outcome, flush and close of the file).
 
 The first recorded run in a process also pays one-time initialisation inside rerun and
-pyarrow; it is printed separately and left out of the statistics.
+pyarrow; it is printed separately and left out of the statistics. On a machine shared with
+other work the spread is wide: the minimum is the best estimate of the uncontended cost,
+the CPU time (all threads) the steadiest figure of the work done.
+
+``--per-second`` records with a chunk every simulated second whatever the wall clock
+(``min_flush_wall=0``), to show what the wall-clock gate saves.
 
     python benchmarks/bench_recording.py [-n 50]
 """
@@ -28,6 +33,7 @@ from testbench.recording import RerunRecorder
 from testbench.recording.demo import drive, make_run, overtaking_trace
 
 REAL_RUN_MS = 35.0
+_RECORDER_OPTIONS: dict = {}
 
 
 class _PhaseTimer:
@@ -63,7 +69,7 @@ def _timed_run(path: Path | None, phases: bool = True) -> tuple[float, float, _P
     info = make_run()
     observers = []
     if path is not None:
-        recorder = RerunRecorder(path)
+        recorder = RerunRecorder(path, **_RECORDER_OPTIONS)
         observers = [_PhaseTimer(recorder) if phases else recorder]
     c0, t0 = time.process_time(), time.perf_counter()
     drive(info, observers)
@@ -73,13 +79,17 @@ def _timed_run(path: Path | None, phases: bool = True) -> tuple[float, float, _P
 
 def _stats(ms: list[float]) -> str:
     a = np.asarray(ms)
-    return f"median {np.median(a):6.2f}  p95 {np.percentile(a, 95):6.2f}  max {a.max():6.2f} ms"
+    return (f"median {np.median(a):6.2f}  p95 {np.percentile(a, 95):6.2f}  max {a.max():6.2f}"
+            f"  (min {a.min():6.2f}) ms")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-n", type=int, default=50, help="repeats (default 50)")
+    parser.add_argument("--per-second", action="store_true", help="a chunk every simulated second")
     args = parser.parse_args()
+    global _RECORDER_OPTIONS
+    _RECORDER_OPTIONS = {"min_flush_wall": 0.0} if args.per_second else {}
     overtaking_trace(make_run().times)  # warm numpy
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -99,7 +109,8 @@ def main() -> None:
 
     base_ms = statistics.median(base)
     over = [r - base_ms for r in rec]
-    print(f"synthetic 12 s run, {args.n} repeats, .rrd of {size / 1024:.0f} KiB")
+    mode = "a chunk every simulated second" if args.per_second else "default chunking"
+    print(f"synthetic 12 s run, {args.n} repeats, {mode}, .rrd of {size / 1024:.0f} KiB")
     print(f"  without recording   {_stats(base)}")
     print(f"  with recording      {_stats(rec)}")
     print(f"  recording overhead  {_stats(over)}")

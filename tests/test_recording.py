@@ -392,6 +392,9 @@ def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
                 break
             assert time.monotonic() < deadline + 20, f"live server got {len(got)} rows"
             time.sleep(0.2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            assert [b.application_id for b in RrdReader(received).blueprints()] == [APP_ID]
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
@@ -419,6 +422,13 @@ def test_the_layout_is_in_every_file_also_when_reused(tmp_path):
         drive(make_run(duration=0.3, blocks=[FakeMpc(name="layout_probe")]), [RerunRecorder(path)])
         names.append(view_names(path))
     assert names[0] == names[1] == names[2]
+    stores = set()
+    for i in range(3):  # each file announces its own blueprint store (a footer-less scan finds it)
+        out = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "print", str(tmp_path / f"r{i}.rrd")],
+                             capture_output=True, text=True, check=True).stdout
+        assert "StoreInfo" in out and "Blueprint," in out
+        stores.add(RrdReader(tmp_path / f"r{i}.rrd").blueprints()[0].recording_id)
+    assert len(stores) == 3
     for view in ("Road (whole run)", "Road around ego (x relative to ego)", "Lateral position y (m)",
                  "Steering angle delta (rad)", "Heading theta (rad)", "Controller wall time (s)",
                  "Controller diagnostics", "Other signals", "Controller status, run log"):

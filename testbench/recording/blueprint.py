@@ -99,12 +99,11 @@ def build_blueprint(
 # archetype layer into a new blueprint store every time: ~3.5 ms warm, a third of the
 # recording budget (~15 ms the first time in a process, while rerun warms up). The layout only
 # depends on the signal and block names and the road, so when a process records a second
-# run of the same configuration, the layout is built once more, read back as chunks with
-# rerun's own reader and kept with one blueprint stream (a new one costs ~1.3 ms of thread
-# hand-over); from then on each recording gets those chunks as its default, active blueprint
-# in ~0.5 ms. The first run of a configuration uses the public call, which is the cheaper one
-# for a process that records only once (the CLI). Recordings that reuse a layout share its
-# blueprint store id, which is what a layout is: the same for all of them. This leans on
+# run of the same configuration, the layout is built once more and read back as chunks with
+# rerun's own reader; from then on each recording gets a new blueprint store with those
+# chunks as its default, active blueprint in ~1.5 ms (most of it rerun's thread hand-over
+# for the new store). The first run of a configuration uses the public call, which is the
+# cheaper one for a process that records only once (the CLI). This leans on
 # rerun internals (``create_in_memory_blueprint``, ``rerun_bindings.new_blueprint`` /
 # ``send_blueprint``) of the exactly pinned rerun-sdk; if they change, every run falls back
 # to the public call.
@@ -114,9 +113,10 @@ _MAX_LAYOUTS = 8
 
 
 class _Layout:
-    """One configuration's blueprint chunks and the blueprint stream that carries them."""
+    """One configuration's blueprint chunks, ready to be sent to any number of recordings."""
 
     def __init__(self, application_id: str, blueprint: rrb.Blueprint) -> None:
+        self.application_id = application_id
         memory = create_in_memory_blueprint(application_id=application_id, blueprint=blueprint)
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "layout.rbl"
@@ -124,17 +124,19 @@ class _Layout:
             reader = RrdReader(path)
             (store,) = reader.blueprints()
             self.chunks: tuple[Chunk, ...] = tuple(reader.stream(store=store).to_chunks())
-        self.stream = rr.RecordingStream._from_native(
-            rerun_bindings.new_blueprint(
-                application_id=application_id, make_default=False, make_thread_default=False, default_enabled=True
-            )
-        )
-        self.memory = self.stream.memory_recording()
 
     def send_to(self, rec: rr.RecordingStream) -> None:
-        self.stream.send_chunks(self.chunks)
-        # Takes (flushes, then drains) what the blueprint stream holds: exactly these chunks.
-        rerun_bindings.send_blueprint(self.memory.storage, True, True, recording=rec.to_native())
+        # A new blueprint store per recording: its first message is the store's info, which
+        # readers of files without a footer (and viewers) need to know the store exists.
+        stream = rr.RecordingStream._from_native(
+            rerun_bindings.new_blueprint(
+                application_id=self.application_id, make_default=False, make_thread_default=False, default_enabled=True
+            )
+        )
+        memory = stream.memory_recording()
+        stream.send_chunks(self.chunks)
+        # Takes (flushes, then drains) what the blueprint stream holds: its info and these chunks.
+        rerun_bindings.send_blueprint(memory.storage, True, True, recording=rec.to_native())
 
 
 # Per configuration: _SENT_ONCE after a first, public send; then a reusable _Layout, or
