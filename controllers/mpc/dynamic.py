@@ -50,7 +50,8 @@ class DynamicMpc(QpMpcBlock):
             run = 0.0
         else:
             run = (gamma2 - floor) / math.tan(math.radians(self.slope_deg))
-        xs_poly = [lead.x - xs - run, lead.x - xs, lead.x + xs, lead.x + xs + run, lead.x - xs - run]
-        ys_poly = [floor, gamma2, gamma2, floor, floor]
-        return {"keep_out": np.column_stack((xs_poly, ys_poly)),
+        xl = lead.x
+        poly = np.array([(xl - xs - run, floor), (xl - xs, gamma2), (xl + xs, gamma2),
+                         (xl + xs + run, floor), (xl - xs - run, floor)])
+        return {"keep_out": poly,
                 "keep_out_bound": profile_arrays(xk, bounds[0])}

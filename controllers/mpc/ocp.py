@@ -662,4 +662,8 @@ def ellipse_polygon(xc: float, yc: float, ax: float, ay: float, n: int = 48) -> 
 def profile_arrays(xk: np.ndarray, lower: np.ndarray) -> np.ndarray:
     """One (x, bound) row per step: the bound on y the optimiser used at each predicted x
     (NaN where there is none)."""
-    return np.column_stack((xk, np.where(lower > -INF / 2, lower, np.nan)))
+    out = np.empty((xk.size, 2))
+    out[:, 0] = xk
+    out[:, 1] = lower
+    out[lower <= -INF / 2, 1] = np.nan
+    return out
