@@ -12,6 +12,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from models.commonroad import CommonRoadKS, CommonRoadMB, CommonRoadST, parameter_defaults
+from models.dynamic_single_track import SOURCE_DIR as _DYNAMIC_DIR
+from models.dynamic_single_track import DynamicSingleTrack, DynamicSingleTrackParameters
 from models.kinematic_bicycle import SOURCE_DIR as _BICYCLE_DIR
 from models.kinematic_bicycle import BicycleParameters, KinematicBicycle
 from models.lead_vehicle import LeadVehicle
@@ -39,6 +42,10 @@ class ModelSpec:
     """FMI modelIdentifier (the shared library's name)."""
     fmi_versions: tuple[int, ...] = ()
     """FMI versions the sources can be built for."""
+    ignored_parameters: tuple[str, ...] = ()
+    """Scenario keys of ``[plant]`` that are not this model's parameters but that the run
+    uses elsewhere (``l``: the controllers' model length and the car outline), so
+    ``load_plant`` leaves them out instead of refusing them."""
 
     @property
     def has_fmu(self) -> bool:
@@ -57,6 +64,32 @@ BUILTIN_MODELS: dict[str, ModelSpec] = {
         model_identifier="kinematic_bicycle",
         fmi_versions=(2, 3),
     ),
+    "dynamic-single-track": ModelSpec(
+        name="dynamic-single-track",
+        description="dynamic single-track, Pacejka tyres saturating with mu, constant v: "
+                    "delta -> x, y, theta (yaw), beta, r, ay (FMU or Python)",
+        twin=DynamicSingleTrack,
+        inputs=DynamicSingleTrack.inputs,
+        outputs=DynamicSingleTrack.outputs,
+        parameters={k: float(v) for k, v in vars(DynamicSingleTrackParameters()).items()},
+        source_dir=_DYNAMIC_DIR,
+        model_identifier="dynamic_single_track",
+        fmi_versions=(2, 3),
+        ignored_parameters=("l",),
+    ),
+    **{cls.MODEL: ModelSpec(
+        name=cls.MODEL,
+        description=f"commonroad-vehicle-models {what}, vehicle sets "
+                    f"{cls.VEHICLES[0]}-{cls.VEHICLES[-1]}, steering servo: delta -> "
+                    f"{', '.join(cls.outputs[:3])}, ... (Python)",
+        twin=cls,
+        inputs=cls.inputs,
+        outputs=cls.outputs,
+        parameters=parameter_defaults(cls),
+        ignored_parameters=("l",),
+    ) for cls, what in ((CommonRoadKS, "kinematic single-track (rear axle)"),
+                        (CommonRoadST, "single-track, linear tyres"),
+                        (CommonRoadMB, "multi-body, 29 states"))},
     "lead-vehicle": ModelSpec(
         name="lead-vehicle",
         description="leading car at constant speed in a constant lane: lead_x, lead_y, lead_v (Python)",

@@ -28,9 +28,11 @@ def load_plant(
 
     A built-in name gives its cached FMU (FMI ``fmi_version``), or its Python twin when
     ``prefer="python"``, when the model has no FMU, or when there is no C compiler (then a
-    one-line notice goes to stderr). A path gives an ``FmuPlant``. ``inputs`` / ``outputs``
-    (testbench signals) default to the model's own, or to delta -> x, y, theta for files.
-    ``source`` (the scenario file) prefixes errors in the user's settings.
+    one-line notice goes to stderr); keys the model lists in ``ignored_parameters`` (``l``
+    for models with their own axle distances) are left out. A path gives an ``FmuPlant``.
+    ``inputs`` / ``outputs`` (testbench signals) default to the model's own, or to
+    delta -> x, y, theta for files. ``source`` (the scenario file) prefixes errors in the
+    user's settings.
     """
     try:
         return _load(model_or_path, dict(parameters or {}), dict(mapping or {}), period, prefer,
@@ -62,6 +64,9 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
         return FmuPlant(path, parameters, mapping, inputs or ("delta",),
                         outputs or ("x", "y", "theta"), period, name)
 
+    # Keys such as l (the controllers' model length, the car outline) that this model does
+    # not take: leave them to the rest of the run instead of refusing them.
+    parameters = {k: v for k, v in parameters.items() if k not in spec.ignored_parameters}
     if prefer == "fmu" and spec.has_fmu:
         from testbench.fmu_build import NoCompilerError, cached_fmu
 
