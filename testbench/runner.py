@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from models.actuator import wrap_with_actuator
 from models.lead_vehicle import LeadVehicle
 from testbench.blocks import Plant
 from testbench.errors import ScenarioError
@@ -81,6 +82,9 @@ def build_plants(scenario: Scenario) -> list[Plant]:
     p = scenario.plant
     plants = [load_plant(p.model, p.parameters, p.map, p.period, prefer=p.implementation,
                          fmi_version=p.fmi_version, source=scenario.source)]
+    if p.actuator is not None:
+        plants[0] = wrap_with_actuator(plants[0], p.actuator,
+                                       where=f"{scenario.source}: plant.actuator")
     if scenario.lead.enabled:
         lead = scenario.lead
         x0 = scenario.plant_parameter("x0", 0.0) + lead.gap

@@ -90,3 +90,13 @@ def test_a_plant_failure_midway_keeps_recording_and_summary(tmp_path):
     assert saved["completed"] is False and "7.3" in saved["failure"]
     times, _ = read_recording(out)["signals/y"]
     assert len(times) == 731 and times[-1] == pytest.approx(7.3)
+
+
+def test_a_steering_actuator_from_the_scenario_lags_the_command():
+    r = testbench.run(controller="pid", scenario="lane-change", record=False,
+                      overrides=["plant.actuator.tau=0.1", "plant.actuator.dead_time=0.05"])
+    command, actual = r.signals["delta"], r.signals["delta_actual"]
+    assert np.all(actual[:5] == 0.0) and command[0] > 0.3  # dead time: nothing for 0.05 s
+    assert 0 < actual[10] < command[0]  # then a first-order lag towards the command
+    ideal = testbench.run(controller="pid", scenario="lane-change", record=False)
+    assert r.summary.lane_change_time > ideal.summary.lane_change_time
