@@ -58,6 +58,8 @@ class PlantSettings:
     """Testbench signal -> FMU variable, for FMUs whose names differ (delta = "steer")."""
     parameters: dict[str, float] = field(default_factory=dict)
     """Model parameters and start values (v, l, y0, ...), checked against the model."""
+    actuator: dict[str, Any] | None = None
+    """``[plant.actuator]``: a steering actuator before the plant (tau, rate_max, dead_time)."""
 
 
 @dataclass
@@ -114,6 +116,10 @@ class Scenario:
     def plant_parameter(self, name: str, default: float) -> float:
         return float(self.plant.parameters.get(name, default))
 
+
+MAX_LANES = 100
+MAX_TICKS = 10_000_000
+"""Most base steps in one run: the trace holds every signal at every tick (~80 B a tick)."""
 
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
@@ -193,13 +199,14 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
             raise ScenarioError(
                 f"{source}: plant.{key} = {value!r}: a model parameter must be a number"
             )
-    plant_raw["parameters"] = {k: float(v) for k, v in parameters.items()}
 
     raw_faults = data.pop("faults", [])
     scenario = fill_dataclass(Scenario, data, source, "", skip={"source", "faults", *_TABLES})
     scenario.faults = parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
+    # Not through _coerce: the model itself judges its parameters (an FMU may take inf).
+    scenario.plant.parameters = {k: float(v) for k, v in parameters.items()}
     scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.")
     scenario.reference = fill_dataclass(ReferenceSettings, tables["reference"], source, "reference.")
     scenario.pid = fill_dataclass(PidSettings, tables["pid"], source, "pid.")
@@ -215,6 +222,9 @@ def _check(s: Scenario) -> None:
     where = s.source
     if not (s.base_step > 0 and math.isfinite(s.base_step)):
         raise ScenarioError(f"{where}: base_step = {s.base_step!r}: must be a positive number of seconds")
+    if not 1e-9 <= s.base_step <= 1e9:  # the clock counts whole nanoseconds
+        raise ScenarioError(f"{where}: base_step = {s.base_step!r} s: must be between 1 ns "
+                            f"(1e-9 s) and 1e9 s, e.g. 0.01")
     if s.plant.implementation not in ("fmu", "python"):
         raise ScenarioError(
             f"{where}: plant.implementation = {s.plant.implementation!r}: use 'fmu' or 'python'"
@@ -223,16 +233,44 @@ def _check(s: Scenario) -> None:
         raise ScenarioError(f"{where}: plant.fmi_version = {s.plant.fmi_version!r}: use 2 or 3")
     if s.road.lanes < 1 or not s.road.lane_width > 0:
         raise ScenarioError(f"{where}: road: need at least one lane of positive width")
+    if s.road.lanes > MAX_LANES:  # the recording draws every lane: 10^6 of them take GBs
+        raise ScenarioError(f"{where}: road.lanes = {s.road.lanes}: at most {MAX_LANES} lanes")
     if not s.road.friction > 0:
         raise ScenarioError(f"{where}: road.friction = {s.road.friction!r}: must be > 0")
     for name in ("duration", "plant.period", "pid.period", "open_loop.period"):
         check_period(s, name)
+    ticks = TimeBase.from_seconds(s.base_step).ticks(s.duration, "duration")
+    if ticks > MAX_TICKS:
+        raise ScenarioError(
+            f"{where}: duration = {s.duration!r} s is {ticks} base steps of {s.base_step!r} s, "
+            f"more than the {MAX_TICKS} a run can hold: shorten the duration or raise base_step")
+    _check_latency(s)
+    for key in ("T", "period"):  # the [mpc] table is checked when an MPC is built, but a
+        value = s.mpc.get(key)  # period too long for the clock must not reach the scheduler
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 1e9:
+            raise ScenarioError(f"{where}: mpc.{key} = {value!r} s: too long, at most 1e9 s")
+
+
+def _check_latency(s: Scenario) -> None:
+    """The latency is one of the words or a delay within the run (a longer one never arrives)."""
+    from testbench.scheduler import Latency
+
+    try:
+        latency = Latency.parse(s.latency)
+    except ScenarioError as error:
+        raise ScenarioError(f"{s.source}: {error}") from None
+    if latency.mode == "fixed" and latency.seconds > s.duration:
+        raise ScenarioError(f"{s.source}: latency = {s.latency!r}: a delay of "
+                            f"{latency.seconds:g} s is longer than the run (duration "
+                            f"{s.duration:g} s): use a delay below the duration")
 
 
 def check_period(s: Scenario, name: str) -> None:
     """A period (or the duration) must be a whole, positive multiple of the base step."""
     table, _, leaf = name.rpartition(".")
     value = getattr(getattr(s, table) if table else s, leaf)
+    if value > 1e9:  # far beyond any run; round(value * 1e9) would overflow or crawl
+        raise ScenarioError(f"{s.source}: {name} = {value!r} s: too long, at most 1e9 s")
     try:
         TimeBase.from_seconds(s.base_step).ticks(value, name)
     except ScenarioError as error:
@@ -268,10 +306,15 @@ def _coerce(value: Any, hint: Any, source: str, key: str) -> Any:
                 return _coerce(value, arg, source, key)
             except ScenarioError as error:
                 errors.append(error)
-        raise errors[0]
+        # The error of the type the value has (a NaN latency: "finite number", not "text").
+        kinds = [(int, float) if arg is float else arg for arg in rest]
+        raise next((e for e, kind in zip(errors, kinds)
+                    if isinstance(kind, (type, tuple)) and isinstance(value, kind)), errors[0])
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{source}: {key} = {value!r}: expected a number")
+        if not math.isfinite(value):  # nan/inf would only fail later, mid-run, as exit 1
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a finite number")
         return float(value)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
