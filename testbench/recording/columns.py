@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 import rerun as rr
-from rerun._baseclasses import ComponentDescriptor
+from rerun import ComponentDescriptor
 
 TIMELINE = "sim_time"
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
-from rerun.chunk import RrdReader
+from rerun.chunk import LazyChunkStream, RrdReader
 
 from testbench.errors import ScenarioError
 from testbench.recording.columns import TIMELINE
@@ -31,7 +31,8 @@ def _seconds(batch: pa.RecordBatch) -> np.ndarray:
     return batch.column(TIMELINE).cast(pa.int64()).to_numpy() / 1e9
 
 
-def _chunks(path: Path | str):
+def _chunks(path: Path | str) -> LazyChunkStream:
+    """The chunks of the file's (first) recording store."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: no such recording; record a run first (it writes a .rrd file)")
