@@ -5,8 +5,9 @@ with prediction and keep-out, a second block every 0.5 s) is driven N times with
 with a ``RerunRecorder`` writing a real .rrd file. Printed: the recording overhead
 (recorded run minus the median unrecorded run) as median / p95 / max, the ratio against the
 unrecorded synthetic run and against the ~35 ms real run the budget is set for, and where
-the recorder spends its time (start: stream, sinks, blueprint, static scene; run:
-buffering rows and calls, and any chunk sent while running; finish: last chunk, outcome, flush and close of the file).
+the recorder spends its time (start: stream, sinks, blueprint, static scene; run: buffering
+rows and calls, and any chunk sent while running; finish: the last chunk, the outcome, and
+flushing and closing the file).
 
 The first recorded run in a process also pays one-time initialisation inside rerun and
 pyarrow; it is printed separately and left out of the statistics. On a machine shared with
