@@ -36,7 +36,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"recording: {result.recording}")
         print(f"summary:   {result.summary_path}")
     if result.failure:
-        print(f"testbench: run failed: {result.failure}", file=sys.stderr)
+        print(f"testbench: run failed: {_one_line(result.failure)}", file=sys.stderr)
         return 1
     return 0
 
@@ -70,8 +70,11 @@ def _cmd_fmu_build(args: argparse.Namespace) -> int:
 
     from testbench.fmu_build import build_fmu
 
+    # No --out: a built-in model goes to the current directory, a source .fmu is completed
+    # in place (so the advice "build one with `testbench fmu build PATH`" makes PATH runnable).
+    out_dir = Path(args.out) if args.out is not None else None
     for version in args.fmi:
-        print(build_fmu(args.model, int(version), Path(args.out)))
+        print(build_fmu(args.model, int(version), out_dir))
     return 0
 
 
@@ -118,7 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("model", nargs="?", default="kinematic-bicycle")
     build.add_argument("--fmi", choices=["2", "3"], action="append",
                        help="FMI version (repeatable; default: 3)")
-    build.add_argument("--out", default=".", help="directory for the .fmu (default: .)")
+    build.add_argument("--out", help="directory for the .fmu (default: the current directory; "
+                                     "a source .fmu is completed in place)")
     build.set_defaults(func=_cmd_fmu_build)
 
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
@@ -137,13 +141,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TestbenchError as error:
         if args.debug:
             raise
-        print(f"testbench: error: {error}", file=sys.stderr)
+        print(f"testbench: error: {_one_line(error)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if args.debug:
             raise
         print("testbench: interrupted; the recording and summary so far are kept", file=sys.stderr)
         return 130
+    except Exception as error:  # noqa: BLE001 - a bug of ours: still one line, not a traceback
+        if args.debug:
+            raise
+        print(f"testbench: internal error: {type(error).__name__}: {_one_line(error)} (a bug "
+              f"in testbench: run again with --debug for the traceback and report it)",
+              file=sys.stderr)
+        return 1
+
+
+def _one_line(error: BaseException | str) -> str:
+    """A message on one line (an FMU's log text may bring its own line breaks)."""
+    return " ".join(part.strip() for part in str(error).splitlines() if part.strip())
 
 
 if __name__ == "__main__":

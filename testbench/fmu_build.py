@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -225,7 +226,11 @@ def _safe_extract(zf: zipfile.ZipFile, root: Path, fmu: Path) -> None:
         dest = (root / info.filename).resolve()
         if dest != base and base not in dest.parents:
             raise ModelError(f"{fmu}: archive entry {info.filename!r} points outside the FMU")
-    zf.extractall(root)
+    try:
+        zf.extractall(root)
+    except (zipfile.BadZipFile, zlib.error, EOFError) as error:
+        raise ModelError(f"{fmu}: damaged FMU: cannot extract the zip archive ({error}); copy, "
+                         f"download or export the FMU again") from None
 
 
 def _build_inputs(root: Path, where: str) -> BuildInputs:

@@ -19,6 +19,7 @@ import tempfile
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,18 +117,40 @@ def read_fmu(path: str | Path) -> FmuFile:
     from fmpy import read_model_description
 
     path = Path(path)
+    if path.is_dir():
+        raise ModelError(f"{path}: is a directory, not an FMU file; give the path of the .fmu "
+                         f"(zip) file")
     if not path.is_file():
         raise ModelError(f"{path}: no such FMU file")
     if not zipfile.is_zipfile(path):
-        raise ModelError(f"{path}: not an FMU (an FMU is a zip archive)")
-    with zipfile.ZipFile(path) as zf:
-        names = tuple(zf.namelist())
-        if "modelDescription.xml" not in names:
-            raise ModelError(f"{path}: not an FMU: the archive has no modelDescription.xml")
         try:
-            root = ET.fromstring(zf.read("modelDescription.xml"))
-        except ET.ParseError as error:
-            raise ModelError(f"{path}: modelDescription.xml is not valid XML: {error}") from None
+            with open(path, "rb") as handle:
+                zip_magic = handle.read(4) == b"PK\x03\x04"
+        except OSError as error:
+            raise ModelError(f"{path}: cannot read the file: {error.strerror}") from None
+        if zip_magic:  # a zip that lost its end (an interrupted download or copy)
+            raise ModelError(f"{path}: damaged FMU: the zip archive is truncated or corrupted; "
+                             f"copy, download or export the FMU again")
+        raise ModelError(f"{path}: not an FMU (an FMU is a zip archive with "
+                         f"modelDescription.xml); check the path, or export the model as an FMU")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            names = tuple(zf.namelist())
+            if "modelDescription.xml" not in names:
+                raise ModelError(f"{path}: not an FMU: the archive has no modelDescription.xml; "
+                                 f"export the model as an FMU again")
+            xml = zf.read("modelDescription.xml")
+    except OSError as error:
+        raise ModelError(f"{path}: cannot read the file: {error.strerror or error}") from None
+    except _ARCHIVE_ERRORS as error:
+        raise ModelError(f"{path}: damaged FMU: cannot read modelDescription.xml from the zip "
+                         f"archive ({_one_line(error)}); copy, download or export the FMU "
+                         f"again") from None
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError as error:
+        raise ModelError(f"{path}: modelDescription.xml is not valid XML: {error}; fix the "
+                         f"file or export the FMU again") from None
     version = root.get("fmiVersion", "")
     if version != "2.0" and not version.startswith("3."):
         raise ModelError(f"{path}: FMI version {version or '(missing)'} is not supported; use an "
@@ -135,8 +158,19 @@ def read_fmu(path: str | Path) -> FmuFile:
     try:
         description = read_model_description(str(path), validate=False)
     except Exception as error:  # fmpy raises plain Exception for malformed descriptions
-        raise ModelError(f"{path}: cannot read modelDescription.xml: {error}") from None
+        raise ModelError(f"{path}: cannot read modelDescription.xml: {_one_line(error)}; fix "
+                         f"the file or export the FMU again") from None
     return FmuFile(path, description, names)
+
+
+# A damaged archive shows up as any of these, depending on where the damage is.
+_ARCHIVE_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError)
+
+
+def _one_line(error: BaseException) -> str:
+    """The first line of an exception's text (fmpy and zlib messages may span lines)."""
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
 
 
 def _library_entry(info: FmuFile) -> str:
@@ -153,12 +187,13 @@ def _check_loadable(info: FmuFile) -> None:
     if md.coSimulation is None:
         kinds = "Model Exchange only" if md.modelExchange is not None else "no interface"
         raise ModelError(f"{info.path}: no Co-Simulation interface ({kinds}); Model Exchange "
-                         f"FMUs are not supported yet")
+                         f"FMUs are not supported yet: export the model as a Co-Simulation FMU")
     entry = _library_entry(info)
     if entry not in info.names:
         have = ", ".join(info.binary_platforms()) or "none"
         hint = (f"it carries C sources: build one with `testbench fmu build {info.path}`"
-                if info.has_sources else "and it carries no sources to build one from")
+                if info.has_sources else "and it carries no sources to build one from: "
+                "export the FMU for this platform or with its C sources")
         raise ModelError(f"{info.path}: no binary for this platform ({entry} missing; binaries "
                          f"for: {have}); {hint}")
 
@@ -223,7 +258,12 @@ class FmuPlant:
         from fmpy import extract
 
         try:
-            extract(str(self.path), unzipdir=str(self._tmpdir))
+            try:
+                extract(str(self.path), unzipdir=str(self._tmpdir))
+            except _ARCHIVE_ERRORS as error:
+                raise ModelError(f"{self.label}: damaged FMU: cannot extract the zip archive "
+                                 f"({_one_line(error)}); copy, download or export the FMU "
+                                 f"again") from None
             self._build_buffers()
             self._instantiate()
             self._initialize()
@@ -261,11 +301,13 @@ class FmuPlant:
             raise ModelError(
                 f"{self.label}: FMU variable {variable_name!r} (for {role} signal {signal!r}) has "
                 f"causality {variable.causality!r}; an {role} needs {need}"
-                f"{self._suggest(variable_name, allowed)}")
+                f"{self._suggest(variable_name, allowed)}: map the signal to such a variable "
+                f"(plant.map.{signal} = \"<variable>\")")
         if variable.type not in _REAL_TYPES:
             raise ModelError(
                 f"{self.label}: FMU variable {variable_name!r} (for {role} signal {signal!r}) has "
-                f"type {variable.type}; signals must be {'Float64' if self._v3 else 'Real'}")
+                f"type {variable.type}; signals must be {'Float64' if self._v3 else 'Real'}: "
+                f"map the signal to one (plant.map.{signal} = \"<variable>\")")
         if getattr(variable, "shape", None) or getattr(variable, "dimensions", None):
             raise ModelError(f"{self.label}: FMU variable {variable_name!r} is an array; signals "
                              f"must be scalars")
@@ -323,8 +365,9 @@ class FmuPlant:
             if slave is not None and getattr(slave, "dll", None) is not None:
                 with contextlib.suppress(Exception):
                     slave.freeLibrary()
-            raise ModelError(f"{self.label}: cannot instantiate the FMU: {error}"
-                             f"{self._last_message()}") from None
+            raise ModelError(f"{self.label}: cannot instantiate the FMU: {_one_line(error)}"
+                             f"{self._last_message()}; the FMU cannot run here as it is: "
+                             f"export or build it again") from None
         self._state["slave"] = slave
         self._bind(slave)
 
