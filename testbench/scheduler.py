@@ -9,11 +9,17 @@ Order within tick k (time t_k = k * base_step), fixed for every run:
    the bus as it stands, so a reference block listed before a controller feeds it in the
    same tick. Outputs stay on the bus until the block's next call (zero-order hold);
 4. actuator faults (stage "actuate") change a copy of the bus the plants take inputs from;
+   then the direct-feedthrough plants (a plant whose ``feedthrough`` attribute says an
+   output depends on an input at the same instant, e.g. a saturation between controller
+   and vehicle) get their inputs and have their outputs read again, in topological order
+   of those dependencies, so a controller output passes through them within the tick
+   (actuator faults on their outputs act right after). A cycle among them is an algebraic
+   loop, refused before the run. Blocks saw these plants' outputs of step 1;
    the bus, and each changed signal, is now row k of the trace; observers are told;
 5. hand every plant its inputs and step it from t_k to t_k + its period.
 
-The last tick (t = duration) is read and recorded, but no block is called and nothing is
-stepped, so a 12 s run at 0.01 s
+The last tick (t = duration) is read and recorded (after the feedthrough pass of step 4),
+but no block is called and nothing is stepped, so a 12 s run at 0.01 s
 makes exactly 1200 plant steps and calls a 0.1 s controller 120 times (t = 0 ... 11.9).
 The scheduler knows nothing of Rerun or of any one controller.
 """
@@ -127,6 +133,97 @@ def _bus_layout(plants: Sequence[Plant], blocks: Sequence[DiscreteBlock]) -> tup
     return tuple(names)
 
 
+def feedthrough_of(plant: Plant) -> dict[str, tuple[str, ...]]:
+    """Output signal -> the input signals it depends on at the same instant (may be empty).
+
+    From the plant's optional ``feedthrough`` attribute; a plant without it has none (its
+    inputs act on its outputs only through a step), as the built-in vehicle models.
+    """
+    declared = getattr(plant, "feedthrough", None) or {}
+    inputs = set(plant.inputs)
+    found = {out: tuple(i for i in deps if i in inputs)
+             for out, deps in declared.items() if out in plant.outputs}
+    return {out: deps for out, deps in found.items() if deps}
+
+
+def feedthrough_order(plants: Sequence[Plant]) -> list[Plant]:
+    """The direct-feedthrough plants, each after those whose feedthrough outputs it reads.
+
+    Raises ScenarioError naming the loop when the feedthrough dependencies form a cycle.
+    """
+    deps = {id(p): feedthrough_of(p) for p in plants}
+    direct = [p for p in plants if deps[id(p)]]
+    writer = {out: p for p in direct for out in deps[id(p)]}
+    after: dict[int, list[Plant]] = {id(p): [] for p in direct}
+    for p in direct:
+        needed = {writer[s] for s in p.inputs if s in writer and writer[s] is not p}
+        after[id(p)] = [q for q in direct if q in needed]
+    order: list[Plant] = []
+    state: dict[int, int] = {}  # 1 visiting, 2 done
+
+    def visit(p: Plant) -> None:
+        state[id(p)] = 1
+        for q in after[id(p)]:
+            if state.get(id(q)) == 1:
+                raise ScenarioError(_loop_message(direct, deps))
+            if state.get(id(q)) is None:
+                visit(q)
+        state[id(p)] = 2
+        order.append(p)
+
+    for p in direct:
+        if id(p) not in state:
+            visit(p)
+    # A signal-level cycle within one plant (its output fed back to its own input).
+    for p in direct:
+        for out, ins in deps[id(p)].items():
+            if out in ins:
+                raise ScenarioError(_loop_message(direct, deps))
+    return order
+
+
+def _loop_message(direct: Sequence[Plant], deps: dict[int, dict[str, tuple[str, ...]]]) -> str:
+    """'algebraic loop: a.y -> b.u -> ...': the first cycle among feedthrough signals."""
+    edges: dict[str, list[str]] = {}
+    owner: dict[str, str] = {}
+    for p in direct:
+        for out, ins in deps[id(p)].items():
+            owner[out] = p.name
+            for i in ins:
+                edges.setdefault(i, []).append(out)
+    path: list[str] = []
+    on_path: set[str] = set()
+    seen: set[str] = set()
+
+    def walk(signal: str) -> list[str] | None:
+        path.append(signal)
+        on_path.add(signal)
+        for nxt in edges.get(signal, ()):
+            if nxt in on_path:
+                return path[path.index(nxt):] + [nxt]
+            if nxt not in seen:
+                found = walk(nxt)
+                if found:
+                    return found
+        on_path.discard(path.pop())
+        seen.add(signal)
+        return None
+
+    cycle = None
+    for start in list(edges):
+        if start not in seen:
+            cycle = walk(start)
+            if cycle:
+                break
+    if cycle:
+        text = cycle[0] + "".join(f" -> [{owner[s]}] -> {s}" for s in cycle[1:])
+    else:  # plants need each other's outputs, but no signal depends on itself
+        text = ("plants " + ", ".join(p.name for p in direct) + " each need another's "
+                "feedthrough output first")
+    return (f"algebraic loop: {text}; break it with a block with no direct feedthrough "
+            f"(a delay or a lag, e.g. steering-actuator with tau > 0) or remove a connection")
+
+
 def simulate(
     plants: Sequence[Plant],
     blocks: Sequence[DiscreteBlock],
@@ -174,6 +271,9 @@ def simulate(
         )
         for block in blocks
     ]
+    # Direct-feedthrough plants, in dependency order: re-read after the blocks (step 4).
+    feed_plants = feedthrough_order(plants)
+    feed_ids = {id(p) for p in feed_plants}
     calls = {block.name: BlockCalls() for block in blocks}
     measured = latency.mode == "measured"
     fixed_delay = math.ceil(round(latency.seconds / clock.base_step, 9))
@@ -194,6 +294,16 @@ def simulate(
         stage = sensors if m.stage == "measure" else actuators
         stage.append((m, index[m.signal], len(names) + extra.index(column)))
     all_names = names + tuple(extra)
+    # Actuator faults on a feedthrough plant's outputs act once those are read (step 4).
+    feed_outputs = {n for p in feed_plants for n in p.outputs}
+    late = {id(p): [a for a in actuators if names[a[1]] in p.outputs] for p in feed_plants}
+    actuators_now = [a for a in actuators if names[a[1]] not in feed_outputs]
+    feed_wiring = [
+        (p, clock.ticks(p.period, f"{p.name}.period"),
+         np.array([index[n] for n in p.outputs], dtype=np.intp),
+         np.array([index[n] for n in p.inputs], dtype=np.intp), late[id(p)])
+        for p in feed_plants
+    ]
 
     times = np.arange(n_ticks + 1) * clock.base_ns / 1e9
     values = np.full((n_ticks + 1, len(all_names)), np.nan)
@@ -223,11 +333,7 @@ def simulate(
                 if tick % period_ticks == 0:
                     out = plant.get_outputs()
                     if not isfinite(sum(out.tolist())):  # NaN and inf survive a sum
-                        bad = [n for n, v in zip(plant.outputs, out) if not math.isfinite(v)]
-                        raise RunError(
-                            f"t = {t:.6g} s: output {', '.join(bad)} of '{plant.name}' "
-                            "is not finite (NaN or infinite)"
-                        )
+                        _not_finite(plant, out, t)
                     bus[out_idx] = out
             if pending:
                 still = []
@@ -269,8 +375,19 @@ def simulate(
                     observer.block_stepped(tick, block, wall)
             if actuators:
                 applied[:] = bus
-                for m, i, col in actuators:
+                for m, i, col in actuators_now:
                     applied[i] = row[col] = m.apply(tick, t, applied[i])
+            for plant, period_ticks, out_idx, in_idx, faults in feed_wiring:
+                if tick % period_ticks == 0:
+                    plant.set_inputs(applied[in_idx])
+                    out = plant.get_outputs()
+                    if not isfinite(sum(out.tolist())):
+                        _not_finite(plant, out, t)
+                    bus[out_idx] = out
+                    if actuators:
+                        applied[out_idx] = out
+                        for m, i, col in faults:
+                            applied[i] = row[col] = m.apply(tick, t, applied[i])
             row[:n_bus] = bus
             completed = tick
             for observer in observers:
@@ -279,7 +396,8 @@ def simulate(
                 break
             for plant, period_ticks, _, in_idx in plant_wiring:
                 if tick % period_ticks == 0:
-                    plant.set_inputs(applied[in_idx])
+                    if id(plant) not in feed_ids:  # those got theirs in step 4
+                        plant.set_inputs(applied[in_idx])
                     plant.do_step(t, plant.period)
     except TestbenchError as caught:
         failure, error = str(caught), caught
@@ -290,6 +408,12 @@ def simulate(
         for observer in observers:
             observer.finish(completed, failure)
     return Trace(times, all_names, values, calls, completed, failure, error)
+
+
+def _not_finite(plant: Plant, out: np.ndarray, t: float) -> None:
+    bad = [n for n, v in zip(plant.outputs, out) if not math.isfinite(v)]
+    raise RunError(f"t = {t:.6g} s: output {', '.join(bad)} of '{plant.name}' "
+                   "is not finite (NaN or infinite)")
 
 
 def _call_block(block: DiscreteBlock, t: float, inputs: np.ndarray,
