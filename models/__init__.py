@@ -18,6 +18,9 @@ from models.dynamic_single_track import DynamicSingleTrack, DynamicSingleTrackPa
 from models.kinematic_bicycle import SOURCE_DIR as _BICYCLE_DIR
 from models.kinematic_bicycle import BicycleParameters, KinematicBicycle
 from models.lead_vehicle import LeadVehicle
+from models.lead_vehicle_fmu import SOURCE_DIR as _LEAD_DIR
+from models.steering_actuator import SOURCE_DIR as _ACTUATOR_DIR
+from models.steering_actuator import SteeringActuatorParameters, SteeringActuatorTwin
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,30 @@ BUILTIN_MODELS: dict[str, ModelSpec] = {
         inputs=LeadVehicle.inputs,
         outputs=LeadVehicle.outputs,
         parameters={"x0": 50.0, "y0": 2.5, "v": 20.0},
+    ),
+    "lead-vehicle-fmu": ModelSpec(
+        name="lead-vehicle-fmu",
+        description="leading car at constant speed in a constant lane as its own FMU: "
+                    "lead_x, lead_y, lead_v (FMU or Python)",
+        twin=LeadVehicle,
+        inputs=LeadVehicle.inputs,
+        outputs=LeadVehicle.outputs,
+        parameters={"x0": 50.0, "y0": 2.5, "v": 20.0},
+        source_dir=_LEAD_DIR,
+        model_identifier="lead_vehicle",
+        fmi_versions=(2, 3),
+    ),
+    "steering-actuator": ModelSpec(
+        name="steering-actuator",
+        description="steering actuator: saturation, rate limit, first-order lag: u -> y "
+                    "(FMU or Python; a pure saturation has direct feedthrough)",
+        twin=SteeringActuatorTwin,
+        inputs=SteeringActuatorTwin.inputs,
+        outputs=SteeringActuatorTwin.outputs,
+        parameters={k: float(v) for k, v in vars(SteeringActuatorParameters()).items()},
+        source_dir=_ACTUATOR_DIR,
+        model_identifier="steering_actuator",
+        fmi_versions=(2, 3),
     ),
 }
 

@@ -1,0 +1,92 @@
+/*
+ * Steering actuator between a controller and a vehicle: command u -> wheel angle y.
+ *
+ * Each doStep of dt, with u held over the step, in this order:
+ *
+ *   1. saturation:  c = min(max(u, -y_max), y_max)                    (the end stops);
+ *   2. rate limit:  r = r + min(max(c - r, -rate_max dt), rate_max dt) (the motor's speed;
+ *                   rate_max = INF: r = c);
+ *   3. first-order lag, discretised exactly for an input held over the step:
+ *                   w = r + (w - r) exp(-dt / tau)                     (tau = 0: w = r);
+ *
+ * and the output y = w, the wheel angle at the end of the step (starts at y0).
+ *
+ * Direct feedthrough: with tau = 0 and rate_max = INF the actuator is a pure saturation and
+ * y = min(max(u, -y_max), y_max) at the same instant: a value of u set between steps is seen
+ * in y at once (fmi2GetReal / fmi3GetFloat64 after the set). With a lag or a rate limit y
+ * is a state (continuous in time) and does not depend on the current u. ModelStructure is
+ * fixed while these are parameters, so it declares the dependency of y on u (a superset, as
+ * the standard allows); an importer that knows the parameters may drop it.
+ *
+ * Shared with the Python twin (twin.py), which must stay identical operation by operation.
+ * This core knows nothing about FMI: fmi2_api.c and fmi3_api.c wrap it.
+ */
+#ifndef TESTBENCH_STEERING_ACTUATOR_MODEL_H
+#define TESTBENCH_STEERING_ACTUATOR_MODEL_H
+
+#include <stddef.h>
+
+#define MODEL_IDENTIFIER "steering_actuator"
+/* Must equal the guid / instantiationToken of both modelDescription files. */
+#define MODEL_TOKEN "{9e27c5d0-6b3f-4d18-b1a4-0c8f52e7a913}"
+
+typedef enum {
+    VR_TIME = 0,
+    VR_Y = 1,
+    VR_U = 2,
+    VR_TAU = 3,
+    VR_RATE_MAX = 4,
+    VR_Y_MAX = 5,
+    VR_Y0 = 6,
+    VR_LIMITED = 7,    /* local: the rate-limited command r */
+    VR_COUNT = 8
+} ValueReference;
+
+typedef enum {
+    PHASE_INSTANTIATED = 0,
+    PHASE_INITIALIZATION,
+    PHASE_STEP,
+    PHASE_TERMINATED,
+    PHASE_FAILED
+} Phase;
+
+typedef enum { MODEL_OK = 0, MODEL_ERROR = 1 } ModelStatus;
+
+struct Model;
+
+/* Hook of the API layer that forwards one finished message to the importer's logger. */
+typedef void (*ModelLogHook)(const struct Model *model, int is_error, const char *category,
+                             const char *message);
+
+typedef struct Model {
+    double values[VR_COUNT];
+    Phase phase;
+    int logging_on;       /* debug logging switched on by the importer */
+    int log_calls;        /* category "logCalls" enabled */
+    ModelLogHook log_hook;
+    void *api;            /* owned by the API layer (callbacks, environment) */
+    char instance_name[128];
+} Model;
+
+void model_init(Model *model, const char *instance_name, ModelLogHook hook, void *api);
+void model_reset(Model *model);
+
+/* printf-style logging; errors are always forwarded, "logCalls" only when enabled. */
+void model_log_error(const Model *model, const char *format, ...);
+void model_log_call(const Model *model, const char *format, ...);
+
+/* Fails (and logs) unless the model is in one of the phases of the bit mask (1 << phase). */
+ModelStatus model_require_phase(Model *model, const char *function, unsigned phase_mask);
+
+ModelStatus model_get(Model *model, const unsigned int vr[], size_t n, double values[]);
+ModelStatus model_set(Model *model, const unsigned int vr[], size_t n, const double values[]);
+
+ModelStatus model_enter_initialization(Model *model, double start_time);
+ModelStatus model_exit_initialization(Model *model);
+ModelStatus model_do_step(Model *model, double t, double dt);
+ModelStatus model_terminate(Model *model);
+
+#define PHASE_BIT(p) (1u << (p))
+#define ANY_PHASE 0xffffu
+
+#endif
