@@ -1,7 +1,8 @@
-/* FMI 3.0 Co-Simulation interface of the kinematic bicycle: a thin layer over model.c.
- * Every function of the FMI 3.0 API is exported (importers such as FMPy resolve them all);
- * those outside Co-Simulation, or for variable types this model does not have, fail with a
- * logged message. */
+/* FMI 3.0 Co-Simulation and Model Exchange interfaces of the kinematic bicycle: a thin layer
+ * over model.c. Every function of the FMI 3.0 API is exported (importers such as FMPy
+ * resolve them all); those of Scheduled Execution, clocks, FMU states and variable types
+ * this model does not have fail with a logged message. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -34,7 +35,17 @@ static fmi3Status status(ModelStatus s) { return s == MODEL_OK ? fmi3OK : fmi3Er
     return fmi3Error
 
 #define SETTABLE_PHASES                                                              \
-    (PHASE_BIT(PHASE_INSTANTIATED) | PHASE_BIT(PHASE_INITIALIZATION) | PHASE_BIT(PHASE_STEP))
+    (PHASE_BIT(PHASE_INSTANTIATED) | PHASE_BIT(PHASE_INITIALIZATION) | PHASE_BIT(PHASE_STEP) | \
+     ME_MODES)
+
+/* Model Exchange functions: refused on an instance created for Co-Simulation. */
+#define ME_ENTER(function, mask)                                                     \
+    ENTER(function, mask);                                                           \
+    if (!inst->model.model_exchange) {                                               \
+        model_log_error(&inst->model, "%s: this instance was created for Co-Simulation", \
+                        function);                                                   \
+        return fmi3Error;                                                            \
+    }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
@@ -61,22 +72,56 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
+/* The checks and allocation shared by both instantiate functions; NULL (after logging)
+ * when the arguments are unusable. */
+static Instance *instantiate(const char *function, fmi3String instanceName,
+                             fmi3String instantiationToken, fmi3Boolean loggingOn,
+                             fmi3InstanceEnvironment instanceEnvironment,
+                             fmi3LogMessageCallback logMessage, int model_exchange) {
+    Instance *inst;
+    char message[256];
+    if (instanceName == NULL || instanceName[0] == '\0') {
+        if (logMessage != NULL) {
+            snprintf(message, sizeof message, "%s: missing instance name", function);
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError", message);
+        }
+        return NULL;
+    }
+    if (instantiationToken == NULL || strcmp(instantiationToken, MODEL_TOKEN) != 0) {
+        if (logMessage != NULL) {
+            snprintf(message, sizeof message, "%s: instantiationToken does not match this "
+                     "binary " MODEL_TOKEN, function);
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError", message);
+        }
+        return NULL;
+    }
+    inst = (Instance *)calloc(1, sizeof(Instance));
+    if (inst == NULL) {
+        if (logMessage != NULL) {
+            snprintf(message, sizeof message, "%s: out of memory", function);
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError", message);
+        }
+        return NULL;
+    }
+    inst->environment = instanceEnvironment;
+    inst->log_message = logMessage;
+    model_init(&inst->model, instanceName, log_hook, NULL);
+    inst->model.model_exchange = model_exchange;
+    inst->model.logging_on = loggingOn ? 1 : 0;
+    return inst;
+}
+
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3String instantiationToken,
                                           fmi3String resourcePath, fmi3Boolean visible,
                                           fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
-    (void)instanceName;
-    (void)instantiationToken;
     (void)resourcePath;
     (void)visible;
-    (void)loggingOn;
-    if (logMessage != NULL) {
-        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                   "fmi3InstantiateModelExchange: only Co-Simulation is supported");
-    }
-    return NULL;
+    return (fmi3Instance)instantiate("fmi3InstantiateModelExchange", instanceName,
+                                     instantiationToken, loggingOn, instanceEnvironment,
+                                     logMessage, 1);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(
@@ -85,29 +130,14 @@ fmi3Instance fmi3InstantiateCoSimulation(
     fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
     size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
-    Instance *inst;
     (void)resourcePath;
     (void)visible;
     (void)earlyReturnAllowed; /* never returns early: nothing to do */
     (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
-    if (instanceName == NULL || instanceName[0] == '\0') {
-        if (logMessage != NULL) {
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "fmi3InstantiateCoSimulation: missing instance name");
-        }
-        return NULL;
-    }
-    if (instantiationToken == NULL || strcmp(instantiationToken, MODEL_TOKEN) != 0) {
-        if (logMessage != NULL) {
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "fmi3InstantiateCoSimulation: instantiationToken does not match "
-                       "this binary " MODEL_TOKEN);
-        }
-        return NULL;
-    }
-    if (eventModeUsed) {
+    if (eventModeUsed && instanceName != NULL && instanceName[0] != '\0' &&
+        instantiationToken != NULL && strcmp(instantiationToken, MODEL_TOKEN) == 0) {
         if (logMessage != NULL) {
             logMessage(instanceEnvironment, fmi3Error, "logStatusError",
                        "fmi3InstantiateCoSimulation: event mode is not supported "
@@ -115,19 +145,9 @@ fmi3Instance fmi3InstantiateCoSimulation(
         }
         return NULL;
     }
-    inst = (Instance *)calloc(1, sizeof(Instance));
-    if (inst == NULL) {
-        if (logMessage != NULL) {
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "fmi3InstantiateCoSimulation: out of memory");
-        }
-        return NULL;
-    }
-    inst->environment = instanceEnvironment;
-    inst->log_message = logMessage;
-    model_init(&inst->model, instanceName, log_hook, NULL);
-    inst->model.logging_on = loggingOn ? 1 : 0;
-    return (fmi3Instance)inst;
+    return (fmi3Instance)instantiate("fmi3InstantiateCoSimulation", instanceName,
+                                     instantiationToken, loggingOn, instanceEnvironment,
+                                     logMessage, 0);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(
@@ -174,11 +194,14 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    NOT_SUPPORTED("fmi3EnterEventMode");
+    /* Co-Simulation runs without event mode (hasEventMode=false): ME instances only. */
+    ME_ENTER("fmi3EnterEventMode", ME_MODES);
+    inst->model.phase = PHASE_EVENT;
+    return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    ENTER("fmi3Terminate", PHASE_BIT(PHASE_STEP) | PHASE_BIT(PHASE_FAILED));
+    ENTER("fmi3Terminate", TERMINABLE);
     return status(model_terminate(&inst->model));
 }
 
@@ -470,55 +493,97 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    (void)discreteStatesNeedUpdate;
-    (void)terminateSimulation;
-    (void)nominalsOfContinuousStatesChanged;
-    (void)valuesOfContinuousStatesChanged;
-    (void)nextEventTimeDefined;
-    (void)nextEventTime;
-    NOT_SUPPORTED("fmi3UpdateDiscreteStates");
+    /* Nothing discrete: the event iteration converges at once, with no time event. */
+    ME_ENTER("fmi3UpdateDiscreteStates", PHASE_BIT(PHASE_EVENT));
+    if (discreteStatesNeedUpdate != NULL) *discreteStatesNeedUpdate = fmi3False;
+    if (terminateSimulation != NULL) *terminateSimulation = fmi3False;
+    if (nominalsOfContinuousStatesChanged != NULL) *nominalsOfContinuousStatesChanged = fmi3False;
+    if (valuesOfContinuousStatesChanged != NULL) *valuesOfContinuousStatesChanged = fmi3False;
+    if (nextEventTimeDefined != NULL) *nextEventTimeDefined = fmi3False;
+    if (nextEventTime != NULL) *nextEventTime = 0.0;
+    return fmi3OK;
 }
 
+/* --- Model Exchange ------------------------------------------------------------------------
+ * After fmi3ExitInitializationMode an ME instance is in event mode; fmi3UpdateDiscreteStates,
+ * fmi3EnterContinuousTimeMode, then fmi3SetTime / fmi3SetContinuousStates /
+ * fmi3GetContinuousStateDerivatives while the importer integrates. */
+
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    NOT_SUPPORTED("fmi3EnterContinuousTimeMode");
+    ME_ENTER("fmi3EnterContinuousTimeMode", PHASE_BIT(PHASE_EVENT));
+    inst->model.phase = PHASE_CONTINUOUS;
+    return fmi3OK;
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
                                        fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode,
                                        fmi3Boolean *terminateSimulation) {
+    ME_ENTER("fmi3CompletedIntegratorStep", PHASE_BIT(PHASE_CONTINUOUS));
     (void)noSetFMUStatePriorToCurrentPoint;
-    (void)enterEventMode;
-    (void)terminateSimulation;
-    NOT_SUPPORTED("fmi3CompletedIntegratorStep");
+    if (enterEventMode == NULL || terminateSimulation == NULL) return fmi3Error;
+    *enterEventMode = fmi3False;
+    *terminateSimulation = fmi3False;
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    (void)time;
-    NOT_SUPPORTED("fmi3SetTime");
+    ME_ENTER("fmi3SetTime", ME_MODES);
+    return status(model_set_time(&inst->model, time));
 }
 
-#define STATE_VECTOR_FUNCTION(Name, Const)                                              \
-    fmi3Status fmi3##Name(fmi3Instance instance, Const fmi3Float64 vector[], size_t n) { \
-        (void)vector;                                                                   \
-        (void)n;                                                                        \
-        NOT_SUPPORTED("fmi3" #Name);                                                    \
-    }
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+    ME_ENTER("fmi3SetContinuousStates", PHASE_BIT(PHASE_CONTINUOUS));
+    if (continuousStates == NULL) return fmi3Error;
+    return status(model_set_states(&inst->model, continuousStates, nContinuousStates));
+}
 
-STATE_VECTOR_FUNCTION(SetContinuousStates, const)
-STATE_VECTOR_FUNCTION(GetContinuousStateDerivatives, )
-STATE_VECTOR_FUNCTION(GetEventIndicators, )
-STATE_VECTOR_FUNCTION(GetContinuousStates, )
-STATE_VECTOR_FUNCTION(GetNominalsOfContinuousStates, )
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
+                                             size_t nContinuousStates) {
+    ME_ENTER("fmi3GetContinuousStateDerivatives", PHASE_BIT(PHASE_INITIALIZATION) | ME_MODES |
+                                                      PHASE_BIT(PHASE_TERMINATED));
+    if (derivatives == NULL) return fmi3Error;
+    return status(model_get_derivatives(&inst->model, derivatives, nContinuousStates));
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[],
+                                  size_t nEventIndicators) {
+    ME_ENTER("fmi3GetEventIndicators", PHASE_BIT(PHASE_INITIALIZATION) | ME_MODES |
+                                           PHASE_BIT(PHASE_TERMINATED));
+    (void)eventIndicators;
+    return status(model_check_event_indicators(&inst->model, nEventIndicators));
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+    ME_ENTER("fmi3GetContinuousStates", PHASE_BIT(PHASE_INITIALIZATION) | ME_MODES |
+                                            PHASE_BIT(PHASE_TERMINATED));
+    if (continuousStates == NULL) return fmi3Error;
+    return status(model_get_states(&inst->model, continuousStates, nContinuousStates));
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
+                                             size_t nContinuousStates) {
+    ME_ENTER("fmi3GetNominalsOfContinuousStates", PHASE_BIT(PHASE_INSTANTIATED) |
+                                                      PHASE_BIT(PHASE_INITIALIZATION) |
+                                                      ME_MODES | PHASE_BIT(PHASE_TERMINATED));
+    if (nominals == NULL) return fmi3Error;
+    return status(model_get_nominals(&inst->model, nominals, nContinuousStates));
+}
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-    (void)nEventIndicators;
-    NOT_SUPPORTED("fmi3GetNumberOfEventIndicators");
+    ENTER("fmi3GetNumberOfEventIndicators", ANY_PHASE);
+    if (nEventIndicators == NULL) return fmi3Error;
+    *nEventIndicators = 0;
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-    (void)nContinuousStates;
-    NOT_SUPPORTED("fmi3GetNumberOfContinuousStates");
+    ENTER("fmi3GetNumberOfContinuousStates", ANY_PHASE);
+    if (nContinuousStates == NULL) return fmi3Error;
+    *nContinuousStates = MODEL_N_STATES;
+    return fmi3OK;
 }
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {

@@ -1,4 +1,5 @@
-/* Kinematic bicycle core: parameters, state machine and the fixed-step RK4 (see model.h). */
+/* Kinematic bicycle core: parameters, state machine, the right-hand side shared by
+ * Co-Simulation (the fixed-step RK4 of doStep) and Model Exchange (see model.h). */
 #include "model.h"
 
 #include <math.h>
@@ -8,7 +9,7 @@
 
 static const char *const NAMES[VR_COUNT] = {
     "time", "x", "y", "theta", "delta", "v", "l", "x0", "y0", "theta0",
-    "integration_step", "fail_at_time",
+    "integration_step", "fail_at_time", "der(x)", "der(y)", "der(theta)",
 };
 
 static const double DEFAULTS[VR_COUNT] = {
@@ -20,7 +21,25 @@ static const double DEFAULTS[VR_COUNT] = {
     0.0, 2.5, 0.0,       /* x0, y0, theta0 */
     0.001,               /* integration_step */
     -1.0,                /* fail_at_time (negative: never) */
+    0.0, 0.0, 0.0,       /* der(x), der(y), der(theta) (computed when read) */
 };
+
+/* The right-hand side of eq. (2a-c) at heading theta; omega = v / l * tan(delta) is the yaw
+ * rate, computed once per evaluation point (delta is held). doStep's RK4 and the Model
+ * Exchange derivatives both call this, so the two interfaces integrate the same equations
+ * (and an importer's RK4 with the same steps reproduces doStep to rounding). */
+static void rhs(double v, double omega, double theta, double d[MODEL_N_STATES]) {
+    d[0] = v * cos(theta);
+    d[1] = v * sin(theta);
+    d[2] = omega;
+}
+
+static double yaw_rate(const double *s) { return s[VR_V] / s[VR_L] * tan(s[VR_DELTA]); }
+
+/* Derivatives at the current time, states and input, into d (x, y, theta order). */
+static void current_derivatives(const Model *m, double d[MODEL_N_STATES]) {
+    rhs(m->values[VR_V], yaw_rate(m->values), m->values[VR_THETA], d);
+}
 
 static void apply_initial_state(Model *m) {
     m->values[VR_X] = m->values[VR_X0];
@@ -73,6 +92,8 @@ static const char *phase_name(Phase p) {
     case PHASE_INITIALIZATION: return "initialization mode";
     case PHASE_STEP: return "step mode";
     case PHASE_TERMINATED: return "terminated";
+    case PHASE_EVENT: return "event mode";
+    case PHASE_CONTINUOUS: return "continuous-time mode";
     default: return "failed";
     }
 }
@@ -92,20 +113,29 @@ ModelStatus model_get(Model *m, const unsigned int vr[], size_t n, double values
             model_log_error(m, "get: unknown value reference %u", vr[i]);
             return MODEL_ERROR;
         }
-        values[i] = m->values[vr[i]];
+        if (vr[i] >= VR_DER_X && vr[i] <= VR_DER_THETA) {
+            double d[MODEL_N_STATES];
+            current_derivatives(m, d);
+            values[i] = d[vr[i] - VR_DER_X];
+        } else {
+            values[i] = m->values[vr[i]];
+        }
     }
     return MODEL_OK;
 }
 
-/* Whether variable vr may be set in the current phase (FMI causality/variability rules). */
+/* Whether variable vr may be set in the current phase (FMI causality/variability rules:
+ * a continuous input in every mode after instantiation, a tunable parameter also between
+ * steps (CS) or in event mode (ME), fixed parameters only before initialization ends). */
 static int settable(const Model *m, unsigned int vr) {
     switch (vr) {
     case VR_DELTA: /* continuous input */
         return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION ||
-               m->phase == PHASE_STEP;
+               m->phase == PHASE_STEP || m->phase == PHASE_EVENT ||
+               m->phase == PHASE_CONTINUOUS;
     case VR_FAIL_AT_TIME: /* tunable parameter */
         return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION ||
-               m->phase == PHASE_STEP;
+               m->phase == PHASE_STEP || m->phase == PHASE_EVENT;
     case VR_V: case VR_L: case VR_X0: case VR_Y0: case VR_THETA0: case VR_INTEGRATION_STEP:
         /* fixed parameters */
         return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION;
@@ -173,7 +203,8 @@ ModelStatus model_exit_initialization(Model *m) {
         return MODEL_ERROR;
     }
     apply_initial_state(m);
-    m->phase = PHASE_STEP;
+    /* Co-Simulation without event mode steps at once; Model Exchange starts in event mode. */
+    m->phase = m->model_exchange ? PHASE_EVENT : PHASE_STEP;
     return MODEL_OK;
 }
 
@@ -185,6 +216,7 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     const double h = s[VR_INTEGRATION_STEP];
     double x = s[VR_X], y = s[VR_Y], theta = s[VR_THETA];
     double omega, hs, half, sixth, n_real;
+    double k1[MODEL_N_STATES], k2[MODEL_N_STATES], k3[MODEL_N_STATES], k4[MODEL_N_STATES];
     long n, i;
 
     if (!(dt > 0.0) || !isfinite(dt) || !isfinite(t)) {
@@ -208,28 +240,18 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     hs = dt / (double)n;
     half = 0.5 * hs;
     sixth = hs / 6.0;
-    omega = v / s[VR_L] * tan(s[VR_DELTA]);
+    omega = yaw_rate(s);
 
+    /* Classic RK4; the stage states of x and y are not formed because the right-hand side
+     * depends on theta only. */
     for (i = 0; i < n; i++) {
-        double k1x, k1y, k1t, k2x, k2y, k2t, k3x, k3y, k3t, k4x, k4y, k4t, th;
-        k1x = v * cos(theta);
-        k1y = v * sin(theta);
-        k1t = omega;
-        th = theta + half * k1t;
-        k2x = v * cos(th);
-        k2y = v * sin(th);
-        k2t = omega;
-        th = theta + half * k2t;
-        k3x = v * cos(th);
-        k3y = v * sin(th);
-        k3t = omega;
-        th = theta + hs * k3t;
-        k4x = v * cos(th);
-        k4y = v * sin(th);
-        k4t = omega;
-        x = x + sixth * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-        y = y + sixth * (k1y + 2.0 * k2y + 2.0 * k3y + k4y);
-        theta = theta + sixth * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+        rhs(v, omega, theta, k1);
+        rhs(v, omega, theta + half * k1[2], k2);
+        rhs(v, omega, theta + half * k2[2], k3);
+        rhs(v, omega, theta + hs * k3[2], k4);
+        x = x + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+        y = y + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+        theta = theta + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]);
     }
 
     if (!isfinite(x) || !isfinite(y) || !isfinite(theta)) {
@@ -247,5 +269,81 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
 
 ModelStatus model_terminate(Model *m) {
     m->phase = PHASE_TERMINATED;
+    return MODEL_OK;
+}
+
+/* --- Model Exchange ------------------------------------------------------------------- */
+
+ModelStatus model_set_time(Model *m, double time) {
+    if (!isfinite(time)) {
+        model_log_error(m, "setTime: time must be finite, got %g", time);
+        return MODEL_ERROR;
+    }
+    m->values[VR_TIME] = time;
+    return MODEL_OK;
+}
+
+static ModelStatus check_n_states(Model *m, const char *what, size_t n) {
+    if (n != MODEL_N_STATES) {
+        model_log_error(m, "%s: this model has %d continuous states (x, y, theta), not %lu",
+                        what, MODEL_N_STATES, (unsigned long)n);
+        return MODEL_ERROR;
+    }
+    return MODEL_OK;
+}
+
+ModelStatus model_set_states(Model *m, const double x[], size_t n) {
+    size_t i;
+    if (check_n_states(m, "setContinuousStates", n) != MODEL_OK) return MODEL_ERROR;
+    for (i = 0; i < n; i++) {
+        if (!isfinite(x[i])) {
+            model_log_error(m, "setContinuousStates at t=%.17g: state %s must be finite, got %g",
+                            m->values[VR_TIME], NAMES[VR_X + i], x[i]);
+            return MODEL_ERROR;
+        }
+    }
+    m->values[VR_X] = x[0];
+    m->values[VR_Y] = x[1];
+    m->values[VR_THETA] = x[2];
+    return MODEL_OK;
+}
+
+ModelStatus model_get_states(Model *m, double x[], size_t n) {
+    if (check_n_states(m, "getContinuousStates", n) != MODEL_OK) return MODEL_ERROR;
+    x[0] = m->values[VR_X];
+    x[1] = m->values[VR_Y];
+    x[2] = m->values[VR_THETA];
+    return MODEL_OK;
+}
+
+ModelStatus model_get_nominals(Model *m, double nominals[], size_t n) {
+    size_t i;
+    if (check_n_states(m, "getNominalsOfContinuousStates", n) != MODEL_OK) return MODEL_ERROR;
+    for (i = 0; i < n; i++) nominals[i] = 1.0;
+    return MODEL_OK;
+}
+
+/* The ME counterpart of doStep's fault injection: derivatives are refused once time has
+ * passed fail_at_time, so an importer's integration over [t, t + dt] fails for every
+ * t >= fail_at_time, as doStep does. */
+ModelStatus model_get_derivatives(Model *m, double dx[], size_t n) {
+    const double fail_at = m->values[VR_FAIL_AT_TIME];
+    if (check_n_states(m, "getDerivatives", n) != MODEL_OK) return MODEL_ERROR;
+    if (fail_at >= 0.0 && m->values[VR_TIME] > fail_at) {
+        model_log_error(m, "getDerivatives at t=%.17g: injected failure (fail_at_time=%g)",
+                        m->values[VR_TIME], fail_at);
+        m->phase = PHASE_FAILED;
+        return MODEL_ERROR;
+    }
+    current_derivatives(m, dx);
+    return MODEL_OK;
+}
+
+ModelStatus model_check_event_indicators(Model *m, size_t n) {
+    if (n != 0) {
+        model_log_error(m, "getEventIndicators: this model has no event indicators, not %lu",
+                        (unsigned long)n);
+        return MODEL_ERROR;
+    }
     return MODEL_OK;
 }

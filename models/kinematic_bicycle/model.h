@@ -12,6 +12,11 @@
  * stay identical operation by operation): a communication step dt is split into
  * n = ceil(dt / integration_step - 1e-9) equal substeps of dt / n, each one classic RK4
  * step with delta held constant (zero-order hold).
+ *
+ * Model Exchange: the importer integrates the states (x, y, theta) itself; the right-hand
+ * side it gets from fmi2GetDerivatives / fmi3GetContinuousStateDerivatives is the same
+ * function (model_rhs) that doStep's RK4 calls, so both interfaces share one set of
+ * equations. The model has no event indicators and no time events.
  */
 #ifndef TESTBENCH_KINEMATIC_BICYCLE_MODEL_H
 #define TESTBENCH_KINEMATIC_BICYCLE_MODEL_H
@@ -38,15 +43,23 @@ typedef enum {
     VR_THETA0 = 9,
     VR_INTEGRATION_STEP = 10,
     VR_FAIL_AT_TIME = 11,
-    VR_COUNT = 12
+    VR_DER_X = 12,      /* Model Exchange: derivatives of the states x, y, theta */
+    VR_DER_Y = 13,
+    VR_DER_THETA = 14,
+    VR_COUNT = 15
 } ValueReference;
+
+/* Continuous states, in the order of <ModelStructure> Derivatives: x, y, theta. */
+#define MODEL_N_STATES 3
 
 typedef enum {
     PHASE_INSTANTIATED = 0,
     PHASE_INITIALIZATION,
-    PHASE_STEP,
+    PHASE_STEP,         /* Co-Simulation: between doStep calls */
     PHASE_TERMINATED,
-    PHASE_FAILED
+    PHASE_FAILED,
+    PHASE_EVENT,        /* Model Exchange: event mode (also right after initialization) */
+    PHASE_CONTINUOUS    /* Model Exchange: continuous-time mode */
 } Phase;
 
 typedef enum { MODEL_OK = 0, MODEL_ERROR = 1 } ModelStatus;
@@ -60,6 +73,7 @@ typedef void (*ModelLogHook)(const struct Model *model, int is_error, const char
 typedef struct Model {
     double values[VR_COUNT];
     Phase phase;
+    int model_exchange;   /* instantiated for Model Exchange (else Co-Simulation) */
     int logging_on;       /* debug logging switched on by the importer */
     int log_calls;        /* category "logCalls" enabled */
     ModelLogHook log_hook;
@@ -85,7 +99,18 @@ ModelStatus model_exit_initialization(Model *model);
 ModelStatus model_do_step(Model *model, double t, double dt);
 ModelStatus model_terminate(Model *model);
 
+/* Model Exchange: time, states (x, y, theta) and their derivatives. */
+ModelStatus model_set_time(Model *model, double time);
+ModelStatus model_set_states(Model *model, const double x[], size_t n);
+ModelStatus model_get_states(Model *model, double x[], size_t n);
+ModelStatus model_get_nominals(Model *model, double nominals[], size_t n);
+ModelStatus model_get_derivatives(Model *model, double dx[], size_t n);
+ModelStatus model_check_event_indicators(Model *model, size_t n);
+
 #define PHASE_BIT(p) (1u << (p))
 #define ANY_PHASE 0xffffu
+/* Model Exchange modes after initialization, and the phases a model can be terminated in. */
+#define ME_MODES (PHASE_BIT(PHASE_EVENT) | PHASE_BIT(PHASE_CONTINUOUS))
+#define TERMINABLE (PHASE_BIT(PHASE_STEP) | ME_MODES | PHASE_BIT(PHASE_FAILED))
 
 #endif

@@ -3,10 +3,25 @@
   fmiVersion="2.0"
   modelName="kinematic_bicycle"
   guid="{6f1f3a52-8d0e-4b8a-9d1c-3b5a1c2e7f10}"
-  description="Kinematic bicycle (single-track) model, eq. (2a-c): dx/dt = v cos(theta), dy/dt = v sin(theta), dtheta/dt = v/l tan(delta). Each doStep of dt takes n = ceil(dt/integration_step - 1e-9) equal classic RK4 substeps of dt/n with delta held."
+  description="Kinematic bicycle (single-track) model, eq. (2a-c): dx/dt = v cos(theta), dy/dt = v sin(theta), dtheta/dt = v/l tan(delta). Each doStep of dt takes n = ceil(dt/integration_step - 1e-9) equal classic RK4 substeps of dt/n with delta held. Model Exchange: states x, y, theta; no event indicators."
   generationTool="testbench"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
+
+  <ModelExchange
+    modelIdentifier="kinematic_bicycle"
+    needsExecutionTool="false"
+    completedIntegratorStepNotNeeded="true"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="false"
+    canGetAndSetFMUstate="false"
+    canSerializeFMUstate="false"
+    providesDirectionalDerivative="false">
+    <SourceFiles>
+      <File name="model.c"/>
+      <File name="fmi2_api.c"/>
+    </SourceFiles>
+  </ModelExchange>
 
   <CoSimulation
     modelIdentifier="kinematic_bicycle"
@@ -30,6 +45,7 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -85,21 +101,43 @@
       <Real unit="s" start="0.001"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="fail_at_time" valueReference="11" causality="parameter" variability="tunable" initial="exact" description="Test only (fault injection): fmi2DoStep returns fmi2Error when its communication point t &gt;= fail_at_time; negative means never">
+    <ScalarVariable name="fail_at_time" valueReference="11" causality="parameter" variability="tunable" initial="exact" description="Test only (fault injection): fmi2DoStep returns fmi2Error when its communication point t &gt;= fail_at_time (Model Exchange: fmi2GetDerivatives does once time &gt; fail_at_time); negative means never">
       <Real unit="s" start="-1"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="der(x)" valueReference="12" causality="local" variability="continuous" initial="calculated" description="Model Exchange: dx/dt = v cos(theta)">
+      <Real unit="m/s" derivative="2"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="der(y)" valueReference="13" causality="local" variability="continuous" initial="calculated" description="Model Exchange: dy/dt = v sin(theta)">
+      <Real unit="m/s" derivative="3"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="der(theta)" valueReference="14" causality="local" variability="continuous" initial="calculated" description="Model Exchange: dtheta/dt = v/l tan(delta)">
+      <Real unit="rad/s" derivative="4"/>
     </ScalarVariable>
   </ModelVariables>
 
+  <!-- The outputs are the continuous states: in Model Exchange each depends on its own state
+       only, in Co-Simulation on no input at the same communication point. -->
   <ModelStructure>
     <Outputs>
-      <Unknown index="2" dependencies=""/>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
+      <Unknown index="2" dependencies="2"/>
+      <Unknown index="3" dependencies="3"/>
+      <Unknown index="4" dependencies="4"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="13" dependencies="4"/>
+      <Unknown index="14" dependencies="4"/>
+      <Unknown index="15" dependencies="5"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="2" dependencies="8"/>
       <Unknown index="3" dependencies="9"/>
       <Unknown index="4" dependencies="10"/>
+      <Unknown index="13" dependencies="6 10"/>
+      <Unknown index="14" dependencies="6 10"/>
+      <Unknown index="15" dependencies="5 6 7"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -3,9 +3,20 @@
   fmiVersion="3.0"
   modelName="kinematic_bicycle"
   instantiationToken="{6f1f3a52-8d0e-4b8a-9d1c-3b5a1c2e7f10}"
-  description="Kinematic bicycle (single-track) model, eq. (2a-c): dx/dt = v cos(theta), dy/dt = v sin(theta), dtheta/dt = v/l tan(delta). Each doStep of dt takes n = ceil(dt/integration_step - 1e-9) equal classic RK4 substeps of dt/n with delta held."
+  description="Kinematic bicycle (single-track) model, eq. (2a-c): dx/dt = v cos(theta), dy/dt = v sin(theta), dtheta/dt = v/l tan(delta). Each doStep of dt takes n = ceil(dt/integration_step - 1e-9) equal classic RK4 substeps of dt/n with delta held. Model Exchange: states x, y, theta; no event indicators."
   generationTool="testbench"
   variableNamingConvention="flat">
+
+  <ModelExchange
+    modelIdentifier="kinematic_bicycle"
+    needsExecutionTool="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canGetAndSetFMUState="false"
+    canSerializeFMUState="false"
+    providesDirectionalDerivatives="false"
+    providesAdjointDerivatives="false"
+    needsCompletedIntegratorStep="false"
+    providesEvaluateDiscreteStates="false"/>
 
   <CoSimulation
     modelIdentifier="kinematic_bicycle"
@@ -26,6 +37,7 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -47,16 +59,27 @@
     <Float64 name="y0" valueReference="8" causality="parameter" variability="fixed" start="2.5" unit="m" description="Initial y (centre of the right lane)"/>
     <Float64 name="theta0" valueReference="9" causality="parameter" variability="fixed" start="0" unit="rad" description="Initial heading"/>
     <Float64 name="integration_step" valueReference="10" causality="parameter" variability="fixed" start="0.001" unit="s" description="Largest internal RK4 step; a communication step dt is split into ceil(dt/integration_step - 1e-9) equal substeps"/>
-    <Float64 name="fail_at_time" valueReference="11" causality="parameter" variability="tunable" start="-1" unit="s" description="Test only (fault injection): fmi3DoStep returns fmi3Error when its communication point t &gt;= fail_at_time; negative means never"/>
+    <Float64 name="fail_at_time" valueReference="11" causality="parameter" variability="tunable" start="-1" unit="s" description="Test only (fault injection): fmi3DoStep returns fmi3Error when its communication point t &gt;= fail_at_time (Model Exchange: fmi3GetContinuousStateDerivatives does once time &gt; fail_at_time); negative means never"/>
+    <Float64 name="der(x)" valueReference="12" causality="local" variability="continuous" initial="calculated" derivative="1" unit="m/s" description="Model Exchange: dx/dt = v cos(theta)"/>
+    <Float64 name="der(y)" valueReference="13" causality="local" variability="continuous" initial="calculated" derivative="2" unit="m/s" description="Model Exchange: dy/dt = v sin(theta)"/>
+    <Float64 name="der(theta)" valueReference="14" causality="local" variability="continuous" initial="calculated" derivative="3" unit="rad/s" description="Model Exchange: dtheta/dt = v/l tan(delta)"/>
   </ModelVariables>
 
+  <!-- The outputs are the continuous states: in Model Exchange each depends on its own state
+       only, in Co-Simulation on no input at the same communication point. -->
   <ModelStructure>
-    <Output valueReference="1" dependencies=""/>
-    <Output valueReference="2" dependencies=""/>
-    <Output valueReference="3" dependencies=""/>
+    <Output valueReference="1" dependencies="1"/>
+    <Output valueReference="2" dependencies="2"/>
+    <Output valueReference="3" dependencies="3"/>
+    <ContinuousStateDerivative valueReference="12" dependencies="3"/>
+    <ContinuousStateDerivative valueReference="13" dependencies="3"/>
+    <ContinuousStateDerivative valueReference="14" dependencies="4"/>
     <InitialUnknown valueReference="1" dependencies="7"/>
     <InitialUnknown valueReference="2" dependencies="8"/>
     <InitialUnknown valueReference="3" dependencies="9"/>
+    <InitialUnknown valueReference="12" dependencies="5 9"/>
+    <InitialUnknown valueReference="13" dependencies="5 9"/>
+    <InitialUnknown valueReference="14" dependencies="4 5 6"/>
   </ModelStructure>
 
 </fmiModelDescription>
