@@ -1190,7 +1190,8 @@ class FmuMePlant:
         return self._out_view.copy()
 
     def solver_counters(self) -> dict[str, int]:
-        """CVODE's steps and right-hand-side evaluations since the plant was created."""
+        """CVODE's steps and right-hand-side evaluations since its last restart (CVodeReInit
+        zeroes them, and every event restarts CVODE): a view of the current segment only."""
         solver = self._state.get("cvode")
         if solver is None:
             return {}
