@@ -128,6 +128,11 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
     view.add_argument("recording")
     view.set_defaults(func=_cmd_view)
+
+    from testbench import reproduce, tuning
+
+    tuning.register(sub)
+    reproduce.register(sub)
     return parser
 
 
@@ -143,9 +148,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"testbench: error: {_one_line(error)}", file=sys.stderr)
         return error.exit_code
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as error:
         if args.debug:
             raise
+        result = getattr(error, "result", None)
+        if result is not None and result.recording is not None:
+            print(result.summary.table())
+            print(f"recording: {result.recording}")
+            print(f"summary:   {result.summary_path}")
         print("testbench: interrupted; the recording and summary so far are kept", file=sys.stderr)
         return 130
     except Exception as error:  # noqa: BLE001 - a bug of ours: still one line, not a traceback

@@ -39,7 +39,7 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
         return [OpenLoop(scenario.open_loop)]
     if name == "pid":
         return [_pid_reference(scenario), Pid(scenario.pid)]
-    from controllers.mpc import MpcSettings, make_mpc  # casadi loads only when an MPC runs
+    from controllers.mpc import MpcSettings, make_mpc  # the solvers load only when an MPC runs
 
     settings = fill_dataclass(MpcSettings, mpc_table(scenario), scenario.source, "mpc.")
     if name != "mpc" and not scenario.lead.enabled:
@@ -47,7 +47,10 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
             f"{scenario.source}: controller '{name}' overtakes a lead car but the scenario has "
             "none: set lead.enabled = true or use the controller 'mpc'"
         )
-    return [make_mpc(name, settings)]
+    try:
+        return [make_mpc(name, settings)]
+    except ScenarioError as error:
+        raise ScenarioError(f"{scenario.source}: {error}") from None
 
 
 def mpc_table(scenario: Scenario) -> dict:

@@ -385,18 +385,26 @@ def test_the_fuzzers_reach_a_real_run(capsys, scenario_file):
         assert main(["run", "--scenario", str(scenario_file), "--no-record"]) == 0
 
 
-@pytest.mark.xfail(strict=True, reason="found by fuzzing, left to testbench/recording: the "
-                   "recorder draws lane dashes over the whole x range of the cars, so a lead "
-                   "car 1e300 m ahead raises ValueError in scene.lane_dashes (and 1e9 m takes "
-                   "~8 GB); the run should record (or refuse the gap) in one line")
-def test_a_far_lead_car_is_recorded_or_refused(capsys, tmp_path):
-    run_cli(capsys, ["run", "--scenario", "overtake", "--duration", "0.2", "--set",
-                     "lead.gap=1e300", "--out", str(tmp_path / "far.rrd")])
+def _exit_code_and_stderr(capsys, args):
+    capsys.readouterr()
+    code = main(args)
+    return code, capsys.readouterr().err
 
 
-@pytest.mark.xfail(strict=True, reason="found by fuzzing, left to testbench/metrics.py: with "
-                   "x near 1e308 the clearance's pruning keeps no candidate and "
-                   "min_rectangle_clearance calls min() of an empty array (ValueError)")
-def test_a_car_near_the_float_limit_is_summarized_or_refused(capsys):
-    run_cli(capsys, ["run", "--scenario", "overtake", "--duration", "0.2", "--no-record",
-                     "--set", "plant.x0=4.49e307"])
+def test_a_far_lead_car_is_recorded(capsys, tmp_path):
+    """Found by fuzzing: lane dashes over 1e300 m raised ValueError (1e9 m took ~8 GB)."""
+    out = tmp_path / "far.rrd"
+    code, err = _exit_code_and_stderr(capsys, [
+        "run", "--scenario", "overtake", "--duration", "0.2", "--set", "lead.gap=1e300",
+        "--out", str(out)])
+    assert code == 0, err
+    assert out.stat().st_size < 2_000_000
+
+
+def test_a_car_near_the_float_limit_is_summarized(capsys):
+    """Found by fuzzing: the clearance pruning kept no candidate and min() raised."""
+    code, err = _exit_code_and_stderr(capsys, [
+        "run", "--scenario", "overtake", "--duration", "0.2", "--no-record",
+        "--set", "plant.x0=4.49e307"])
+    assert code in (0, 1), err
+    assert "internal error" not in err and len(err.strip().splitlines()) <= 1

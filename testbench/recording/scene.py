@@ -31,13 +31,24 @@ def road_edges(geometry: Geometry, start: float, end: float) -> tuple[np.ndarray
     return points, np.array([2, 2])
 
 
+MAX_DASHES = 20_000
+"""Dashes per divider at most (240 km of road)."""
+
+
 def lane_dashes(geometry: Geometry, start: float, end: float) -> tuple[np.ndarray, np.ndarray]:
-    """Dashed dividers between lanes, on a fixed 12 m grid so that extending keeps them put."""
+    """Dashed dividers between lanes, on a fixed 12 m grid so that extending keeps them put.
+
+    A road longer than ``MAX_DASHES`` dashes (far-apart cars) gets solid dividers instead:
+    the recording stays small whatever the distances.
+    """
+    dividers = [k * geometry.lane_width for k in range(1, geometry.n_lanes)]
+    if not dividers or not (math.isfinite(start) and math.isfinite(end)) or end <= start:
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.int32)
+    if (end - start) / DASH_PERIOD > MAX_DASHES:
+        points = np.array([[p, y] for y in dividers for p in (start, end)])
+        return points, np.full(len(dividers), 2, dtype=np.int32)
     first = math.floor(start / DASH_PERIOD) * DASH_PERIOD
     x0 = np.arange(first, end, DASH_PERIOD)
-    dividers = [k * geometry.lane_width for k in range(1, geometry.n_lanes)]
-    if not dividers or len(x0) == 0:
-        return np.zeros((0, 2)), np.zeros(0, dtype=np.int32)
     segs = []
     for y in dividers:
         seg = np.empty((len(x0), 2, 2))
