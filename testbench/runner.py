@@ -203,6 +203,7 @@ def run(
     result = RunResult(spec, name, label, signals["time"], signals, records, summary,
                        recording, summary_file, trace.failure, trace.error)
     if isinstance(trace.error, KeyboardInterrupt):
+        trace.error.result = result  # the CLI still shows what was kept
         raise trace.error
     return result
 
