@@ -310,7 +310,9 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
     """
     if system is None or (not system.components and not system.connections):
         return plants
+    from models import BUILTIN_MODELS
     from testbench.faults import LeadBrakeFault, LeadLaneChangeFault
+    from testbench.fmu_plant import FmuPlant
     from testbench.plants import load_plant
 
     source = system.source
@@ -448,12 +450,22 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
             parameters = dict(c.parameters)
             if c.model in _LEAD_MODELS:
                 parameters = {**_lead_defaults(scenario), **parameters}
-            plant = load_plant(c.model, parameters, mapping,
-                               c.period if c.period is not None else scenario.plant.period,
-                               prefer=c.implementation,
-                               fmi_version=c.fmi_version or scenario.plant.fmi_version,
-                               source=where, name=c.name, inputs=in_signals,
-                               outputs=out_signals)
+            period = c.period if c.period is not None else scenario.plant.period
+            if c.model in BUILTIN_MODELS:
+                plant = load_plant(c.model, parameters, mapping, period,
+                                   prefer=c.implementation,
+                                   fmi_version=c.fmi_version or scenario.plant.fmi_version,
+                                   source=where, name=c.name, inputs=in_signals,
+                                   outputs=out_signals)
+            else:  # a file: FmuPlant itself, as load_plant reads no inputs as "delta"
+                if c.implementation != "fmu":
+                    raise ScenarioError(f"{where}: a Python twin exists only for built-in "
+                                        f"models; use implementation 'fmu'")
+                try:
+                    plant = FmuPlant(c.model, parameters, mapping, in_signals, out_signals,
+                                     period, c.name)
+                except ScenarioError as error:
+                    raise ScenarioError(f"{where}: {error}") from None
             built.append(plant)
         every = [*plants, *built]
         for p in every:
