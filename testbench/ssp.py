@@ -162,6 +162,9 @@ def read_ssp(path: str | Path, directory: str | Path | None = None) -> SspSystem
                 kinds[(element.name, c.name)] = c.kind
             parameters: dict[str, float] = {}
             for binding in element.parameterBindings:
+                if binding.parameterMapping:
+                    raise ScenarioError(f"{where}: parameter mappings (ssm) are not supported; "
+                                        f"bind the parameters by their FMU names")
                 prefix = binding.prefix or ""
                 for parameter_set in binding.parameterValues:
                     for p in parameter_set.parameters:
