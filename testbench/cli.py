@@ -26,8 +26,11 @@ def _pairs(items: Sequence[str], option: str) -> dict[str, str]:
 def _cmd_run(args: argparse.Namespace) -> int:
     from testbench.runner import run
 
+    overrides = list(args.set)
+    if args.interface:
+        overrides.append(f'plant.interface="{args.interface}"')
     result = run(
-        args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=args.set,
+        args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=overrides,
         mapping=_pairs(args.map, "--map"), latency=args.latency,
         out=args.out, record=not args.no_record, view=args.view,
     )
@@ -104,6 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--map", action="append", default=[], metavar="SIGNAL=VARIABLE",
                      help="map a testbench signal to an FMU variable, e.g. --map delta=steer")
     run.add_argument("--latency", help="'zero' (default), 'measured' or a delay in seconds")
+    run.add_argument("--interface", choices=["auto", "cs", "me"],
+                     help="FMU interface: co-simulation, model exchange, or auto (default: CS if present)")
     run.add_argument("--view", action="store_true", help="also stream to a live Rerun viewer")
     run.add_argument("--no-record", action="store_true", help="write no recording")
     run.set_defaults(func=_cmd_run)

@@ -186,8 +186,9 @@ def _check_loadable(info: FmuFile) -> None:
     md = info.description
     if md.coSimulation is None:
         kinds = "Model Exchange only" if md.modelExchange is not None else "no interface"
-        raise ModelError(f"{info.path}: no Co-Simulation interface ({kinds}); Model Exchange "
-                         f"FMUs are not supported yet: export the model as a Co-Simulation FMU")
+        hint = ("run it through Model Exchange (--interface me, or auto)"
+                if md.modelExchange is not None else "export the model as an FMI 2.0/3.0 FMU")
+        raise ModelError(f"{info.path}: no Co-Simulation interface ({kinds}); {hint}")
     entry = _library_entry(info)
     if entry not in info.names:
         have = ", ".join(info.binary_platforms()) or "none"
@@ -543,8 +544,10 @@ def describe_fmu(path: str | Path) -> str:
     if md.coSimulation is not None:
         interfaces.append(f"Co-Simulation (modelIdentifier {md.coSimulation.modelIdentifier})")
     if md.modelExchange is not None:
-        interfaces.append(f"Model Exchange (modelIdentifier {md.modelExchange.modelIdentifier}; "
-                          f"not supported by testbench yet)")
+        me = md.modelExchange
+        interfaces.append(f"Model Exchange (modelIdentifier {me.modelIdentifier}; "
+                          f"{md.numberOfContinuousStates} states, "
+                          f"{md.numberOfEventIndicators} event indicators)")
     if md.scheduledExecution is not None:
         interfaces.append("Scheduled Execution (not supported)")
     here = fmpy.platform if info.fmi_major < 3 else fmpy.platform_tuple

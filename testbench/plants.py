@@ -23,6 +23,10 @@ def load_plant(
     name: str = "plant",
     inputs: Sequence[str] | None = None,
     outputs: Sequence[str] | None = None,
+    interface: str = "auto",
+    solver: str | None = None,
+    solver_step: float | None = None,
+    rtol: float | None = None,
 ) -> Plant:
     """The plant for a built-in model name or an .fmu path.
 
@@ -31,12 +35,16 @@ def load_plant(
     one-line notice goes to stderr); keys the model lists in ``ignored_parameters`` (``l``
     for models with their own axle distances) are left out. A path gives an ``FmuPlant``.
     ``inputs`` / ``outputs`` (testbench signals) default to the model's own, or to
-    delta -> x, y, theta for files. ``source`` (the scenario file) prefixes errors in the
-    user's settings.
+    delta -> x, y, theta for files. ``interface`` picks Co-Simulation or Model Exchange
+    (``auto``: CS when the FMU has it); ``solver``, ``solver_step`` and ``rtol`` set the
+    master's integrator for Model Exchange. ``source`` (the scenario file) prefixes errors
+    in the user's settings.
     """
+    fmu_options = {"interface": interface, "solver": solver, "solver_step": solver_step,
+                   "rtol": rtol}
     try:
         return _load(model_or_path, dict(parameters or {}), dict(mapping or {}), period, prefer,
-                     fmi_version, name, inputs, outputs)
+                     fmi_version, name, inputs, outputs, fmu_options)
     except ScenarioError as error:
         if source:
             raise ScenarioError(f"{source}: {error}") from None
@@ -45,12 +53,15 @@ def load_plant(
 
 def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], period: float,
           prefer: str, fmi_version: int, name: str, inputs: Sequence[str] | None,
-          outputs: Sequence[str] | None) -> Plant:
+          outputs: Sequence[str] | None, fmu_options: dict) -> Plant:
     from models import BUILTIN_MODELS
-    from testbench.fmu_plant import FmuPlant
+    from testbench.fmu_me_plant import open_fmu_plant
 
     if prefer not in ("fmu", "python"):
         raise ScenarioError(f"plant implementation {prefer!r}: use 'fmu' or 'python'")
+    if prefer == "python" and fmu_options["interface"] != "auto":
+        raise ScenarioError(f"plant.interface = {fmu_options['interface']!r} is for FMUs; "
+                            "the Python twin has none: use implementation 'fmu'")
     spec = BUILTIN_MODELS.get(model)
     if spec is None:
         path = Path(model)
@@ -61,8 +72,8 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
         if prefer == "python":
             raise ScenarioError(f"{model}: a Python twin exists only for built-in models "
                                 f"({', '.join(BUILTIN_MODELS)}); use implementation 'fmu'")
-        return FmuPlant(path, parameters, mapping, inputs or ("delta",),
-                        outputs or ("x", "y", "theta"), period, name)
+        return open_fmu_plant(path, parameters, mapping, inputs or ("delta",),
+                              outputs or ("x", "y", "theta"), period, name, **fmu_options)
 
     # Keys such as l (the controllers' model length, the car outline) that this model does
     # not take: leave them to the rest of the run instead of refusing them.
@@ -76,9 +87,9 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
             print(f"testbench: {error}; using the Python twin of {spec.name} instead of its FMU",
                   file=sys.stderr)
         else:
-            return FmuPlant(fmu, parameters, mapping, inputs or spec.inputs,
-                            outputs or spec.outputs, period, name,
-                            label=f"{spec.name} (FMI {fmi_version} FMU)")
+            return open_fmu_plant(fmu, parameters, mapping, inputs or spec.inputs,
+                                  outputs or spec.outputs, period, name, **fmu_options,
+                                  label=f"{spec.name} (FMI {fmi_version} FMU)")
     return _twin(spec, parameters, mapping, period, name, inputs, outputs)
 
 

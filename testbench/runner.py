@@ -81,7 +81,9 @@ def build_plants(scenario: Scenario) -> list[Plant]:
     """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle."""
     p = scenario.plant
     plants = [load_plant(p.model, p.parameters, p.map, p.period, prefer=p.implementation,
-                         fmi_version=p.fmi_version, source=scenario.source)]
+                         fmi_version=p.fmi_version, source=scenario.source,
+                         interface=p.interface, solver=p.solver, solver_step=p.solver_step,
+                         rtol=p.rtol)]
     if p.actuator is not None:
         plants[0] = wrap_with_actuator(plants[0], p.actuator,
                                        where=f"{scenario.source}: plant.actuator")

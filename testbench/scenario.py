@@ -58,6 +58,14 @@ class PlantSettings:
     """Testbench signal -> FMU variable, for FMUs whose names differ (delta = "steer")."""
     parameters: dict[str, float] = field(default_factory=dict)
     """Model parameters and start values (v, l, y0, ...), checked against the model."""
+    interface: str = "auto"
+    """FMU interface: 'auto' (Co-Simulation when the FMU has it), 'cs' or 'me'."""
+    solver: str | None = None
+    """Model Exchange integrator of the master: 'rk4' (default) or 'cvode'."""
+    solver_step: float | None = None
+    """RK4 substep for Model Exchange (s; default 1 ms)."""
+    rtol: float | None = None
+    """CVODE relative tolerance for Model Exchange (default 1e-8)."""
     actuator: dict[str, Any] | None = None
     """``[plant.actuator]``: a steering actuator before the plant (tau, rate_max, dead_time)."""
 

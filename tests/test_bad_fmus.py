@@ -110,9 +110,6 @@ BEFORE_THE_RUN = {
                                    "fix the file or export the FMU again"]),
     "fmi1": (ModelError, ["FMI version 1.0 is not supported", "use an FMI 2.0 or 3.0 FMU"]),
     "corrupted_binary": (ModelError, ["damaged FMU", "cannot extract", "export the FMU again"]),
-    "model_exchange_only": (ModelError, ["no Co-Simulation interface (Model Exchange only)",
-                                         "not supported yet",
-                                         "export the model as a Co-Simulation FMU"]),
     "source_only": (ModelError, ["no binary for this platform", "carries C sources",
                                  "testbench fmu build {path}"]),
     "no_binaries_no_sources": (ModelError, ["no binary for this platform", "binaries for: none",
@@ -164,7 +161,7 @@ def test_bad_fmu_is_one_line_and_exit_code_2(fmu_corpus, capsys, tmp_path, name,
 # that inspect describes, showing what is wrong.
 UNREADABLE = ("text", "truncated", "corrupted", "no_model_description", "malformed_xml", "fmi1")
 READABLE_SHOWS = {
-    "model_exchange_only": ["Model Exchange", "not supported by testbench yet"],
+    "model_exchange_only": ["Model Exchange", "3 states"],
     "source_only": ["binaries      none", "sources       yes"],
     "no_binaries_no_sources": ["binaries      none", "sources       no"],
     "other_platform": [": no)"],
@@ -352,3 +349,18 @@ def test_building_a_bad_fmu_is_one_line(fmu_corpus, capsys, tmp_path, name, word
     code, _, err = cli(capsys, "fmu", "build", str(path), "--out", str(tmp_path))
     assert code == 2, err
     check_words(one_line(err, "testbench: error: "), words, path)
+
+
+# --- a Model Exchange-only FMU runs through the master's own integrator -----------------------
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_model_exchange_only_fmu_runs_and_matches_co_simulation(fmu_corpus, version):
+    path = fmu_corpus.get("model_exchange_only", version)
+    me = testbench.run(plant=str(path), controller="pid", scenario="lane-change", record=False)
+    cs = testbench.run(plant=str(fmu_corpus.good[version]), controller="pid",
+                       scenario="lane-change", record=False)
+    assert me.ok, me.failure
+    np.testing.assert_allclose(me.signals["y"], cs.signals["y"], rtol=0, atol=1e-9)
+    with pytest.raises(ModelError, match=r"no Co-Simulation interface.*interface 'me'"):
+        testbench.run(plant=str(path), controller="pid", scenario="lane-change", record=False,
+                      overrides=['plant.interface="cs"'])

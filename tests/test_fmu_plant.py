@@ -166,8 +166,8 @@ def test_model_exchange_only_and_old_versions_are_refused(fmus, tmp_path):
     me = _edited(fmus[2], tmp_path / "me.fmu", lambda x: re.sub(
         r"<CoSimulation(.*?)>.*?</CoSimulation>", r"<ModelExchange\1/>", x, flags=re.S)
         .replace('canHandleVariableCommunicationStepSize="true"', ""))
-    with pytest.raises(ModelError, match="no Co-Simulation interface.*Model Exchange FMUs are "
-                                         "not supported yet"):
+    with pytest.raises(ModelError, match="no Co-Simulation interface.*run it through Model "
+                                         "Exchange"):
         FmuPlant(me)
     old = _edited(fmus[2], tmp_path / "old.fmu", lambda x: x.replace('fmiVersion="2.0"',
                                                                     'fmiVersion="1.0"'))
