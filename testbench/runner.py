@@ -106,8 +106,11 @@ def build_plants(scenario: Scenario) -> list[Plant]:
 
 def plant_label(scenario: Scenario, plant: Plant) -> str:
     """What ran as the plant, for the summary: model and implementation."""
-    info = getattr(plant, "info", None)  # an FmuPlant's model description
+    info = getattr(plant, "info", None)  # an FMU plant's model description
     kind = f"FMU, FMI {info.description.fmiVersion}" if info else "Python twin"
+    solver = getattr(getattr(plant, "settings", None), "solver", None)
+    if info and solver:  # integrated by the master (Model Exchange)
+        kind += f", model exchange, {solver}"
     return f"{Path(scenario.plant.model).name} ({kind})"
 
 

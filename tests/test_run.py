@@ -100,3 +100,12 @@ def test_a_steering_actuator_from_the_scenario_lags_the_command():
     assert 0 < actual[10] < command[0]  # then a first-order lag towards the command
     ideal = testbench.run(controller="pid", scenario="lane-change", record=False)
     assert r.summary.lane_change_time > ideal.summary.lane_change_time
+
+
+@pytest.mark.parametrize("solver, tolerance", [("rk4", 1e-9), ("cvode", 1e-4)])
+def test_model_exchange_through_the_scenario_matches_co_simulation(solver, tolerance):
+    cs = testbench.run(controller="pid", scenario="lane-change", record=False)
+    me = testbench.run(controller="pid", scenario="lane-change", record=False,
+                       overrides=['plant.interface="me"', f'plant.solver="{solver}"'])
+    assert me.plant.endswith(f"model exchange, {solver})")
+    np.testing.assert_allclose(me.signals["y"], cs.signals["y"], rtol=0, atol=tolerance)
