@@ -26,6 +26,8 @@ from testbench.plants import load_plant
 from testbench.registry import make_blocks
 from testbench.scenario import Scenario, load_scenario
 from testbench.scheduler import Latency, simulate
+from testbench.ssp import ssp_scenario
+from testbench.system import build_system
 
 
 @dataclass
@@ -51,6 +53,8 @@ class RunResult:
     signals: dict[str, np.ndarray]
     blocks: dict[str, BlockRecord]
     summary: Summary
+    plants: tuple[str, ...] = ()
+    """Names of the plants that ran (the ego plant first)."""
     recording: Path | None = None
     summary_path: Path | None = None
     failure: str | None = None
@@ -130,7 +134,8 @@ def run(
 ) -> RunResult:
     """Run one closed loop and return its arrays and summary.
 
-    ``plant`` is a built-in model name or an .fmu path (default: the scenario's);
+    ``plant`` is a built-in model name or an .fmu path (default: the scenario's), or an
+    .ssp file whose system (its plant, the other FMUs, their connections) replaces it;
     ``controller`` a name from ``testbench list`` (default: the scenario's); ``overrides``
     are ``key=value`` strings as for ``--set``; ``mapping`` maps testbench signals to FMU
     variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
@@ -142,17 +147,19 @@ def run(
         spec = scenario
     else:
         extra = [*overrides]
-        if plant is not None:
+        if plant is not None and Path(plant).suffix.lower() != ".ssp":
             extra.append(f"plant.model={json.dumps(str(plant))}")
         for signal, variable in (mapping or {}).items():
             extra.append(f"plant.map.{signal}={json.dumps(variable)}")
         if latency is not None:
             extra.append(f"latency={json.dumps(latency)}")
         spec = load_scenario(scenario, extra, duration)
+    if plant is not None and Path(plant).suffix.lower() == ".ssp":
+        spec, _ssp = ssp_scenario(spec, plant)  # _ssp holds the extracted FMUs: keep it
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec)
-    plants = build_plants(spec)
+    plants = build_system(spec, build_plants(spec), blocks, spec.system)
     label = plant_label(spec, plants[0])
     road = spec.road
     geometry = Geometry(road.lane_width, road.lanes, spec.plant_parameter("l", 4.7))
@@ -206,7 +213,8 @@ def run(
         summary_file = summary_path_for(recording)
         summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
     result = RunResult(spec, name, label, signals["time"], signals, records, summary,
-                       recording, summary_file, trace.failure, trace.error)
+                       tuple(p.name for p in plants), recording, summary_file, trace.failure,
+                       trace.error)
     if isinstance(trace.error, KeyboardInterrupt):
         trace.error.result = result  # the CLI still shows what was kept
         raise trace.error

@@ -22,6 +22,7 @@ from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.errors import ScenarioError
 from testbench.faults import parse_faults
+from testbench.system import parse_system
 from testbench.timebase import TimeBase
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
@@ -116,6 +117,8 @@ class Scenario:
     open_loop: OpenLoopSettings = field(default_factory=OpenLoopSettings)
     mpc: dict[str, Any] = field(default_factory=dict)
     """The ``[mpc]`` table, checked against the MPC settings when an MPC is built."""
+    system: Any = None
+    """The ``[system]`` table: more FMUs and their connections (``testbench.system``)."""
     faults: list[Any] = field(default_factory=list)
     """The ``[[faults]]`` list: sensor, actuator and lead-car faults (testbench.faults)."""
     source: str = "<defaults>"
@@ -209,7 +212,9 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
             )
 
     raw_faults = data.pop("faults", [])
-    scenario = fill_dataclass(Scenario, data, source, "", skip={"source", "faults", *_TABLES})
+    raw_system = data.pop("system", None)
+    scenario = fill_dataclass(Scenario, data, source, "",
+                              skip={"source", "faults", "system", *_TABLES})
     scenario.faults = parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
@@ -221,6 +226,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     scenario.open_loop = fill_dataclass(OpenLoopSettings, tables["open_loop"], source, "open_loop.")
     scenario.mpc = tables["mpc"]
     scenario.source = source
+    scenario.system = parse_system(raw_system, source)
     _check(scenario)
     return scenario
 

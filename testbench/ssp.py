@@ -64,12 +64,12 @@ class SspSystem:
     def apply(self, scenario: Any) -> Any:
         """``scenario`` with its ego plant taken from the SSP (if it has one)."""
         if self.plant_model is None:
-            return scenario
+            return dataclasses.replace(scenario, system=self.system)
         plant = dataclasses.replace(scenario.plant, model=self.plant_model,
                                     parameters=dict(self.plant_parameters))
         if self.plant_period is not None:
             plant.period = self.plant_period
-        return dataclasses.replace(scenario, plant=plant)
+        return dataclasses.replace(scenario, plant=plant, system=self.system)
 
 
 # --- reading ---------------------------------------------------------------------------------
@@ -203,10 +203,11 @@ def _is_source(end: tuple[str | None, str], kinds: dict[tuple[str | None, str], 
                                                                           "calculatedParameter")
 
 
-def ssp_scenario(scenario: Any, path: str | Path) -> tuple[Any, SystemSpec, SspSystem]:
-    """(scenario with the SSP's ego plant, the SSP's system, the SspSystem to keep alive)."""
+def ssp_scenario(scenario: Any, path: str | Path) -> tuple[Any, SspSystem]:
+    """(scenario with the SSP's ego plant and system, the SspSystem to keep alive: its
+    directory holds the extracted FMUs until the run ends)."""
     ssp = read_ssp(path)
-    return ssp.apply(scenario), ssp.system, ssp
+    return ssp.apply(scenario), ssp
 
 
 # --- writing ---------------------------------------------------------------------------------

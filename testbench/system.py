@@ -50,13 +50,10 @@ through such plants within a tick and to refuse algebraic loops before the run.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from testbench.blocks import DiscreteBlock, Plant
 from testbench.errors import ScenarioError
@@ -205,35 +202,6 @@ def parse_system(raw: Mapping[str, Any] | None, source: str = "<system>") -> Sys
             ends.append(text)
         spec.connections.append(Connection(*ends))
     return spec
-
-
-def load_system_scenario(name_or_path: str | Path, overrides: Sequence[str] = (),
-                         duration: float | None = None) -> tuple[Any, SystemSpec | None]:
-    """A scenario file with a ``[system]`` table: (Scenario, SystemSpec or None).
-
-    Until scenario.py reads ``[system]`` itself, this splits it off before the rest is
-    checked as usual.
-    """
-    from testbench.scenario import (SCENARIO_DIR, apply_override, builtin_scenarios,
-                                    scenario_from_dict)
-
-    path = Path(name_or_path)
-    if not path.suffix and (SCENARIO_DIR / f"{path.name}.toml").exists():
-        path = SCENARIO_DIR / f"{path.name}.toml"
-    if not path.is_file():
-        raise ScenarioError(f"scenario '{name_or_path}': no such built-in scenario or file "
-                            f"(built-in: {', '.join(builtin_scenarios())})")
-    source = str(name_or_path) if path.parent == SCENARIO_DIR else str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{source}: not valid TOML: {error}") from None
-    for item in overrides:
-        apply_override(data, item)
-    if duration is not None:
-        data["duration"] = duration
-    system = parse_system(data.pop("system", None), source)
-    return scenario_from_dict(data, source), system
 
 
 # --- building --------------------------------------------------------------------------------
@@ -503,60 +471,5 @@ def system_to_dict(system: SystemSpec) -> dict[str, Any]:
 
 # --- running ---------------------------------------------------------------------------------
 
-@dataclass
-class SystemRun:
-    """What ``run_system`` returns: the arrays of every bus signal and the trace."""
-
-    times: np.ndarray
-    signals: dict[str, np.ndarray]
-    trace: Any
-    plants: list[str]
-    """Names of the plants that ran, in order."""
-    recording: Path | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.trace.failure is None
-
-
-def run_system(scenario: Any, system: SystemSpec | None, controller: str | None = None, *,
-               out: str | Path | None = None, observers: Sequence[Any] = ()) -> SystemRun:
-    """One closed-loop run of a scenario with a system, recorded to ``out`` if given.
-
-    The same steps as ``testbench.run`` (blocks, plants, scheduler), for use until
-    runner.py calls ``build_system`` itself.
-    """
-    from testbench.faults import make_manipulators
-    from testbench.observers import Geometry
-    from testbench.registry import make_blocks
-    from testbench.runner import build_plants
-    from testbench.scheduler import Latency, simulate
-
-    name = controller or scenario.controller
-    blocks = make_blocks(name, scenario)
-    plants = build_system(scenario, build_plants(scenario), blocks, system)
-    road = scenario.road
-    geometry = Geometry(road.lane_width, road.lanes, scenario.plant_parameter("l", 4.7))
-    all_observers = list(observers)
-    recording = None
-    if out is not None:
-        from testbench.recording import RerunRecorder
-
-        recording = Path(out)
-        recording.parent.mkdir(parents=True, exist_ok=True)
-        all_observers.append(RerunRecorder(recording))
-    try:
-        trace = simulate(plants, blocks, scenario.duration, scenario.base_step, all_observers,
-                         Latency.parse(scenario.latency), scenario.name, name, geometry,
-                         make_manipulators(scenario.faults, scenario.base_step))
-    finally:
-        for p in plants:
-            p.close()
-    n = trace.last_tick + 1
-    signals = {s: trace.values[:n, i] for i, s in enumerate(trace.signal_names)}
-    return SystemRun(trace.times[:n], signals, trace, [p.name for p in plants], recording)
-
-
-__all__ = ["Component", "Connection", "SystemRun", "SystemSpec", "build_system",
-           "fmu_feedthrough", "load_system_scenario", "parse_system", "run_system",
-           "system_to_dict"]
+__all__ = ["Component", "Connection", "SystemSpec", "build_system", "fmu_feedthrough",
+           "parse_system", "system_to_dict"]

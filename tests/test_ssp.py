@@ -5,9 +5,11 @@ import zipfile
 import numpy as np
 import pytest
 
+import testbench
+
 from testbench.errors import ScenarioError
 from testbench.ssp import read_ssp, ssp_scenario, write_ssp
-from testbench.system import load_system_scenario, run_system
+from testbench.scenario import load_scenario
 
 SCENARIO = """
 name = "multi"
@@ -40,29 +42,32 @@ to = "plant.delta"
 def toml(tmp_path):
     path = tmp_path / "multi.toml"
     path.write_text(SCENARIO)
-    return load_system_scenario(path)
+    return load_scenario(path)
 
 
 def test_ssp_of_the_system_runs_identically_to_the_toml(tmp_path, toml):
-    scenario, system = toml
-    ssp = write_ssp(scenario, system, tmp_path / "multi.ssp")
+    scenario = toml
+    ssp = write_ssp(scenario, scenario.system, tmp_path / "multi.ssp")
     names = zipfile.ZipFile(ssp).namelist()
     assert names == ["SystemStructure.ssd", "resources/plant.fmu", "resources/lead.fmu",
                      "resources/actuator.fmu"]
-    from_ssp, ssp_system, keep = ssp_scenario(scenario, ssp)
+    from_ssp, keep = ssp_scenario(scenario, ssp)
     assert from_ssp.plant.model.endswith("plant.fmu")
-    assert [c.period for c in ssp_system.components] == [None, 0.02]
-    assert ssp_system.components[1].parameters["y_max"] == float("inf")
-    a, b = run_system(scenario, system), run_system(from_ssp, ssp_system)
+    assert [c.period for c in from_ssp.system.components] == [None, 0.02]
+    assert from_ssp.system.components[1].parameters["y_max"] == float("inf")
+    a = testbench.run(scenario=scenario, record=False)
+    b = testbench.run(scenario=from_ssp, record=False)
     assert a.ok and b.ok and list(a.signals) == list(b.signals)
     for name in a.signals:
         np.testing.assert_array_equal(a.signals[name], b.signals[name])
     assert a.signals["lead_x"][0] == 45.0 and a.signals["lead_v"][-1] == 21.0
+    # and as the plant on the command line: testbench run multi.ssp
+    c = testbench.run(plant=str(ssp), scenario=tmp_path / "multi.toml", record=False)
+    np.testing.assert_array_equal(c.signals["y"], a.signals["y"])
 
 
 def test_connections_follow_connector_kinds_and_parameter_prefixes(tmp_path, toml):
-    scenario, system = toml
-    ssp = write_ssp(scenario, system, tmp_path / "multi.ssp")
+    ssp = write_ssp(toml, toml.system, tmp_path / "multi.ssp")
     with zipfile.ZipFile(ssp) as zf:
         files = {n: zf.read(n) for n in zf.namelist()}
     ssd = files["SystemStructure.ssd"].decode()
@@ -104,7 +109,6 @@ def test_invalid_ssd_is_one_line_naming_the_file(tmp_path, toml):
 
 
 def test_python_components_cannot_go_into_an_ssp(tmp_path, toml):
-    scenario, system = toml
-    system.components[1].implementation = "python"
+    toml.system.components[1].implementation = "python"
     with pytest.raises(ScenarioError, match=r"component 'actuator': implementation 'python'"):
-        write_ssp(scenario, system, tmp_path / "x.ssp")
+        write_ssp(toml, toml.system, tmp_path / "x.ssp")

@@ -12,7 +12,12 @@ from models.steering_actuator import SteeringActuatorTwin
 from testbench.errors import ScenarioError
 from testbench.recording import read_recording
 from testbench.scheduler import simulate
-from testbench.system import load_system_scenario, parse_system, run_system
+from testbench.scenario import load_scenario
+from testbench.system import parse_system
+
+
+def run_system(scenario, out=None):
+    return testbench.run(scenario=scenario, out=out, record=out is not None)
 
 OVERTAKE = """
 name = "multi"
@@ -61,8 +66,8 @@ def test_a_pure_saturation_passes_the_command_through_within_the_tick(tmp_path, 
     # tau = 0, no rate limit, y_max at the PID's own limit: the actuator is transparent, so
     # ego + lead FMU + actuator FMU reproduce the single-FMU run exactly, tick for tick.
     spec = _scenario(tmp_path, "{y_max = 0.39269908169872414}", fmi=fmi)
-    run = run_system(*load_system_scenario(spec))
-    assert run.ok and run.plants == ["plant", "lead", "actuator"]
+    run = run_system(load_scenario(spec))
+    assert run.ok and run.plants == ("plant", "lead", "actuator")
     for name in ("x", "y", "theta", "delta", "lead_x", "lead_y", "lead_v"):
         np.testing.assert_array_equal(run.signals[name], reference.signals[name])
     np.testing.assert_array_equal(run.signals["actuator.y"], run.signals["delta"])
@@ -70,7 +75,7 @@ def test_a_pure_saturation_passes_the_command_through_within_the_tick(tmp_path, 
 
 def test_ego_lead_and_lagging_actuator_run_and_are_recorded(tmp_path, reference):
     out = tmp_path / "multi.rrd"
-    run = run_system(*load_system_scenario(_scenario(tmp_path)), out=out)
+    run = run_system(load_scenario(_scenario(tmp_path)), out=out)
     assert run.ok and len(run.times) == 1201
     wheel, command = run.signals["actuator.y"], run.signals["delta"]
     assert wheel[0] == 0.0 and np.all(np.abs(np.diff(wheel)) <= 0.5 * 0.01 + 1e-12)
@@ -85,11 +90,11 @@ def test_ego_lead_and_lagging_actuator_run_and_are_recorded(tmp_path, reference)
 
 def test_actuator_fmu_and_twin_agree(tmp_path):
     spec = _scenario(tmp_path, "{tau = 0.05, rate_max = 0.4, y_max = 0.3}", duration=3.0)
-    fmu = run_system(*load_system_scenario(spec))
+    fmu = run_system(load_scenario(spec))
     twin_spec = _scenario(tmp_path, "{tau = 0.05, rate_max = 0.4, y_max = 0.3}", duration=3.0)
-    scenario, system = load_system_scenario(twin_spec)
-    system.components[1].implementation = "python"
-    twin = run_system(scenario, system)
+    scenario = load_scenario(twin_spec)
+    scenario.system.components[1].implementation = "python"
+    twin = run_system(scenario)
     for name in ("y", "actuator.y"):
         np.testing.assert_allclose(fmu.signals[name], twin.signals[name], rtol=0, atol=1e-12)
 
@@ -143,7 +148,7 @@ def test_a_loop_of_saturations_in_the_scenario_is_a_scenario_error(tmp_path):
     path = tmp_path / "loop.toml"
     path.write_text(text + extra)
     with pytest.raises(ScenarioError, match=r"algebraic loop: .*actuator.*sat2"):
-        run_system(*load_system_scenario(path))
+        run_system(load_scenario(path))
 
 
 def test_feedthrough_chain_is_evaluated_in_dependency_order():
@@ -190,7 +195,7 @@ def test_bad_names_are_one_line_errors_with_a_suggestion(tmp_path, old, new, mes
     path = _scenario(tmp_path, "{tau = 0.1}")
     path.write_text(path.read_text().replace(old, new, 1))
     with pytest.raises(ScenarioError, match=message) as caught:
-        run_system(*load_system_scenario(path))
+        run_system(load_scenario(path))
     assert "\n" not in str(caught.value)
 
 
@@ -198,7 +203,7 @@ def test_inf_parameters_and_period_of_a_component(tmp_path):
     path = _scenario(tmp_path, "{tau = 0.1}", duration=1.0)
     path.write_text(path.read_text().replace("period = 0.01\nfmi_version", "period = 0.02\n"
                                              "fmi_version", 1))
-    run = run_system(*load_system_scenario(path))
+    run = run_system(load_scenario(path))
     wheel = run.signals["actuator.y"]
     assert run.ok and np.all(wheel[1::2] == wheel[0:-1:2])  # held between its 0.02 s steps
     assert math.isinf(SteeringActuatorTwin().params.rate_max)
