@@ -346,7 +346,6 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
         writers[c.name] = names
 
     # Connections: target -> bus signal.
-    ego = plants[0]
     readers: dict[str, tuple[str, ...]] = {c.name: models[c.name].inputs
                                            for c in system.components}
     plant_readers = {p.name: p for p in plants}
@@ -439,7 +438,7 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
         for p in every:
             if getattr(p, "info", None) is not None and not hasattr(p, "feedthrough"):
                 p.feedthrough = fmu_feedthrough(p)
-        from testbench.scheduler import feedthrough_order
+        from testbench.feedthrough import feedthrough_order
 
         feedthrough_order(every)  # an algebraic loop is an error now, before the run
     except BaseException:

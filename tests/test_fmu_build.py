@@ -15,7 +15,6 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import models
-from testbench import fmu_build
 from testbench.errors import ModelError, ScenarioError
 from testbench.fmu_build import NoCompilerError, build_fmu, cached_fmu, find_c_compiler
 from testbench.fmu_plant import FmuPlant

@@ -136,7 +136,6 @@ def build(formulation: str, s: MpcSettings, prob: Problem):
         g.append(s.theta_max + tu - thk)
         lbg += [np.zeros(N), np.zeros(N)]
         ubg += [np.inf * np.ones(N), np.inf * np.ones(N)]
-    binaries = None
     bin_start = None
     if formulation != "mpc" and prob.lead is not None:
         lx, ly, lv = prob.lead
@@ -166,7 +165,6 @@ def build(formulation: str, s: MpcSettings, prob: Problem):
             lbw.append(np.zeros(3 * N))
             ubw.append(np.ones(3 * N))
             discrete.extend([True] * (3 * N))
-            binaries = F
             phi1 = ca.DM(xLk - x_s)
             phi2 = ca.DM(xLk + x_s)
             f1, f2, f3 = F[0, :].T, F[1, :].T, F[2, :].T
