@@ -31,13 +31,8 @@ restart the integrator. ``open_fmu_plant`` picks Co-Simulation or Model Exchange
 from __future__ import annotations
 
 import collections
-import contextlib
 import ctypes
 import math
-import tempfile
-import weakref
-import zipfile
-import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -47,23 +42,21 @@ import numpy as np
 
 from testbench.blocks import Plant
 from testbench.errors import ModelError, RunError, ScenarioError
-from testbench.fmu_plant import (
-    _FMI2_KEYS,
-    _FMI2_SINKS,
+from testbench.fmu_common import (
     FmuFile,
-    FmuPlant,
-    _fmi2_callbacks,
-    _release,
+    _check_binary,
+    _double_buffer,
+    _FmuBase,
     _status_name,
     read_fmu,
 )
+from testbench.fmu_plant import FmuPlant
 from testbench.suggest import did_you_mean
 
 SOLVERS = ("rk4", "cvode")
 INTERFACES = ("auto", "cs", "me")
 CVODE_METHODS = ("bdf", "adams")
 
-_ARCHIVE_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError)
 _TIME_EPS = 1e-12
 """Relative closeness (times max(1, |t|)) under which two instants are the same."""
 
@@ -150,14 +143,6 @@ def _real(value: Any) -> bool:
 
 # --- reading and checking the FMU ------------------------------------------------------------
 
-def _me_library_entry(info: FmuFile) -> str:
-    import fmpy
-
-    platform = fmpy.platform if info.fmi_major < 3 else fmpy.platform_tuple
-    identifier = info.description.modelExchange.modelIdentifier
-    return f"binaries/{platform}/{identifier}{fmpy.sharedLibraryExtension}"
-
-
 def _check_me_loadable(info: FmuFile) -> None:
     """Model Exchange interface and a binary for this platform, or a one-line ModelError."""
     md = info.description
@@ -165,14 +150,7 @@ def _check_me_loadable(info: FmuFile) -> None:
         kinds = "Co-Simulation only" if md.coSimulation is not None else "no interface"
         raise ModelError(f"{info.path}: no Model Exchange interface ({kinds}); run it with "
                          f"interface 'cs' or 'auto', or export the model as a Model Exchange FMU")
-    entry = _me_library_entry(info)
-    if entry not in info.names:
-        have = ", ".join(info.binary_platforms()) or "none"
-        hint = (f"it carries C sources: build one with `testbench fmu build {info.path}`"
-                if info.has_sources else "and it carries no sources to build one from: "
-                "export the FMU for this platform or with its C sources")
-        raise ModelError(f"{info.path}: no binary for this platform ({entry} missing; binaries "
-                         f"for: {have}); {hint}")
+    _check_binary(info, "modelExchange")
 
 
 # --- RK4 arithmetic --------------------------------------------------------------------------
@@ -558,18 +536,9 @@ class _CVode:
             sun["SUNContext_Free"](ctypes.byref(h.pop("ctx")))
 
 
-def _release_me(state: dict[str, Any], tmpdir: Path, fmi2_keys: list[int]) -> None:
-    """Finalizer: free CVODE, then the FMU instance and files (FmuPlant's release)."""
-    solver = state.pop("cvode", None)
-    if solver is not None:
-        with contextlib.suppress(Exception):  # tearing down; nothing to report to
-            solver.free()
-    _release(state, tmpdir, fmi2_keys)
-
-
 # --- the plant -------------------------------------------------------------------------------
 
-class FmuMePlant:
+class FmuMePlant(_FmuBase):
     """A Plant that integrates a Model Exchange FMU (FMI 2.0 or 3.0) between steps.
 
     Constructed like ``FmuPlant`` (``mapping`` maps a testbench signal to an FMU variable,
@@ -580,16 +549,13 @@ class FmuMePlant:
 
     ``events`` counts the events handled (input, time, state, step) since the last reset;
     ``event_log`` keeps the time and kind of the last 10 000 time and state events.
+    The variable checks and their messages, extraction and cleanup, instantiation, parameters,
+    reset and get_outputs are ``_FmuBase``'s (``testbench.fmu_common``), shared with FmuPlant.
     """
 
     interface = "me"
-
-    # The variable checks (and their messages) are FmuPlant's, so both interfaces say the same.
-    _suggest = FmuPlant._suggest
-    _signal_variable = FmuPlant._signal_variable
-    _parameter_variable = FmuPlant._parameter_variable
-    _set_parameter = FmuPlant._set_parameter
-    _last_message = FmuPlant._last_message
+    _PART = "modelExchange"
+    _INSTANTIATE_WHAT = " for Model Exchange"
 
     def __init__(
         self,
@@ -609,18 +575,7 @@ class FmuMePlant:
         start_time: float = 0.0,
         label: str | None = None,
     ) -> None:
-        self.path = Path(path)
-        self.label = label or str(self.path)
-        """How messages name the FMU (the path; a built-in model's name for cached builds)."""
-        self.name = name
-        self.period = period
-        self.inputs = tuple(inputs)
-        self.outputs = tuple(outputs)
-        self.start_time = float(start_time)
-        self.parameters = dict(parameters or {})
-        self.mapping = dict(mapping or {})
-        self.messages: collections.deque = collections.deque(maxlen=50)
-        """The FMU's recent log messages: (status, category, text)."""
+        self._setup(path, parameters, mapping, inputs, outputs, period, name, start_time, label)
         overrides = {k: v for k, v in (("solver", solver), ("step", solver_step),
                                         ("substeps", substeps), ("rtol", rtol), ("atol", atol))
                      if v is not None}
@@ -635,62 +590,21 @@ class FmuMePlant:
         self.event_log: collections.deque = collections.deque(maxlen=10_000)
         """(time, kind) of recent time and state events (input and step events are counted)."""
 
-        self.info = read_fmu(self.path)
-        _check_me_loadable(self.info)
+        self._load(_check_me_loadable)
         md = self.info.description
-        self._v3 = self.info.fmi_major >= 3
-        self._variables = {v.name: v for v in md.modelVariables}
-        self._in_vrs = [self._signal_variable(s, "input").valueReference for s in self.inputs]
-        self._out_vrs = [self._signal_variable(s, "output").valueReference for s in self.outputs]
-        for signal in self.mapping:
-            if signal not in self.inputs and signal not in self.outputs:
-                raise ScenarioError(
-                    f"{self.label}: the mapping names signal {signal!r}, which is neither an "
-                    f"input ({', '.join(self.inputs) or 'none'}) nor an output "
-                    f"({', '.join(self.outputs)}) of plant {self.name!r}")
-        self._parameter_vars = [self._parameter_variable(k) for k in self.parameters]
         self.nx = int(md.numberOfContinuousStates)
         self.nz = int(md.numberOfEventIndicators)
         self._needs_completed = bool(md.modelExchange.needsCompletedIntegratorStep)
         self._use_cvode = self.settings.solver == "cvode" and self.nx > 0
-
-        self._tmpdir = Path(tempfile.mkdtemp(prefix="testbench-fmu-"))
-        self._state: dict[str, Any] = {"slave": None, "initialized": False}
-        self._fmi2_keys: list[int] = []
-        # Cleanup without a reference to self, so it also runs when the plant is collected.
-        self._finalizer = weakref.finalize(self, _release_me, self._state, self._tmpdir,
-                                           self._fmi2_keys)
-        from fmpy import extract
-
-        try:
-            try:
-                extract(str(self.path), unzipdir=str(self._tmpdir))
-            except _ARCHIVE_ERRORS as error:
-                raise ModelError(f"{self.label}: damaged FMU: cannot extract the zip archive "
-                                 f"({error}); copy, download or export the FMU again") from None
-            self._build_buffers()
-            self._instantiate()
-            self._initialize()
-        except BaseException:
-            self._finalizer()  # free the instance and the files now, not at garbage collection
-            raise
+        # An archive error's full text, where the Co-Simulation plant gives its first line.
+        self._start(extract_detail=str)
 
     # -- life cycle --
 
     def _build_buffers(self) -> None:
-        n_in, n_out, nx, nz = len(self._in_vrs), len(self._out_vrs), self.nx, self.nz
-
-        def buffer(n: int) -> tuple[Any, np.ndarray, ctypes.c_void_p]:
-            raw = (ctypes.c_double * max(n, 1))()
-            return raw, np.frombuffer(raw, dtype=np.float64)[:n], ctypes.c_void_p(
-                ctypes.addressof(raw))
-
-        self._in_vr = (ctypes.c_uint * max(n_in, 1))(*self._in_vrs)
-        self._out_vr = (ctypes.c_uint * max(n_out, 1))(*self._out_vrs)
-        self._in_buf, self._in_view, _ = buffer(n_in)
-        self._out_buf, self._out_view, _ = buffer(n_out)
-        self._n_in = ctypes.c_size_t(n_in)
-        self._n_out = ctypes.c_size_t(n_out)
+        self._build_io_buffers()
+        n_in, nx, nz = len(self._in_vrs), self.nx, self.nz
+        buffer = _double_buffer  # (ctypes array, numpy view, address)
         self._pending = np.full(n_in, np.nan)
         """Inputs given by set_inputs for the next interval."""
         self._applied = np.full(n_in, np.nan)
@@ -716,75 +630,29 @@ class FmuMePlant:
             self._x, self._x0, self._k1, self._k2, self._k3, self._k4)
         self._z_positive = np.zeros(nz, dtype=bool)
 
-    def _instantiate(self) -> None:
+    def _fmu_class(self) -> type:
         from fmpy.fmi2 import FMU2Model
         from fmpy.fmi3 import FMU3Model
 
-        md = self.info.description
-        kwargs = dict(guid=md.guid, unzipDirectory=str(self._tmpdir),
-                      modelIdentifier=md.modelExchange.modelIdentifier, instanceName=self.name)
-        model = None
-        try:
-            if self._v3:
-                model = FMU3Model(**kwargs)
-                messages = self.messages  # the callback must not hold a reference to self
+        return FMU3Model if self._v3 else FMU2Model
 
-                def log_message(environment, status, category, message):
-                    messages.append((status, (category or b"").decode("utf-8", "replace"),
-                                     (message or b"").decode("utf-8", "replace")))
-
-                model.instantiate(visible=False, loggingOn=False, logMessage=log_message)
-            else:
-                model = FMU2Model(**kwargs)
-                key = next(_FMI2_KEYS)
-                _FMI2_SINKS[key] = self.messages
-                self._fmi2_keys.append(key)
-                model.instantiate(visible=False, callbacks=_fmi2_callbacks(key), loggingOn=False)
-        except Exception as error:  # fmpy raises plain Exception when loading/instantiating fails
-            if model is not None and getattr(model, "dll", None) is not None:
-                with contextlib.suppress(Exception):
-                    model.freeLibrary()
-            text = str(error).strip()
-            text = text.splitlines()[0] if text else type(error).__name__
-            raise ModelError(f"{self.label}: cannot instantiate the FMU for Model Exchange: "
-                             f"{text}{self._last_message()}; the FMU cannot run here as it is: "
-                             f"export or build it again") from None
-        self._state["slave"] = model
+    def _bind(self, model: Any) -> None:
+        """The FMI calls of a new instance (``_Calls``); FMI 3 checks the binary's sizes."""
         if self._v3:
             nx, nz = model.getNumberOfContinuousStates(), model.getNumberOfEventIndicators()
             if (nx, nz) != (self.nx, self.nz):
                 raise ModelError(f"{self.label}: the model description declares {self.nx} "
                                  f"continuous states and {self.nz} event indicators, the binary "
                                  f"reports {nx} and {nz}; export the FMU again")
-        self._calls = _Calls(model, self._v3, self.nx, self.nz)
+        self._calls = calls = _Calls(model, self._v3, self.nx, self.nz)
+        # What _FmuBase's reset and get_outputs call.
+        self._c, self._fmi_get, self._fmi_reset = calls.c, calls.get_real, calls.reset
 
     def _initialize(self) -> None:
         """Parameters, initialization mode, the initial event iteration; then the FMU is in
         continuous-time mode at start_time with states, nominals and indicators read."""
-        from fmpy.fmi1 import FMICallException
-
-        model = self._state["slave"]
         s = self.settings
-        tolerance = s.rtol if self._use_cvode else None
-        try:
-            if not self._v3:
-                model.setupExperiment(tolerance=tolerance, startTime=self.start_time)
-            for variable in self._parameter_vars:
-                self._set_parameter(model, variable, self.parameters[variable.name])
-            if self._v3:
-                model.enterInitializationMode(tolerance=tolerance, startTime=self.start_time)
-            else:
-                model.enterInitializationMode()
-            model.exitInitializationMode()
-        except FMICallException as error:
-            given = ", ".join(f"{k}={v:g}" for k, v in self.parameters.items())
-            if given:
-                raise ScenarioError(f"{self.label}: the FMU rejected parameters {given}: "
-                                    f"{error.function} returned {_status_name(error.status)}"
-                                    f"{self._last_message()}") from None
-            raise ModelError(f"{self.label}: initialization failed: {error.function} returned "
-                             f"{_status_name(error.status)}{self._last_message()}") from None
-        self._state["initialized"] = True
+        super()._initialize(s.rtol if self._use_cvode else None)
         self._failed: str | None = None
         self._time = self.start_time
         self._next_event: float | None = None
@@ -807,21 +675,12 @@ class FmuMePlant:
                 solver.reinit(self._time, self._x)
         self._restart = False
 
-    def reset(self) -> None:
-        """Back to the initial state: the FMU's reset (or a fresh instance if that fails)."""
-        if self._state["slave"] is None:
-            raise RunError(f"{self.label}: plant {self.name!r} is closed")
-        self._state["initialized"] = False
-        if self._calls.reset(self._calls.c) > 1:
-            solver = self._state.pop("cvode", None)  # its callbacks call the old instance
-            if solver is not None:
-                solver.free()
-            model = self._state["slave"]
-            self._state["slave"] = None
-            with contextlib.suppress(Exception):  # tearing down a possibly broken FMU
-                model.freeInstance()
-            self._instantiate()
-        self._initialize()
+    def _free_instance(self) -> None:
+        """CVODE first (its callbacks call the old instance), then the instance."""
+        solver = self._state.pop("cvode", None)
+        if solver is not None:
+            solver.free()
+        super()._free_instance()
 
     # -- FMI calls with one-line errors --
 
@@ -949,7 +808,7 @@ class FmuMePlant:
 
     def do_step(self, t: float, dt: float) -> None:
         if self._state["slave"] is None:
-            raise RunError(f"{self.label}: plant {self.name!r} is closed")
+            raise self._closed()
         if self._failed is not None:
             raise RunError(f"{self.label}: cannot step from t = {t:.6g} s: the plant failed "
                            f"earlier ({self._failed}); reset it")
@@ -1177,18 +1036,6 @@ class FmuMePlant:
         return RunError(f"{self.label}: CVODE failed in the step from t = {t:.6g} s (flag "
                         f"{flag}){detail}; try a smaller rtol/atol, max_step, or the rk4 solver")
 
-    def get_outputs(self) -> np.ndarray:
-        calls = self._calls
-        if self._v3:
-            status = calls.get_real(calls.c, self._out_vr, self._n_out, self._out_buf,
-                                    self._n_out)
-        else:
-            status = calls.get_real(calls.c, self._out_vr, self._n_out, self._out_buf)
-        if status > 1:
-            raise RunError(f"{self.label}: reading outputs {', '.join(self.outputs)} failed "
-                           f"({_status_name(status)}){self._last_message()}")
-        return self._out_view.copy()
-
     def solver_counters(self) -> dict[str, int]:
         """CVODE's steps and right-hand-side evaluations since its last restart (CVodeReInit
         zeroes them, and every event restarts CVODE): a view of the current segment only."""
@@ -1197,16 +1044,6 @@ class FmuMePlant:
             return {}
         steps, rhs = solver.counters()
         return {"steps": steps, "rhs_evaluations": rhs}
-
-    def close(self) -> None:
-        """Free CVODE, terminate and free the instance, unload the library, delete files."""
-        self._finalizer()
-
-    def __enter__(self) -> FmuMePlant:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def __repr__(self) -> str:
         s = self.settings
