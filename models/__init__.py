@@ -22,6 +22,9 @@ from models.lead_vehicle_fmu import SOURCE_DIR as _LEAD_DIR
 from models.steering_actuator import SOURCE_DIR as _ACTUATOR_DIR
 from models.steering_actuator import SteeringActuatorParameters, SteeringActuatorTwin
 
+FMI_COMMON_DIR = Path(__file__).resolve().parent / "fmi_common"
+"""The FMI layer every model's FMU shares (fmi2_api.c, fmi3_api.c, model_api.c/.h)."""
+
 
 @dataclass(frozen=True)
 class ModelSpec:

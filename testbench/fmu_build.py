@@ -2,8 +2,11 @@
 
 Built-in models (``models.BUILTIN_MODELS``) are assembled into a source FMU (model
 description, ``sources/``) and compiled into ``binaries/<platform>/``, so the result carries
-both. ``cached_fmu`` keeps one build per source hash under the cache directory, so the first
-run compiles (about a second) and later runs load at once; any edit of the sources rebuilds.
+both. ``sources/`` is flat and self-contained: the model's own files and the shared FMI layer
+(``models/fmi_common``: fmi2_api.c, fmi3_api.c, model_api.c/.h) side by side, so any tool can
+build the FMU from ``sources/`` alone. ``cached_fmu`` keeps one build per source hash (the
+shared files included) under the cache directory, so the first run compiles (about a second)
+and later runs load at once; any edit of the sources rebuilds.
 
 The compiler is called directly (``cc -O2 -shared -fPIC ... -lm``): no CMake, no build
 directory. The FMI headers come from fmpy (``fmpy/c-code``). ``-ffp-contract=off`` keeps
@@ -32,7 +35,7 @@ CFLAGS: tuple[str, ...] = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
 LIBS: tuple[str, ...] = ("-lm",)
 COMPILE_TIMEOUT_S = 120.0
 # Bump when the layout of built FMUs changes, so cached builds are not reused.
-_BUILD_FORMAT = "1"
+_BUILD_FORMAT = "2"
 
 
 class NoCompilerError(ModelError):
@@ -109,11 +112,16 @@ def _check_version(spec, fmi_version: int) -> int:
 
 def _source_files(spec, fmi_version: int) -> dict[str, Path]:
     """The files of ``sources/`` in the FMU (name -> file): the sources the model description
-    lists, every header, and for FMI 3 the buildDescription.xml."""
+    lists, every header, and for FMI 3 the buildDescription.xml. A listed source or a header
+    is the model's own file if it has one, else the shared FMI layer's."""
+    from models import FMI_COMMON_DIR
+
     src = spec.source_dir
     md_file = src / f"modelDescription.fmi{fmi_version}.xml"
     inputs = _build_inputs_from_xml(md_file, src / "buildDescription.xml", str(md_file))
-    files = {name: src / name for name in inputs.sources}
+    files = {name: src / name if (src / name).is_file() else FMI_COMMON_DIR / name
+             for name in inputs.sources}
+    files.update({p.name: p for p in sorted(FMI_COMMON_DIR.glob("*.h"))})
     files.update({p.name: p for p in sorted(src.glob("*.h"))})
     if fmi_version >= 3:
         files["buildDescription.xml"] = src / "buildDescription.xml"

@@ -286,7 +286,7 @@ def discard_build(source: Path, target: Path) -> Path:
                   f"{{ return s == MODEL_OK ? {prefix}OK : {prefix}Discard; }}\n")
         text = _sub(rf"(static {prefix}Status status\(ModelStatus s\) \{{[^\n]*\}}\n)",
                     lambda m: m.group(1) + helper, text, api)
-        return _replace(text, "status(model_do_step(", "discard_on_error(model_do_step(", api)
+        return _replace(text, "status(model_step(", "discard_on_error(model_step(", api)
     return patched_build(source, target, {api: patch})
 
 

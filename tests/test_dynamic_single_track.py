@@ -62,7 +62,7 @@ def test_built_fmu_validates_and_carries_sources_and_binary(fmus, version):
     platform = fmpy.platform if version == 2 else fmpy.platform_tuple
     assert f"binaries/{platform}/dynamic_single_track{fmpy.sharedLibraryExtension}" in names
     assert {"modelDescription.xml", "sources/model.c", "sources/model.h",
-            f"sources/fmi{version}_api.c"} <= names
+            "sources/model_api.c", "sources/model_api.h", f"sources/fmi{version}_api.c"} <= names
 
 
 @pytest.mark.parametrize("version", [2, 3])

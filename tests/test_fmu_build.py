@@ -16,7 +16,13 @@ from fmpy.validation import validate_fmu
 
 import models
 from testbench.errors import ModelError, ScenarioError
-from testbench.fmu_build import NoCompilerError, build_fmu, cached_fmu, find_c_compiler
+from testbench.fmu_build import (
+    NoCompilerError,
+    build_fmu,
+    cached_fmu,
+    find_c_compiler,
+    source_hash,
+)
 from testbench.fmu_plant import FmuPlant
 from testbench.plants import load_plant
 
@@ -64,7 +70,7 @@ def test_built_fmu_validates_and_carries_sources_and_binary(built, version):
     platform = fmpy.platform if version == 2 else fmpy.platform_tuple
     assert f"binaries/{platform}/kinematic_bicycle{fmpy.sharedLibraryExtension}" in names
     assert {"modelDescription.xml", "sources/model.c", "sources/model.h",
-            f"sources/fmi{version}_api.c"} <= names
+            "sources/model_api.c", "sources/model_api.h", f"sources/fmi{version}_api.c"} <= names
     assert ("sources/buildDescription.xml" in names) == (version == 3)
     assert "c-code" in fmpy.supported_platforms(str(path))
 
@@ -109,6 +115,17 @@ def test_cache_rebuilds_after_a_source_edit(cache, monkeypatch, tmp_path):
     assert after != before and after.is_file() and before.is_file()
 
 
+@pytest.mark.parametrize("shared", ["fmi2_api.c", "model_api.h"])
+def test_source_hash_covers_the_shared_fmi_layer(monkeypatch, tmp_path, shared):
+    before = source_hash("steering-actuator", 2)
+    copy = tmp_path / "fmi_common"
+    shutil.copytree(models.FMI_COMMON_DIR, copy)
+    with open(copy / shared, "a") as handle:
+        handle.write("\n/* an edit */\n")
+    monkeypatch.setattr(models, "FMI_COMMON_DIR", copy)
+    assert source_hash("steering-actuator", 2) != before
+
+
 def test_no_compiler_raises_one_line_model_error(no_compiler, tmp_path):
     assert find_c_compiler() is None
     with pytest.raises(NoCompilerError) as info:
@@ -135,9 +152,9 @@ def test_prefer_python_forces_the_twin(cache, capsys):
 def test_compiler_error_names_the_file_and_the_first_error(monkeypatch, tmp_path):
     copy = tmp_path / "src"
     shutil.copytree(SOURCE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
-    text = (copy / "model.c").read_text().replace("m->phase = PHASE_TERMINATED;",
-                                                  "m->phase = PHASE_TERMINATED")
-    (copy / "model.c").write_text(text)
+    text = (copy / "model.c").read_text()
+    assert "s[VR_TIME] = t + dt;" in text
+    (copy / "model.c").write_text(text.replace("s[VR_TIME] = t + dt;", "s[VR_TIME] = t + dt"))
     _with_sources(monkeypatch, copy)
     with pytest.raises(ModelError) as info:
         build_fmu("kinematic-bicycle", 3, tmp_path / "out")

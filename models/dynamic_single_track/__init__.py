@@ -3,8 +3,8 @@
 Lateral and yaw dynamics at constant speed with simplified Pacejka tyre forces that
 saturate at mu * Fz, for model-mismatch studies against controllers that predict with the
 kinematic bicycle. The layout is the kinematic bicycle's: ``model.c`` holds the equations
-and the integrator (documented in ``model.h``); ``fmi2_api.c`` / ``fmi3_api.c`` are the thin
-FMI layers; ``modelDescription.fmi2.xml`` / ``modelDescription.fmi3.xml`` and
+and the integrator (documented in ``model.h``); the shared FMI layer of
+``models/fmi_common`` wraps it; ``modelDescription.fmi2.xml`` / ``modelDescription.fmi3.xml`` and
 ``buildDescription.xml`` describe them; ``twin.DynamicSingleTrack`` is the same model in
 Python.
 """

@@ -1,43 +1,41 @@
-/* Dynamic single-track core: parameters, state machine and the fixed-step RK4 (see model.h). */
+/* Dynamic single-track core: the variable table, parameter checks and the fixed-step RK4
+ * (see model.h). */
 #include "model.h"
 
 #include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <string.h>
-
-static const char *const NAMES[VR_COUNT] = {
-    "time", "x", "y", "theta", "beta", "r", "ay", "delta", "v", "m", "Iz", "lf", "lr",
-    "B", "C", "E", "mu", "g", "x0", "y0", "psi0", "v_kinematic", "integration_step",
-    "fail_at_time",
-};
 
 /* Vehicle: commonroad-vehicle-models parameter set 2 (BMW 320i): m, Iz, lf = a, lr = b, g.
  * Tyre: the lateral magic formula of the same package's tyre set with camber and shifts
  * dropped, C = p_cy1, E = p_ey1, B = -p_ky1 / (p_dy1 p_cy1), so B C = 20.898 /rad is the
  * normalised cornering stiffness C_S that its single-track model uses. */
-static const double DEFAULTS[VR_COUNT] = {
-    0.0,                 /* time */
-    0.0, 2.5, 0.0,       /* x, y, theta (set from x0, y0, psi0) */
-    0.0, 0.0, 0.0,       /* beta, r, ay */
-    0.0,                 /* delta */
-    30.0,                /* v */
-    1093.2952334674046,  /* m */
-    1791.5995300122856,  /* Iz */
-    1.1561957064,        /* lf */
-    1.4227170936,        /* lr */
-    15.47203946601051,   /* B */
-    1.3507,              /* C */
-    -0.0074722,          /* E */
-    1.0,                 /* mu */
-    9.81,                /* g */
-    0.0, 2.5, 0.0,       /* x0, y0, psi0 */
-    1.0,                 /* v_kinematic */
-    0.001,               /* integration_step */
-    -1.0,                /* fail_at_time (negative: never) */
+const ModelVariable model_variables[VR_COUNT] = {
+    {"time", 0.0, VAR_CALCULATED},
+    {"x", 0.0, VAR_CALCULATED},                 /* x, y, theta: set from x0, y0, psi0 */
+    {"y", 2.5, VAR_CALCULATED},
+    {"theta", 0.0, VAR_CALCULATED},
+    {"beta", 0.0, VAR_CALCULATED},
+    {"r", 0.0, VAR_CALCULATED},
+    {"ay", 0.0, VAR_CALCULATED},
+    {"delta", 0.0, VAR_INPUT},
+    {"v", 30.0, VAR_FIXED},
+    {"m", 1093.2952334674046, VAR_FIXED},
+    {"Iz", 1791.5995300122856, VAR_FIXED},
+    {"lf", 1.1561957064, VAR_FIXED},
+    {"lr", 1.4227170936, VAR_FIXED},
+    {"B", 15.47203946601051, VAR_FIXED},
+    {"C", 1.3507, VAR_FIXED},
+    {"E", -0.0074722, VAR_FIXED},
+    {"mu", 1.0, VAR_FIXED},
+    {"g", 9.81, VAR_FIXED},
+    {"x0", 0.0, VAR_FIXED},
+    {"y0", 2.5, VAR_FIXED},
+    {"psi0", 0.0, VAR_FIXED},
+    {"v_kinematic", 1.0, VAR_FIXED},
+    {"integration_step", 0.001, VAR_FIXED},
+    {"fail_at_time", -1.0, VAR_TUNABLE},        /* negative: never */
 };
 
-static void apply_initial_state(Model *m) {
+void model_apply_start(Model *m) {
     m->values[VR_X] = m->values[VR_X0];
     m->values[VR_Y] = m->values[VR_Y0];
     m->values[VR_THETA] = m->values[VR_PSI0];
@@ -46,129 +44,10 @@ static void apply_initial_state(Model *m) {
     m->values[VR_AY] = 0.0;
 }
 
-static void forward(const Model *m, int is_error, const char *category, const char *format,
-                    va_list args) {
-    char message[512];
-    if (m == NULL || m->log_hook == NULL) return;
-    vsnprintf(message, sizeof message, format, args);
-    m->log_hook(m, is_error, category, message);
-}
-
-void model_log_error(const Model *m, const char *format, ...) {
-    va_list args;
-    va_start(args, format);
-    forward(m, 1, "logStatusError", format, args);
-    va_end(args);
-}
-
-void model_log_call(const Model *m, const char *format, ...) {
-    va_list args;
-    if (m == NULL || !m->logging_on || !m->log_calls) return;
-    va_start(args, format);
-    forward(m, 0, "logCalls", format, args);
-    va_end(args);
-}
-
-void model_init(Model *m, const char *instance_name, ModelLogHook hook, void *api) {
-    memset(m, 0, sizeof *m);
-    snprintf(m->instance_name, sizeof m->instance_name, "%s",
-             instance_name != NULL ? instance_name : MODEL_IDENTIFIER);
-    m->log_hook = hook;
-    m->api = api;
-    m->log_calls = 1;
-    model_reset(m);
-}
-
-void model_reset(Model *m) {
-    memcpy(m->values, DEFAULTS, sizeof m->values);
-    apply_initial_state(m);
-    m->phase = PHASE_INSTANTIATED;
-}
-
-static const char *phase_name(Phase p) {
-    switch (p) {
-    case PHASE_INSTANTIATED: return "instantiated";
-    case PHASE_INITIALIZATION: return "initialization mode";
-    case PHASE_STEP: return "step mode";
-    case PHASE_TERMINATED: return "terminated";
-    default: return "failed";
-    }
-}
-
-ModelStatus model_require_phase(Model *m, const char *function, unsigned phase_mask) {
-    if ((PHASE_BIT(m->phase) & phase_mask) == 0) {
-        model_log_error(m, "%s must not be called in state %s", function, phase_name(m->phase));
-        return MODEL_ERROR;
-    }
-    return MODEL_OK;
-}
-
-ModelStatus model_get(Model *m, const unsigned int vr[], size_t n, double values[]) {
-    size_t i;
-    for (i = 0; i < n; i++) {
-        if (vr[i] >= VR_COUNT) {
-            model_log_error(m, "get: unknown value reference %u", vr[i]);
-            return MODEL_ERROR;
-        }
-        values[i] = m->values[vr[i]];
-    }
-    return MODEL_OK;
-}
-
-/* Whether variable vr may be set in the current phase (FMI causality/variability rules). */
-static int settable(const Model *m, unsigned int vr) {
-    switch (vr) {
-    case VR_DELTA: /* continuous input */
-    case VR_FAIL_AT_TIME: /* tunable parameter */
-        return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION ||
-               m->phase == PHASE_STEP;
-    case VR_V: case VR_M: case VR_IZ: case VR_LF: case VR_LR: case VR_B: case VR_C:
-    case VR_E: case VR_MU: case VR_G: case VR_X0: case VR_Y0: case VR_PSI0:
-    case VR_V_KINEMATIC: case VR_INTEGRATION_STEP:
-        /* fixed parameters */
-        return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION;
-    default: /* time and outputs */
-        return 0;
-    }
-}
-
-ModelStatus model_set(Model *m, const unsigned int vr[], size_t n, const double values[]) {
-    size_t i;
-    for (i = 0; i < n; i++) {
-        if (vr[i] >= VR_COUNT) {
-            model_log_error(m, "set: unknown value reference %u", vr[i]);
-            return MODEL_ERROR;
-        }
-        if (!settable(m, vr[i])) {
-            model_log_error(m, "set: variable %s cannot be set in state %s", NAMES[vr[i]],
-                            phase_name(m->phase));
-            return MODEL_ERROR;
-        }
-        m->values[vr[i]] = values[i];
-    }
-    if (m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION) {
-        apply_initial_state(m);
-    }
-    return MODEL_OK;
-}
-
-ModelStatus model_enter_initialization(Model *m, double start_time) {
-    if (!isfinite(start_time)) {
-        model_log_error(m, "start time must be finite");
-        return MODEL_ERROR;
-    }
-    m->values[VR_TIME] = start_time;
-    m->phase = PHASE_INITIALIZATION;
-    return MODEL_OK;
-}
-
-static ModelStatus fail_init(Model *m) {
-    m->phase = PHASE_FAILED;
-    return MODEL_ERROR;
-}
+double model_value(const Model *m, unsigned int vr) { return m->values[vr]; }
 
 /* Keep these checks and DynamicSingleTrackParameters.check in twin.py the same. */
-ModelStatus model_exit_initialization(Model *m) {
+ModelStatus model_check_parameters(Model *m) {
     const double *p = m->values;
     int i;
     static const int finite_vrs[] = {VR_DELTA, VR_V, VR_E, VR_X0, VR_Y0, VR_PSI0};
@@ -176,39 +55,37 @@ ModelStatus model_exit_initialization(Model *m) {
                                        VR_INTEGRATION_STEP};
     for (i = 0; i < (int)(sizeof finite_vrs / sizeof finite_vrs[0]); i++) {
         if (!isfinite(p[finite_vrs[i]])) {
-            model_log_error(m, "parameter %s must be finite, got %g", NAMES[finite_vrs[i]],
-                            p[finite_vrs[i]]);
-            return fail_init(m);
+            model_log_error(m, "parameter %s must be finite, got %g",
+                            model_variables[finite_vrs[i]].name, p[finite_vrs[i]]);
+            return MODEL_ERROR;
         }
     }
     for (i = 0; i < (int)(sizeof positive_vrs / sizeof positive_vrs[0]); i++) {
         if (!isfinite(p[positive_vrs[i]]) || p[positive_vrs[i]] <= 0.0) {
             model_log_error(m, "parameter %s must be finite and > 0, got %g",
-                            NAMES[positive_vrs[i]], p[positive_vrs[i]]);
-            return fail_init(m);
+                            model_variables[positive_vrs[i]].name, p[positive_vrs[i]]);
+            return MODEL_ERROR;
         }
     }
     if (!isfinite(p[VR_MU]) || p[VR_MU] < 0.0) {
         model_log_error(m, "parameter mu must be finite and >= 0, got %g", p[VR_MU]);
-        return fail_init(m);
+        return MODEL_ERROR;
     }
     if (!isfinite(p[VR_V_KINEMATIC]) || p[VR_V_KINEMATIC] < 0.0) {
         model_log_error(m, "parameter v_kinematic must be finite and >= 0, got %g",
                         p[VR_V_KINEMATIC]);
-        return fail_init(m);
+        return MODEL_ERROR;
     }
     if (p[VR_V] == 0.0 && p[VR_V_KINEMATIC] == 0.0) {
         /* v >= v_kinematic selects the dynamic branch, which divides by v */
         model_log_error(m, "parameter v = 0 with v_kinematic = 0: the tyre equations divide "
                         "by v; use v_kinematic > 0 (the kinematic model below it)");
-        return fail_init(m);
+        return MODEL_ERROR;
     }
     if (isnan(p[VR_FAIL_AT_TIME])) {
         model_log_error(m, "parameter fail_at_time must not be NaN");
-        return fail_init(m);
+        return MODEL_ERROR;
     }
-    apply_initial_state(m);
-    m->phase = PHASE_STEP;
     return MODEL_OK;
 }
 
@@ -255,11 +132,6 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     Step s;
     long n, i;
 
-    if (!(dt > 0.0) || !isfinite(dt) || !isfinite(t)) {
-        model_log_error(m, "doStep at t=%.17g: communication step %g must be finite and > 0",
-                        t, dt);
-        return MODEL_ERROR;
-    }
     if (p[VR_FAIL_AT_TIME] >= 0.0 && t >= p[VR_FAIL_AT_TIME]) {
         model_log_error(m, "doStep at t=%.17g: injected failure (fail_at_time=%g)", t,
                         p[VR_FAIL_AT_TIME]);
@@ -342,10 +214,5 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     p[VR_R] = r;
     p[VR_AY] = ay;
     p[VR_TIME] = t + dt;
-    return MODEL_OK;
-}
-
-ModelStatus model_terminate(Model *m) {
-    m->phase = PHASE_TERMINATED;
     return MODEL_OK;
 }

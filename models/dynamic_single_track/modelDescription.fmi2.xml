@@ -21,6 +21,7 @@
     providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="model_api.c"/>
       <File name="fmi2_api.c"/>
     </SourceFiles>
   </CoSimulation>

@@ -3,6 +3,7 @@
   <BuildConfiguration modelIdentifier="kinematic_bicycle" description="Kinematic bicycle, FMI 3.0 Co-Simulation; link with the C math library (-lm)">
     <SourceFileSet language="C99">
       <SourceFile name="model.c"/>
+      <SourceFile name="model_api.c"/>
       <SourceFile name="fmi3_api.c"/>
     </SourceFileSet>
     <Library name="m" description="C math library (cos, sin, tan, ceil)"/>

@@ -1,27 +1,25 @@
-/* Kinematic bicycle core: parameters, state machine, the right-hand side shared by
+/* Kinematic bicycle core: the variable table, parameter checks, the right-hand side shared by
  * Co-Simulation (the fixed-step RK4 of doStep) and Model Exchange (see model.h). */
 #include "model.h"
 
 #include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <string.h>
 
-static const char *const NAMES[VR_COUNT] = {
-    "time", "x", "y", "theta", "delta", "v", "l", "x0", "y0", "theta0",
-    "integration_step", "fail_at_time", "der(x)", "der(y)", "der(theta)",
-};
-
-static const double DEFAULTS[VR_COUNT] = {
-    0.0,                 /* time */
-    0.0, 2.5, 0.0,       /* x, y, theta (set from x0, y0, theta0) */
-    0.0,                 /* delta */
-    30.0,                /* v */
-    4.7,                 /* l */
-    0.0, 2.5, 0.0,       /* x0, y0, theta0 */
-    0.001,               /* integration_step */
-    -1.0,                /* fail_at_time (negative: never) */
-    0.0, 0.0, 0.0,       /* der(x), der(y), der(theta) (computed when read) */
+const ModelVariable model_variables[VR_COUNT] = {
+    {"time", 0.0, VAR_CALCULATED},
+    {"x", 0.0, VAR_CALCULATED},                 /* x, y, theta: set from x0, y0, theta0 */
+    {"y", 2.5, VAR_CALCULATED},
+    {"theta", 0.0, VAR_CALCULATED},
+    {"delta", 0.0, VAR_INPUT},
+    {"v", 30.0, VAR_FIXED},
+    {"l", 4.7, VAR_FIXED},
+    {"x0", 0.0, VAR_FIXED},
+    {"y0", 2.5, VAR_FIXED},
+    {"theta0", 0.0, VAR_FIXED},
+    {"integration_step", 0.001, VAR_FIXED},
+    {"fail_at_time", -1.0, VAR_TUNABLE},        /* negative: never */
+    {"der(x)", 0.0, VAR_CALCULATED},            /* der(...): computed when read */
+    {"der(y)", 0.0, VAR_CALCULATED},
+    {"der(theta)", 0.0, VAR_CALCULATED},
 };
 
 /* The right-hand side of eq. (2a-c) at heading theta; omega = v / l * tan(delta) is the yaw
@@ -41,170 +39,45 @@ static void current_derivatives(const Model *m, double d[MODEL_N_STATES]) {
     rhs(m->values[VR_V], yaw_rate(m->values), m->values[VR_THETA], d);
 }
 
-static void apply_initial_state(Model *m) {
+void model_apply_start(Model *m) {
     m->values[VR_X] = m->values[VR_X0];
     m->values[VR_Y] = m->values[VR_Y0];
     m->values[VR_THETA] = m->values[VR_THETA0];
 }
 
-static void forward(const Model *m, int is_error, const char *category, const char *format,
-                    va_list args) {
-    char message[512];
-    if (m == NULL || m->log_hook == NULL) return;
-    vsnprintf(message, sizeof message, format, args);
-    m->log_hook(m, is_error, category, message);
-}
-
-void model_log_error(const Model *m, const char *format, ...) {
-    va_list args;
-    va_start(args, format);
-    forward(m, 1, "logStatusError", format, args);
-    va_end(args);
-}
-
-void model_log_call(const Model *m, const char *format, ...) {
-    va_list args;
-    if (m == NULL || !m->logging_on || !m->log_calls) return;
-    va_start(args, format);
-    forward(m, 0, "logCalls", format, args);
-    va_end(args);
-}
-
-void model_init(Model *m, const char *instance_name, ModelLogHook hook, void *api) {
-    memset(m, 0, sizeof *m);
-    snprintf(m->instance_name, sizeof m->instance_name, "%s",
-             instance_name != NULL ? instance_name : MODEL_IDENTIFIER);
-    m->log_hook = hook;
-    m->api = api;
-    m->log_calls = 1;
-    model_reset(m);
-}
-
-void model_reset(Model *m) {
-    memcpy(m->values, DEFAULTS, sizeof m->values);
-    apply_initial_state(m);
-    m->phase = PHASE_INSTANTIATED;
-}
-
-static const char *phase_name(Phase p) {
-    switch (p) {
-    case PHASE_INSTANTIATED: return "instantiated";
-    case PHASE_INITIALIZATION: return "initialization mode";
-    case PHASE_STEP: return "step mode";
-    case PHASE_TERMINATED: return "terminated";
-    case PHASE_EVENT: return "event mode";
-    case PHASE_CONTINUOUS: return "continuous-time mode";
-    default: return "failed";
+double model_value(const Model *m, unsigned int vr) {
+    if (vr >= VR_DER_X && vr <= VR_DER_THETA) {
+        double d[MODEL_N_STATES];
+        current_derivatives(m, d);
+        return d[vr - VR_DER_X];
     }
+    return m->values[vr];
 }
 
-ModelStatus model_require_phase(Model *m, const char *function, unsigned phase_mask) {
-    if ((PHASE_BIT(m->phase) & phase_mask) == 0) {
-        model_log_error(m, "%s must not be called in state %s", function, phase_name(m->phase));
-        return MODEL_ERROR;
-    }
-    return MODEL_OK;
-}
-
-ModelStatus model_get(Model *m, const unsigned int vr[], size_t n, double values[]) {
-    size_t i;
-    for (i = 0; i < n; i++) {
-        if (vr[i] >= VR_COUNT) {
-            model_log_error(m, "get: unknown value reference %u", vr[i]);
-            return MODEL_ERROR;
-        }
-        if (vr[i] >= VR_DER_X && vr[i] <= VR_DER_THETA) {
-            double d[MODEL_N_STATES];
-            current_derivatives(m, d);
-            values[i] = d[vr[i] - VR_DER_X];
-        } else {
-            values[i] = m->values[vr[i]];
-        }
-    }
-    return MODEL_OK;
-}
-
-/* Whether variable vr may be set in the current phase (FMI causality/variability rules:
- * a continuous input in every mode after instantiation, a tunable parameter also between
- * steps (CS) or in event mode (ME), fixed parameters only before initialization ends). */
-static int settable(const Model *m, unsigned int vr) {
-    switch (vr) {
-    case VR_DELTA: /* continuous input */
-        return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION ||
-               m->phase == PHASE_STEP || m->phase == PHASE_EVENT ||
-               m->phase == PHASE_CONTINUOUS;
-    case VR_FAIL_AT_TIME: /* tunable parameter */
-        return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION ||
-               m->phase == PHASE_STEP || m->phase == PHASE_EVENT;
-    case VR_V: case VR_L: case VR_X0: case VR_Y0: case VR_THETA0: case VR_INTEGRATION_STEP:
-        /* fixed parameters */
-        return m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION;
-    default: /* time and outputs */
-        return 0;
-    }
-}
-
-ModelStatus model_set(Model *m, const unsigned int vr[], size_t n, const double values[]) {
-    size_t i;
-    for (i = 0; i < n; i++) {
-        if (vr[i] >= VR_COUNT) {
-            model_log_error(m, "set: unknown value reference %u", vr[i]);
-            return MODEL_ERROR;
-        }
-        if (!settable(m, vr[i])) {
-            model_log_error(m, "set: variable %s cannot be set in state %s", NAMES[vr[i]],
-                            phase_name(m->phase));
-            return MODEL_ERROR;
-        }
-        m->values[vr[i]] = values[i];
-    }
-    if (m->phase == PHASE_INSTANTIATED || m->phase == PHASE_INITIALIZATION) {
-        apply_initial_state(m);
-    }
-    return MODEL_OK;
-}
-
-ModelStatus model_enter_initialization(Model *m, double start_time) {
-    if (!isfinite(start_time)) {
-        model_log_error(m, "start time must be finite");
-        return MODEL_ERROR;
-    }
-    m->values[VR_TIME] = start_time;
-    m->phase = PHASE_INITIALIZATION;
-    return MODEL_OK;
-}
-
-ModelStatus model_exit_initialization(Model *m) {
+ModelStatus model_check_parameters(Model *m) {
     const double *p = m->values;
     int i;
     static const int finite_vrs[] = {VR_DELTA, VR_V, VR_X0, VR_Y0, VR_THETA0};
     for (i = 0; i < (int)(sizeof finite_vrs / sizeof finite_vrs[0]); i++) {
         if (!isfinite(p[finite_vrs[i]])) {
-            model_log_error(m, "parameter %s must be finite, got %g", NAMES[finite_vrs[i]],
-                            p[finite_vrs[i]]);
-            m->phase = PHASE_FAILED;
+            model_log_error(m, "parameter %s must be finite, got %g",
+                            model_variables[finite_vrs[i]].name, p[finite_vrs[i]]);
             return MODEL_ERROR;
         }
     }
     if (!isfinite(p[VR_L]) || p[VR_L] <= 0.0) {
         model_log_error(m, "parameter l must be a finite length > 0, got %g", p[VR_L]);
-        m->phase = PHASE_FAILED;
         return MODEL_ERROR;
     }
     if (!isfinite(p[VR_INTEGRATION_STEP]) || p[VR_INTEGRATION_STEP] <= 0.0) {
         model_log_error(m, "parameter integration_step must be finite and > 0, got %g",
                         p[VR_INTEGRATION_STEP]);
-        m->phase = PHASE_FAILED;
         return MODEL_ERROR;
     }
     if (isnan(p[VR_FAIL_AT_TIME])) {
         model_log_error(m, "parameter fail_at_time must not be NaN");
-        m->phase = PHASE_FAILED;
         return MODEL_ERROR;
     }
-    apply_initial_state(m);
-    /* Co-Simulation without event mode steps at once; Model Exchange starts in event mode. */
-    m->phase = m->model_exchange ? PHASE_EVENT : PHASE_STEP;
     return MODEL_OK;
 }
 
@@ -219,11 +92,6 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     double k1[MODEL_N_STATES], k2[MODEL_N_STATES], k3[MODEL_N_STATES], k4[MODEL_N_STATES];
     long n, i;
 
-    if (!(dt > 0.0) || !isfinite(dt) || !isfinite(t)) {
-        model_log_error(m, "doStep at t=%.17g: communication step %g must be finite and > 0",
-                        t, dt);
-        return MODEL_ERROR;
-    }
     if (s[VR_FAIL_AT_TIME] >= 0.0 && t >= s[VR_FAIL_AT_TIME]) {
         model_log_error(m, "doStep at t=%.17g: injected failure (fail_at_time=%g)", t,
                         s[VR_FAIL_AT_TIME]);
@@ -267,21 +135,7 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     return MODEL_OK;
 }
 
-ModelStatus model_terminate(Model *m) {
-    m->phase = PHASE_TERMINATED;
-    return MODEL_OK;
-}
-
 /* --- Model Exchange ------------------------------------------------------------------- */
-
-ModelStatus model_set_time(Model *m, double time) {
-    if (!isfinite(time)) {
-        model_log_error(m, "setTime: time must be finite, got %g", time);
-        return MODEL_ERROR;
-    }
-    m->values[VR_TIME] = time;
-    return MODEL_OK;
-}
 
 static ModelStatus check_n_states(Model *m, const char *what, size_t n) {
     if (n != MODEL_N_STATES) {
@@ -298,7 +152,7 @@ ModelStatus model_set_states(Model *m, const double x[], size_t n) {
     for (i = 0; i < n; i++) {
         if (!isfinite(x[i])) {
             model_log_error(m, "setContinuousStates at t=%.17g: state %s must be finite, got %g",
-                            m->values[VR_TIME], NAMES[VR_X + i], x[i]);
+                            m->values[VR_TIME], model_variables[VR_X + i].name, x[i]);
             return MODEL_ERROR;
         }
     }
@@ -339,8 +193,9 @@ ModelStatus model_get_derivatives(Model *m, double dx[], size_t n) {
     return MODEL_OK;
 }
 
-ModelStatus model_check_event_indicators(Model *m, size_t n) {
-    if (n != 0) {
+ModelStatus model_get_event_indicators(Model *m, double z[], size_t n) {
+    (void)z;
+    if (n != MODEL_N_EVENT_INDICATORS) {
         model_log_error(m, "getEventIndicators: this model has no event indicators, not %lu",
                         (unsigned long)n);
         return MODEL_ERROR;

@@ -19,6 +19,7 @@
     providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="model_api.c"/>
       <File name="fmi2_api.c"/>
     </SourceFiles>
   </ModelExchange>
@@ -36,6 +37,7 @@
     providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="model_api.c"/>
       <File name="fmi2_api.c"/>
     </SourceFiles>
   </CoSimulation>

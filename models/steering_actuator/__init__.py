@@ -2,8 +2,8 @@
 limit and an exact first-order lag between a controller and a vehicle.
 
 The layout is the kinematic bicycle's: ``model.c`` holds the equations (documented in
-``model.h``, including when the actuator has direct feedthrough); ``fmi2_api.c`` /
-``fmi3_api.c`` are the thin FMI layers; ``modelDescription.fmi2.xml`` /
+``model.h``, including when the actuator has direct feedthrough); the shared FMI
+layer of ``models/fmi_common`` wraps it; ``modelDescription.fmi2.xml`` /
 ``modelDescription.fmi3.xml`` and ``buildDescription.xml`` describe them;
 ``twin.SteeringActuatorTwin`` is the same model in Python.
 """

@@ -3,6 +3,7 @@
   <BuildConfiguration modelIdentifier="steering_actuator" description="Steering actuator, FMI 3.0 Co-Simulation; link with the C math library (-lm)">
     <SourceFileSet language="C99">
       <SourceFile name="model.c"/>
+      <SourceFile name="model_api.c"/>
       <SourceFile name="fmi3_api.c"/>
     </SourceFileSet>
     <Library name="m" description="C math library (exp, fmin, fmax)"/>

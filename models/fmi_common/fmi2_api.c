@@ -1,5 +1,5 @@
-/* FMI 2.0 Co-Simulation interface of the lead vehicle: a thin layer over model.c
- * (the same layer as the kinematic bicycle's; only model.h/model.c differ). */
+/* FMI 2.0 Co-Simulation and (for models with MODEL_HAS_ME) Model Exchange interfaces, shared
+ * by every model: a thin layer over model_api.c and the model's model.c. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -82,12 +82,22 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "fmi2Instantiate: missing instance name");
         return NULL;
     }
+#ifdef MODEL_HAS_ME
+    if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
+                          "logStatusError",
+                          "fmi2Instantiate: unknown fmuType (use fmi2ModelExchange or "
+                          "fmi2CoSimulation)");
+        return NULL;
+    }
+#else
     if (fmuType != fmi2CoSimulation) {
         functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
                           "logStatusError",
                           "fmi2Instantiate: only Co-Simulation is supported (no Model Exchange)");
         return NULL;
     }
+#endif
     if (fmuGUID == NULL || strcmp(fmuGUID, MODEL_TOKEN) != 0) {
         functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
                           "logStatusError",
@@ -105,7 +115,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     inst->functions = *functions;
-    model_init(&inst->model, instanceName, log_hook, NULL);
+    model_init(&inst->model, instanceName, log_hook);
+    inst->model.model_exchange = fmuType == fmi2ModelExchange;
     inst->model.logging_on = loggingOn ? 1 : 0;
     return (fmi2Component)inst;
 }
@@ -144,7 +155,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    ENTER("fmi2Terminate", PHASE_BIT(PHASE_STEP) | PHASE_BIT(PHASE_FAILED));
+    ENTER("fmi2Terminate", TERMINABLE);
     return status(model_terminate(&inst->model));
 }
 
@@ -164,12 +175,12 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
     ENTER("fmi2SetReal", PHASE_BIT(PHASE_INSTANTIATED) | PHASE_BIT(PHASE_INITIALIZATION) |
-                             PHASE_BIT(PHASE_STEP));
+                             PHASE_BIT(PHASE_STEP) | ME_MODES);
     if (nvr > 0 && (vr == NULL || value == NULL)) return fmi2Error;
     return status(model_set(&inst->model, vr, nvr, value));
 }
 
-/* This model has only Real variables: any other type is an unknown value reference. */
+/* Models have only Real variables: any other type is an unknown value reference. */
 #define NO_VARIABLES_OF_TYPE(function)                                               \
     ENTER(function, ANY_PHASE);                                                      \
     (void)value;                                                                     \
@@ -282,7 +293,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     ENTER("fmi2DoStep", PHASE_BIT(PHASE_STEP));
     (void)noSetFMUStatePriorToCurrentPoint;
-    return status(model_do_step(&inst->model, currentCommunicationPoint, communicationStepSize));
+    return status(model_step(&inst->model, currentCommunicationPoint, communicationStepSize));
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
@@ -324,3 +335,93 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     (void)value;
     return fmi2Discard;
 }
+
+#ifdef MODEL_HAS_ME
+/* --- Model Exchange ------------------------------------------------------------------------
+ * The calling sequence of the standard: after fmi2ExitInitializationMode the instance is in
+ * event mode; fmi2NewDiscreteStates (models have nothing discrete: it converges at once, no
+ * time event), fmi2EnterContinuousTimeMode, then fmi2SetTime / fmi2SetContinuousStates /
+ * fmi2GetDerivatives while the importer integrates, fmi2CompletedIntegratorStep after each
+ * accepted step. Every function checks the mode it may be called in. */
+
+#define ME_ENTER(function, mask)                                                     \
+    ENTER(function, mask);                                                           \
+    if (!inst->model.model_exchange) {                                               \
+        model_log_error(&inst->model, "%s: this instance was created for Co-Simulation", \
+                        function);                                                   \
+        return fmi2Error;                                                            \
+    }
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) {
+    ME_ENTER("fmi2EnterEventMode", ME_MODES);
+    inst->model.phase = PHASE_EVENT;
+    return fmi2OK;
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
+    ME_ENTER("fmi2NewDiscreteStates", PHASE_BIT(PHASE_EVENT));
+    if (eventInfo == NULL) return fmi2Error;
+    eventInfo->newDiscreteStatesNeeded = fmi2False;
+    eventInfo->terminateSimulation = fmi2False;
+    eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
+    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
+    eventInfo->nextEventTimeDefined = fmi2False;
+    eventInfo->nextEventTime = 0.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+    ME_ENTER("fmi2EnterContinuousTimeMode", PHASE_BIT(PHASE_EVENT));
+    inst->model.phase = PHASE_CONTINUOUS;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
+                                       fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode,
+                                       fmi2Boolean *terminateSimulation) {
+    ME_ENTER("fmi2CompletedIntegratorStep", PHASE_BIT(PHASE_CONTINUOUS));
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (enterEventMode == NULL || terminateSimulation == NULL) return fmi2Error;
+    *enterEventMode = fmi2False;
+    *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+    ME_ENTER("fmi2SetTime", ME_MODES);
+    return status(model_set_time(&inst->model, time));
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+    ME_ENTER("fmi2SetContinuousStates", PHASE_BIT(PHASE_CONTINUOUS));
+    if (x == NULL) return fmi2Error;
+    return status(model_set_states(&inst->model, x, nx));
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
+    ME_ENTER("fmi2GetDerivatives", ME_MODES | PHASE_BIT(PHASE_TERMINATED));
+    if (derivatives == NULL) return fmi2Error;
+    return status(model_get_derivatives(&inst->model, derivatives, nx));
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
+    ME_ENTER("fmi2GetEventIndicators", PHASE_BIT(PHASE_INITIALIZATION) | ME_MODES |
+                                           PHASE_BIT(PHASE_TERMINATED));
+    return status(model_get_event_indicators(&inst->model, eventIndicators, ni));
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    ME_ENTER("fmi2GetContinuousStates", PHASE_BIT(PHASE_INITIALIZATION) | ME_MODES |
+                                            PHASE_BIT(PHASE_TERMINATED));
+    if (x == NULL) return fmi2Error;
+    return status(model_get_states(&inst->model, x, nx));
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
+    ME_ENTER("fmi2GetNominalsOfContinuousStates", PHASE_BIT(PHASE_INSTANTIATED) | ME_MODES |
+                                                      PHASE_BIT(PHASE_TERMINATED));
+    if (x_nominal == NULL) return fmi2Error;
+    return status(model_get_nominals(&inst->model, x_nominal, nx));
+}
+#endif

@@ -1,7 +1,8 @@
-/* FMI 3.0 Co-Simulation and Model Exchange interfaces of the kinematic bicycle: a thin layer
- * over model.c. Every function of the FMI 3.0 API is exported (importers such as FMPy
- * resolve them all); those of Scheduled Execution, clocks, FMU states and variable types
- * this model does not have fail with a logged message. */
+/* FMI 3.0 Co-Simulation and (for models with MODEL_HAS_ME) Model Exchange interfaces, shared
+ * by every model: a thin layer over model_api.c and the model's model.c. Every function of
+ * the FMI 3.0 API is exported (importers such as FMPy resolve them all); those of Scheduled
+ * Execution, clocks, FMU states, variable types the models do not have and, without
+ * MODEL_HAS_ME, Model Exchange fail with a logged message. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,6 +39,7 @@ static fmi3Status status(ModelStatus s) { return s == MODEL_OK ? fmi3OK : fmi3Er
     (PHASE_BIT(PHASE_INSTANTIATED) | PHASE_BIT(PHASE_INITIALIZATION) | PHASE_BIT(PHASE_STEP) | \
      ME_MODES)
 
+#ifdef MODEL_HAS_ME
 /* Model Exchange functions: refused on an instance created for Co-Simulation. */
 #define ME_ENTER(function, mask)                                                     \
     ENTER(function, mask);                                                           \
@@ -46,6 +48,7 @@ static fmi3Status status(ModelStatus s) { return s == MODEL_OK ? fmi3OK : fmi3Er
                         function);                                                   \
         return fmi3Error;                                                            \
     }
+#endif
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
@@ -105,7 +108,7 @@ static Instance *instantiate(const char *function, fmi3String instanceName,
     }
     inst->environment = instanceEnvironment;
     inst->log_message = logMessage;
-    model_init(&inst->model, instanceName, log_hook, NULL);
+    model_init(&inst->model, instanceName, log_hook);
     inst->model.model_exchange = model_exchange;
     inst->model.logging_on = loggingOn ? 1 : 0;
     return inst;
@@ -119,9 +122,20 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3LogMessageCallback logMessage) {
     (void)resourcePath;
     (void)visible;
+#ifdef MODEL_HAS_ME
     return (fmi3Instance)instantiate("fmi3InstantiateModelExchange", instanceName,
                                      instantiationToken, loggingOn, instanceEnvironment,
                                      logMessage, 1);
+#else
+    (void)instanceName;
+    (void)instantiationToken;
+    (void)loggingOn;
+    if (logMessage != NULL) {
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateModelExchange: only Co-Simulation is supported");
+    }
+    return NULL;
+#endif
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(
@@ -194,10 +208,14 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
+#ifdef MODEL_HAS_ME
     /* Co-Simulation runs without event mode (hasEventMode=false): ME instances only. */
     ME_ENTER("fmi3EnterEventMode", ME_MODES);
     inst->model.phase = PHASE_EVENT;
     return fmi3OK;
+#else
+    NOT_SUPPORTED("fmi3EnterEventMode");
+#endif
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
@@ -237,7 +255,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     return status(model_set(&inst->model, valueReferences, nValueReferences, values));
 }
 
-/* This model has only Float64 variables: any other type is an unknown value reference. */
+/* Models have only Float64 variables: any other type is an unknown value reference. */
 #define NO_VARIABLES_OF_TYPE(function)                                                  \
     ENTER(function, ANY_PHASE);                                                         \
     (void)values;                                                                       \
@@ -486,6 +504,7 @@ fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
     NOT_SUPPORTED("fmi3EvaluateDiscreteStates");
 }
 
+#ifdef MODEL_HAS_ME
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation,
@@ -493,7 +512,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    /* Nothing discrete: the event iteration converges at once, with no time event. */
+    /* Models have nothing discrete: the event iteration converges at once, no time event. */
     ME_ENTER("fmi3UpdateDiscreteStates", PHASE_BIT(PHASE_EVENT));
     if (discreteStatesNeedUpdate != NULL) *discreteStatesNeedUpdate = fmi3False;
     if (terminateSimulation != NULL) *terminateSimulation = fmi3False;
@@ -551,8 +570,7 @@ fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndica
                                   size_t nEventIndicators) {
     ME_ENTER("fmi3GetEventIndicators", PHASE_BIT(PHASE_INITIALIZATION) | ME_MODES |
                                            PHASE_BIT(PHASE_TERMINATED));
-    (void)eventIndicators;
-    return status(model_check_event_indicators(&inst->model, nEventIndicators));
+    return status(model_get_event_indicators(&inst->model, eventIndicators, nEventIndicators));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
@@ -575,7 +593,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
     ENTER("fmi3GetNumberOfEventIndicators", ANY_PHASE);
     if (nEventIndicators == NULL) return fmi3Error;
-    *nEventIndicators = 0;
+    *nEventIndicators = MODEL_N_EVENT_INDICATORS;
     return fmi3OK;
 }
 
@@ -585,6 +603,65 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
     *nContinuousStates = MODEL_N_STATES;
     return fmi3OK;
 }
+#else
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
+                                    fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged,
+                                    fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime) {
+    (void)discreteStatesNeedUpdate;
+    (void)terminateSimulation;
+    (void)nominalsOfContinuousStatesChanged;
+    (void)valuesOfContinuousStatesChanged;
+    (void)nextEventTimeDefined;
+    (void)nextEventTime;
+    NOT_SUPPORTED("fmi3UpdateDiscreteStates");
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+    NOT_SUPPORTED("fmi3EnterContinuousTimeMode");
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
+                                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode,
+                                       fmi3Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    (void)enterEventMode;
+    (void)terminateSimulation;
+    NOT_SUPPORTED("fmi3CompletedIntegratorStep");
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+    (void)time;
+    NOT_SUPPORTED("fmi3SetTime");
+}
+
+#define STATE_VECTOR_FUNCTION(Name, Const)                                              \
+    fmi3Status fmi3##Name(fmi3Instance instance, Const fmi3Float64 vector[], size_t n) { \
+        (void)vector;                                                                   \
+        (void)n;                                                                        \
+        NOT_SUPPORTED("fmi3" #Name);                                                    \
+    }
+
+STATE_VECTOR_FUNCTION(SetContinuousStates, const)
+STATE_VECTOR_FUNCTION(GetContinuousStateDerivatives, )
+STATE_VECTOR_FUNCTION(GetEventIndicators, )
+STATE_VECTOR_FUNCTION(GetContinuousStates, )
+STATE_VECTOR_FUNCTION(GetNominalsOfContinuousStates, )
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
+    (void)nEventIndicators;
+    NOT_SUPPORTED("fmi3GetNumberOfEventIndicators");
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
+    (void)nContinuousStates;
+    NOT_SUPPORTED("fmi3GetNumberOfContinuousStates");
+}
+#endif
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
     /* Without event mode the FMU is in step mode right after initialization. */
@@ -612,8 +689,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     fmi3Status result;
     ENTER("fmi3DoStep", PHASE_BIT(PHASE_STEP));
     (void)noSetFMUStatePriorToCurrentPoint;
-    result = status(model_do_step(&inst->model, currentCommunicationPoint,
-                                  communicationStepSize));
+    result = status(model_step(&inst->model, currentCommunicationPoint,
+                               communicationStepSize));
     if (eventHandlingNeeded != NULL) *eventHandlingNeeded = fmi3False;
     if (terminateSimulation != NULL) *terminateSimulation = fmi3False;
     if (earlyReturn != NULL) *earlyReturn = fmi3False;
