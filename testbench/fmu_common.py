@@ -487,8 +487,14 @@ class _FmuBase:
 
     def close(self) -> None:
         """Free CVODE (Model Exchange), terminate and free the instance, unload the library,
-        delete the extracted files."""
+        delete the extracted files. Afterwards every call into the FMU is a RunError (the
+        step path has no check of its own: it must stay fast)."""
         self._finalizer()
+        for method in ("set_inputs", "do_step", "get_outputs"):
+            setattr(self, method, self._closed)
+
+    def _closed(self, *args: object) -> None:
+        raise RunError(f"{self.name}: the plant is closed; make a new one to run again")
 
     def __enter__(self) -> Self:
         return self

@@ -227,3 +227,15 @@ def test_twin_checks_parameters_like_the_fmu():
         KinematicBicycle({"l": 0.0})
     with pytest.raises(ScenarioError, match="did you mean 'lead-vehicle'"):
         load_plant("lead-vehicel", source="s.toml")
+
+
+def test_a_closed_plant_refuses_to_step_instead_of_crashing(tmp_path):
+    from testbench.errors import RunError
+
+    plant = FmuPlant(build_fmu("kinematic-bicycle", 3, tmp_path))
+    plant.close()
+    with pytest.raises(RunError, match="the plant is closed"):
+        plant.do_step(0.0, 0.01)
+    with pytest.raises(RunError, match="the plant is closed"):
+        plant.get_outputs()
+    plant.close()  # closing twice is harmless
