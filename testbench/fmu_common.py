@@ -454,7 +454,7 @@ class _FmuBase:
         return ""
 
     def _closed(self) -> RunError:
-        return RunError(f"{self.label}: plant {self.name!r} is closed")
+        return RunError(f"{self.label}: plant {self.name!r} is closed; make a new one to run again")
 
     def _free_instance(self) -> None:
         """Free the current instance (before a fresh one replaces it)."""
@@ -491,10 +491,10 @@ class _FmuBase:
         step path has no check of its own: it must stay fast)."""
         self._finalizer()
         for method in ("set_inputs", "do_step", "get_outputs"):
-            setattr(self, method, self._closed)
+            setattr(self, method, self._refuse_closed)
 
-    def _closed(self, *args: object) -> None:
-        raise RunError(f"{self.name}: the plant is closed; make a new one to run again")
+    def _refuse_closed(self, *args: object) -> None:
+        raise self._closed()
 
     def __enter__(self) -> Self:
         return self

@@ -234,8 +234,10 @@ def test_a_closed_plant_refuses_to_step_instead_of_crashing(tmp_path):
 
     plant = FmuPlant(build_fmu("kinematic-bicycle", 3, tmp_path))
     plant.close()
-    with pytest.raises(RunError, match="the plant is closed"):
+    with pytest.raises(RunError, match="plant 'plant' is closed"):
         plant.do_step(0.0, 0.01)
-    with pytest.raises(RunError, match="the plant is closed"):
+    with pytest.raises(RunError, match="plant 'plant' is closed"):
         plant.get_outputs()
+    with pytest.raises(RunError, match="plant 'plant' is closed"):
+        plant.reset()
     plant.close()  # closing twice is harmless
