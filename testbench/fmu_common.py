@@ -453,6 +453,16 @@ class _FmuBase:
                 return f": {text}"
         return ""
 
+    def set_parameters(self, parameters: Mapping[str, float]) -> None:
+        """Parameters for the next ``reset`` (which restores every other start value)."""
+        previous = self.parameters
+        self.parameters = dict(parameters)
+        try:
+            self._parameter_vars = [self._parameter_variable(k) for k in self.parameters]
+        except ScenarioError:
+            self.parameters = previous
+            raise
+
     def _closed(self) -> RunError:
         return RunError(f"{self.label}: plant {self.name!r} is closed; make a new one to run again")
 

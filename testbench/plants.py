@@ -55,7 +55,6 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
           prefer: str, fmi_version: int, name: str, inputs: Sequence[str] | None,
           outputs: Sequence[str] | None, fmu_options: dict) -> Plant:
     from models import BUILTIN_MODELS
-    from testbench.fmu_me_plant import open_fmu_plant
 
     if prefer not in ("fmu", "python"):
         raise ScenarioError(f"plant implementation {prefer!r}: use 'fmu' or 'python'")
@@ -72,8 +71,8 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
         if prefer == "python":
             raise ScenarioError(f"{model}: a Python twin exists only for built-in models "
                                 f"({', '.join(BUILTIN_MODELS)}); use implementation 'fmu'")
-        return open_fmu_plant(path, parameters, mapping, inputs or ("delta",),
-                              outputs or ("x", "y", "theta"), period, name, **fmu_options)
+        return _open_fmu(path, parameters, mapping, inputs or ("delta",),
+                         outputs or ("x", "y", "theta"), period, name, fmu_options)
 
     # Keys such as l (the controllers' model length, the car outline) that this model does
     # not take: leave them to the rest of the run instead of refusing them.
@@ -87,10 +86,58 @@ def _load(model: str, parameters: dict[str, float], mapping: dict[str, str], per
             print(f"testbench: {error}; using the Python twin of {spec.name} instead of its FMU",
                   file=sys.stderr)
         else:
-            return open_fmu_plant(fmu, parameters, mapping, inputs or spec.inputs,
-                                  outputs or spec.outputs, period, name, **fmu_options,
-                                  label=f"{spec.name} (FMI {fmi_version} FMU)")
+            return _open_fmu(fmu, parameters, mapping, inputs or spec.inputs,
+                             outputs or spec.outputs, period, name, fmu_options,
+                             label=f"{spec.name} (FMI {fmi_version} FMU)")
     return _twin(spec, parameters, mapping, period, name, inputs, outputs)
+
+
+_IDLE: dict[tuple, list[Plant]] = {}
+"""FMU plants that finished a run, by everything they were opened with but parameters."""
+
+
+def _open_fmu(path: Path, parameters: dict[str, float], mapping: dict[str, str],
+              inputs: Sequence[str], outputs: Sequence[str], period: float, name: str,
+              fmu_options: dict, label: str | None = None) -> Plant:
+    """An FMU plant: an idle one opened the same way before (new parameters, reset by the
+    run), else a new one. Loading and instantiating an FMU costs milliseconds; a reset costs
+    microseconds, and sweeps and studies run the same FMU many times in one process."""
+    from testbench.fmu_me_plant import open_fmu_plant
+
+    path = Path(path)
+    try:
+        stat = path.stat()
+    except OSError:
+        stat = None
+    key = (str(path.resolve()), stat and (stat.st_mtime_ns, stat.st_size),
+           tuple(sorted(mapping.items())), tuple(inputs), tuple(outputs), period, name, label,
+           tuple(sorted(fmu_options.items())))
+    idle = _IDLE.get(key)
+    if stat is not None and idle:
+        plant = idle.pop()
+        try:
+            plant.set_parameters(parameters)
+        except ScenarioError:
+            plant.close()
+            raise
+        return plant
+    plant = open_fmu_plant(path, parameters, mapping, inputs, outputs, period, name,
+                           **fmu_options, label=label)
+    plant._reuse_key = key
+    return plant
+
+
+def release_plant(plant: Plant, healthy: bool = True) -> None:
+    """A run is done with ``plant``: keep an FMU plant for the next run, close the rest.
+
+    A plant whose run failed (``healthy=False``) is closed: its FMU may be in an error state.
+    """
+    key = getattr(plant, "_reuse_key", None)
+    rewired = key is not None and (tuple(plant.inputs), tuple(plant.outputs)) != key[3:5]
+    if key is None or not healthy or rewired:  # rewired: a system re-pointed its signals
+        plant.close()
+        return
+    _IDLE.setdefault(key, []).append(plant)
 
 
 def _twin(spec, parameters: dict[str, float], mapping: dict[str, str], period: float, name: str,

@@ -22,7 +22,7 @@ from testbench.errors import ScenarioError
 from testbench.faults import LeadBrakeFault, LeadLaneChangeFault, make_manipulators
 from testbench.metrics import DiagnosticsLog, Summary, summarize
 from testbench.observers import Geometry, Observer
-from testbench.plants import load_plant
+from testbench.plants import load_plant, release_plant
 from testbench.registry import make_blocks
 from testbench.scenario import Scenario, load_scenario
 from testbench.scheduler import Latency, simulate
@@ -177,9 +177,12 @@ def run(
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
                          latency_setting, spec.name, name, geometry,
                          make_manipulators(spec.faults, spec.base_step))
-    finally:
+    except BaseException:
         for p in plants:
             p.close()
+        raise
+    for p in plants:
+        release_plant(p, healthy=trace.failure is None)
 
     n = trace.last_tick + 1
     signals = {"time": trace.times[:n]}

@@ -109,3 +109,25 @@ def test_model_exchange_through_the_scenario_matches_co_simulation(solver, toler
                        overrides=['plant.interface="me"', f'plant.solver="{solver}"'])
     assert me.plant.endswith(f"model exchange, {solver})")
     np.testing.assert_allclose(me.signals["y"], cs.signals["y"], rtol=0, atol=tolerance)
+
+
+def test_an_fmu_reused_across_runs_gives_the_same_numbers_as_a_fresh_one():
+    from testbench import plants
+
+    def overtake(*overrides):
+        return testbench.run(controller="pid", scenario="overtake", record=False,
+                             overrides=list(overrides))
+
+    plants._IDLE.clear()
+    fresh = overtake()
+    assert sum(len(v) for v in plants._IDLE.values()) == 1  # kept for the next run
+    slower = overtake("plant.v=25", "plant.y0=3.0")  # the same instance, other parameters
+    again = overtake()  # back to the defaults: reset restores every start value
+    assert slower.signals["y"][0] == 3.0 and slower.signals["x"][-1] < fresh.signals["x"][-1]
+    for name in ("x", "y", "theta", "delta"):
+        np.testing.assert_array_equal(again.signals[name], fresh.signals[name])
+    with pytest.raises(testbench.ScenarioError, match="unknown parameter 'vv'"):
+        overtake("plant.vv=3")
+    failed = overtake("plant.fail_at_time=1.0")
+    assert not failed.ok and sum(len(v) for v in plants._IDLE.values()) == 0  # not kept
+    np.testing.assert_array_equal(overtake().signals["y"], fresh.signals["y"])
