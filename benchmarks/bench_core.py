@@ -53,7 +53,8 @@ def main() -> None:
     print(f"real-time factor with recording: {12.0 / r:.0f} x (goal > 200 x, i.e. < 50 ms)")
     overhead = (q - np.median(stepping)) / STEPS * 1e6
     print(f"master overhead beyond the FMU's stepping: {overhead:.1f} us per base step "
-          "(setup, FMU instantiation, PID and reference, lead car, trace, summary included)")
+          "(scenario, blocks, PID and reference, lead car, trace, summary; the FMU instance is "
+          "reused across runs in one process, as sweeps do)")
     med, p95, mx = stats(loud, 1e3)
     print(f"\nsummary: PID 12 s with recording median {med:.1f} ms, p95 {p95:.1f} ms, "
           f"max {mx:.1f} ms; without {1e3 * q:.1f} ms")
