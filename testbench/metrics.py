@@ -7,6 +7,7 @@ between the two rectangles, zero when they overlap (a collision).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -112,6 +113,18 @@ class Summary:
     controller_errors: int = 0
     """Controller calls that raised (their output was held); the last one's message below."""
     last_controller_error: str | None = None
+    time_in_left_lane: float = 0.0
+    """Time the ego car's centre spent beyond the first lane boundary, y > lane_width (s)."""
+    max_lateral_acceleration: float | None = None
+    """Largest |lateral acceleration| (m/s^2): the plant's ``ay`` output when it has one,
+    else from the trace (see ``lateral_acceleration``); None for runs under three rows."""
+    lateral_acceleration_source: str = ""
+    """Where ``max_lateral_acceleration`` came from: 'ay' (plant output) or 'trace'."""
+    max_slack: float | None = None
+    """Largest soft-constraint slack of the controller's solves; None if it reports none."""
+    failed_solves: int = 0
+    """Controller calls whose status marks a failure: an MPC fallback (the solve failed or
+    was infeasible) or a call that raised."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -143,6 +156,8 @@ class Summary:
             ("max |delta|", fmt(self.max_abs_delta, " rad")),
             ("max |theta|", fmt(self.max_abs_theta, " rad")),
             ("final y", fmt(self.final_y, " m")),
+            ("time in left lane", fmt(self.time_in_left_lane, " s")),
+            ("max lateral accel", fmt(self.max_lateral_acceleration, " m/s^2")),
         ]
         timing = self.controller_timing
         if timing is not None:
@@ -152,7 +167,10 @@ class Summary:
                 ("compute total", fmt(timing.total_ms, " ms")),
                 ("deadline overruns", fmt(timing.overruns)),
                 ("fallbacks", fmt(self.fallbacks)),
+                ("failed solves", fmt(self.failed_solves)),
             ]
+            if self.max_slack is not None:
+                rows.append(("max slack", fmt(self.max_slack)))
         if self.controller_errors:
             rows += [("controller errors", fmt(self.controller_errors)),
                      ("last error", self.last_controller_error)]
@@ -212,8 +230,13 @@ def summarize(
     failure: str | None,
     errors: int = 0,
     last_error: str | None = None,
+    scalars: Mapping[str, np.ndarray] | None = None,
 ) -> Summary:
-    """Compute the summary of a (possibly partial) run from its signal arrays."""
+    """Compute the summary of a (possibly partial) run from its signal arrays.
+
+    ``scalars`` are the controller's per-call diagnostics (``BlockRecord.scalars``); they
+    give ``max_slack`` when the controller reports one.
+    """
     t, y = signals["time"], signals["y"]
     reached = np.flatnonzero(np.abs(y - passing_y) <= 0.05 * lane_width)
     min_clearance = None
@@ -230,6 +253,7 @@ def summarize(
         ms = np.asarray(wall_times) * 1e3
         timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
                                   float(ms.max()), float(ms.sum()), overruns)
+    lateral, lateral_source = max_lateral_acceleration(signals)
     counts: dict[str, int] = {}
     for status in statuses:
         counts[status] = counts.get(status, 0) + 1
@@ -252,4 +276,62 @@ def summarize(
         statuses=counts,
         controller_errors=errors,
         last_controller_error=last_error,
+        time_in_left_lane=time_beyond(t, y, lane_width),
+        max_lateral_acceleration=lateral,
+        lateral_acceleration_source=lateral_source,
+        max_slack=max_slack(scalars) if scalars is not None else None,
+        failed_solves=failed_solves(statuses),
     )
+
+
+def time_beyond(t: np.ndarray, y: np.ndarray, boundary: float) -> float:
+    """Time with y > boundary (s), each row holding until the next (the trace is sampled)."""
+    if len(t) < 2:
+        return 0.0
+    return float(np.sum(np.diff(t)[y[:-1] > boundary]))
+
+
+def lateral_acceleration(t: np.ndarray, x: np.ndarray, y: np.ndarray,
+                         theta: np.ndarray) -> np.ndarray:
+    """Lateral acceleration (m/s^2) at the interior rows, from the trace alone.
+
+    The second derivative of the path (x, y) by three-point differences, projected on the
+    car's left direction (-sin theta, cos theta). Model-independent, so it serves any FMU;
+    for the kinematic bicycle at constant speed it is exactly v^2 / l * tan(delta), and where
+    delta steps (a zero-order-hold input) the difference averages over the step, never
+    exceeding the values on either side.
+    """
+    if len(t) < 3:
+        return np.empty(0)
+    h1, h2 = np.diff(t)[:-1], np.diff(t)[1:]
+
+    def second(v: np.ndarray) -> np.ndarray:
+        return 2.0 * ((v[2:] - v[1:-1]) / h2 - (v[1:-1] - v[:-2]) / h1) / (h1 + h2)
+
+    th = theta[1:-1]
+    return -second(x) * np.sin(th) + second(y) * np.cos(th)
+
+
+def max_lateral_acceleration(signals: Mapping[str, np.ndarray]) -> tuple[float | None, str]:
+    """Largest |lateral acceleration| and its source: the plant's ``ay`` if it has one
+    (a dynamic model knows its own, with tyre slip), else ``lateral_acceleration``."""
+    if "ay" in signals:
+        ay = np.abs(np.asarray(signals["ay"], dtype=float))
+        return (float(np.nanmax(ay)) if len(ay) and not np.isnan(ay).all() else None), "ay"
+    if not all(k in signals for k in ("time", "x", "y", "theta")):
+        return None, ""
+    a = np.abs(lateral_acceleration(signals["time"], signals["x"], signals["y"], signals["theta"]))
+    return (float(np.nanmax(a)) if len(a) and not np.isnan(a).all() else None), "trace"
+
+
+def max_slack(scalars: Mapping[str, np.ndarray]) -> float | None:
+    """The largest ``max_slack`` a controller reported over its calls, or None."""
+    values = np.asarray(scalars.get("max_slack", []), dtype=float)
+    if not len(values) or np.isnan(values).all():
+        return None
+    return float(np.nanmax(values))
+
+
+def failed_solves(statuses: list[str]) -> int:
+    """Calls that fell back (MPC statuses 'fallback-...') or raised (status 'error')."""
+    return sum(1 for s in statuses if s.startswith("fallback") or s == "error")

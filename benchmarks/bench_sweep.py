@@ -1,0 +1,172 @@
+"""Sweep figures: runs per second on 1 and 2 workers, local process pool and Dask.
+
+Run: python benchmarks/bench_sweep.py [--repeats N] [--lead-speeds N]
+
+The fixed set: the 12 s overtake under PID and mpc-sloped, lead speed x gap grid (64 runs
+by default), through ``testbench.sweep.run_study`` into a fresh table each time, exactly
+as ``testbench sweep`` runs them (the parent's checks, table writes and progress
+bookkeeping included). Every executor is started and warmed up by one untimed sweep; then
+``--repeats`` rounds, each a timed sweep on every executor in turn (interleaved, so a
+busy spell of the shared machine hits all alike), timed from the first dispatch to the
+last row written; the median is reported, and the 2-vs-1 ratio of each round. Also: the
+per-run wall time inside the worker (median / p95 / max), the parent's cost per point
+(the checks, which overlap the runs) and of the table rewrites, and a free-core check
+(how many cores two busy processes got) before each round.
+
+Goal (issue 5): 2 workers at least 1.8 x the runs/s of 1 worker. The machine has 2 cores
+and is shared: the parent process (and Dask's scheduler in it) competes with 2 workers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from _stats import machine, stats  # noqa: E402
+
+from testbench.sweep import SweepSettings, load_study, read_table, run_study  # noqa: E402
+from testbench.sweep.executors import DaskExecutor, InlineExecutor, LocalExecutor  # noqa: E402
+from testbench.sweep.study import check_points  # noqa: E402
+from testbench.sweep.table import ResultTable  # noqa: E402
+
+
+FREE = 1.85
+"""Free-core check from which a round counts as run with both cores free."""
+
+
+def study_file(directory: Path, lead_speeds: int) -> Path:
+    speeds = ", ".join(f"{v:.1f}" for v in np.linspace(14.0, 24.0, lead_speeds))
+    path = directory / "bench.toml"
+    path.write_text(f'scenario = "overtake"\ncontrollers = ["pid", "mpc-sloped"]\n'
+                    f'[grid]\n"lead.v" = [{speeds}]\n"lead.gap" = [35.0, 45.0, 55.0, 65.0]\n')
+    return path
+
+
+def timed_sweep(executor, study: Path, table: Path) -> tuple[float, list[float], int, float]:
+    """One sweep into a fresh table: runs/s, per-run seconds, table writes and their time."""
+    result = run_study(study, SweepSettings(table=table, progress=False), executor=executor)
+    if result.failed:
+        raise SystemExit(f"{len(result.failed)} runs failed: the benchmark needs all")
+    per_run = [r["elapsed_s"] for r in read_table(table).to_pylist()]
+    table.unlink()
+    return result.runs_per_second, per_run, result.writes, result.write_time
+
+
+def table_rewrite_ms(study: Path, directory: Path, template: dict, rows: int = 1000) -> float:
+    """One atomic rewrite of a table of ``rows`` copies of a real row (ms)."""
+    columns = load_study(study).parameter_columns()
+    table = ResultTable(directory / "rewrite.parquet", columns)
+    for i in range(rows):
+        table.rows[f"{i:016x}"] = {**template, "point_id": f"{i:016x}"}
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        table.write()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times)) * 1e3
+
+
+def _spin(seconds: float) -> int:
+    """Pure-Python work for ``seconds``; the number of loop iterations done."""
+    end = time.perf_counter() + seconds
+    n = 0
+    while time.perf_counter() < end:
+        n += 1
+    return n
+
+
+def free_cores(seconds: float = 0.5) -> float:
+    """How many cores two busy processes got: their work over one alone's (2.0 = two free).
+
+    The machine is shared: this says whether a 2-worker figure could reach 2 x at all.
+    """
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        pool.map(_spin, [0.05, 0.05])
+        one = pool.apply(_spin, (seconds,))
+        two = sum(pool.map(_spin, [seconds, seconds], chunksize=1))
+    return two / one
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=8, help="timed rounds")
+    parser.add_argument("--lead-speeds", type=int, default=8,
+                        help="lead speeds of the grid (runs = 2 x 4 x this)")
+    args = parser.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        directory = Path(tmp)
+        study = study_file(directory, args.lead_speeds)
+        points = load_study(study).points()
+        start = time.perf_counter()
+        check_points(load_study(study), points)
+        check_ms = (time.perf_counter() - start) / len(points) * 1e3
+
+        print(f"sweep benchmark: {len(points)} runs (12 s overtake, PID and mpc-sloped), "
+              f"{args.repeats} rounds; {machine()}")
+        print(f"the machine is shared and noisy; free-core check before: two busy processes "
+              f"got {free_cores():.2f} cores (2.00 = both free)\n")
+        configs = {("in-process", 0): InlineExecutor()}
+        configs.update({("local pool", n): LocalExecutor(n) for n in (1, 2)})
+        configs.update({("dask", n): DaskExecutor("local", n) for n in (1, 2)})
+        results: dict = {key: {"rates": [], "per_run": [], "writes": []} for key in configs}
+        try:
+            for key, executor in configs.items():  # start and warm up every executor
+                started = time.perf_counter()
+                executor.start()
+                results[key]["startup"] = time.perf_counter() - started
+                warm = directory / f"warm-{key[0]}-{key[1]}.parquet"
+                run_study(study, SweepSettings(table=warm, progress=False), executor=executor)
+                template = read_table(warm).to_pylist()[0]
+            cores = []
+            for k in range(args.repeats):  # interleaved, so a busy spell hits all alike
+                cores.append(free_cores(0.3))
+                for key, executor in configs.items():
+                    rate, per_run, writes, write_time = timed_sweep(
+                        executor, study, directory / f"timed-{k}.parquet")
+                    results[key]["rates"].append(rate)
+                    results[key]["per_run"].extend(per_run)
+                    results[key]["writes"].append((writes, write_time))
+        finally:
+            for executor in configs.values():
+                executor.close()
+        for (name, n), r in results.items():
+            rates = np.array(r["rates"])
+            med, p95, mx = stats(np.array(r["per_run"]), 1e3)
+            writes = np.mean([w for w, _ in r["writes"]])
+            write_ms = np.mean([t for _, t in r["writes"]]) * 1e3
+            print(f"{name:<10} {n} worker(s): {np.median(rates):6.1f} runs/s "
+                  f"(min {rates.min():.1f}, max {rates.max():.1f}); start-up "
+                  f"{r['startup']:.2f} s; per run median {med:.1f} p95 {p95:.1f} max "
+                  f"{mx:.1f} ms; table {writes:.0f} writes, {write_ms:.1f} ms per sweep")
+        print()
+        clean = np.array(cores) >= FREE
+        for name in ("local pool", "dask"):
+            one, two = (np.array(results[name, n]["rates"]) for n in (1, 2))
+            ratio = np.median(two) / np.median(one)
+            per_round = two / one
+            print(f"{name:<10} speedup 2 vs 1 workers: {ratio:.2f} x of the medians (rounds: "
+                  f"{', '.join(f'{x:.2f}' for x in per_round)})")
+            if clean.any():
+                calm = float(np.median(per_round[clean]))
+                verdict = "meets" if calm >= 1.8 else "misses"
+                print(f"{'':<10} in the {clean.sum()} round(s) that began with both cores free: "
+                      f"{calm:.2f} x ({verdict} the 1.8 x goal)")
+        print(f"free cores before each round: {', '.join(f'{c:.2f}' for c in cores)} "
+              f"(a round counts as free from {FREE})")
+        print(f"free-core check after: {free_cores():.2f} cores")
+        print(f"\nparent, per point: checks (overlapping the runs) {check_ms:.2f} ms")
+        print(f"table rewrite, 1000 rows: {table_rewrite_ms(study, directory, template):.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
