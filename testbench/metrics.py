@@ -26,6 +26,7 @@ def rectangle_corners(x: np.ndarray, y: np.ndarray, heading: np.ndarray,
     return np.stack([cx, cy], axis=-1)
 
 
+@np.errstate(invalid="ignore", over="ignore")
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ab = b - a
     t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
@@ -69,7 +70,10 @@ def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
     centre_a, centre_b = a.mean(axis=1), b.mean(axis=1)
     upper = np.linalg.norm(centre_a - centre_b, axis=1)
     reach = np.linalg.norm(a[:, 0] - centre_a, axis=1) + np.linalg.norm(b[:, 0] - centre_b, axis=1)
-    candidates = np.flatnonzero(upper - reach <= upper.min())
+    # "not >" keeps NaN rows (cars at the float limit) among the candidates
+    candidates = np.flatnonzero(~(upper - reach > np.nanmin(upper, initial=np.inf)))
+    if len(candidates) == 0:
+        return float("nan")
     return float(rectangle_clearance(a[candidates], b[candidates]).min())
 
 
