@@ -134,10 +134,11 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("recording")
     view.set_defaults(func=_cmd_view)
 
-    from testbench import reproduce, tuning
+    from testbench import reproduce, sweep, tuning
 
     tuning.register(sub)
     reproduce.register(sub)
+    sweep.register(sub)
     return parser
 
 
