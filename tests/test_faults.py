@@ -122,3 +122,55 @@ def test_a_controller_that_raises_is_counted_and_its_output_held():
     assert np.all(delta[20:60] == delta[20])  # held from the last good call at 0.2 s
     assert delta[60] != delta[20]  # and back to work at 0.6 s
     assert math.isfinite(delta[-1])
+
+
+CONTROLLERS = ["pid", "mpc-straight", "mpc-sloped", "mpc-mixed-integer", "mpc-elliptical"]
+FAULTS = {
+    "noise": [{"kind": "noise", "signal": "y", "std": 0.05, "seed": 3}],
+    "bias": [{"kind": "bias", "signal": "y", "value": 0.3}],
+    "dropout": [{"kind": "dropout", "signal": "y", "probability": 0.5, "seed": 3}],
+    "delay": [{"kind": "delay", "signal": "y", "delay": 0.1}],
+    "saturation": [{"kind": "saturation", "signal": "delta", "min": -0.02, "max": 0.02}],
+    "stuck": [{"kind": "stuck", "signal": "delta", "start": 3.0, "end": 3.5}],
+    "lead-brake": [{"kind": "lead-brake", "at": 2.0, "decel": 3.0, "min_speed": 10.0}],
+    "lead-lane-change": [{"kind": "lead-lane-change", "at": 1.0, "y": 4.0, "duration": 2.0}],
+}
+MILD = {"noise", "bias", "dropout", "lead-brake"}
+
+
+@pytest.fixture(scope="module")
+def fault_free():
+    return {c: _run([], controller=c) for c in CONTROLLERS}
+
+
+@pytest.mark.parametrize("fault", list(FAULTS))
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_every_controller_survives_every_fault_and_the_summary_says_how_much(
+        controller, fault, fault_free):
+    r = _run(FAULTS[fault], controller=controller)
+    base = fault_free[controller].summary
+    s = r.summary
+    # it survives: the run completes, no controller call raised, every signal finite
+    assert r.ok and s.controller_errors == 0, (s.failure, s.last_controller_error)
+    assert all(np.isfinite(v).all() for v in r.signals.values())
+    # the summary carries the degradation against the fault-free run
+    assert s.min_clearance is not None and np.isfinite(s.min_clearance)
+    changed = any(getattr(s, m) != getattr(base, m)
+                  for m in ("min_clearance", "overshoot", "final_y", "max_abs_delta"))
+    assert changed, "the fault left no trace in the summary"
+    if fault in MILD:  # small sensor errors, a braking lead car: still no collision
+        assert not s.collision, s.min_clearance
+    # the same seed gives the same run
+    if fault in ("noise", "dropout"):
+        again = _run(FAULTS[fault], controller=controller)
+        np.testing.assert_array_equal(again.signals["y"], r.signals["y"])
+
+
+def test_a_measurement_delay_destabilises_the_papers_pid_but_not_the_mpc():
+    """The paper's gains keep 24 degrees of phase margin in the 0.1 s loop (testbench tune
+    pid); 0.1 s of delay costs about 46 degrees at their 8 rad/s crossover."""
+    delay = FAULTS["delay"]
+    pid = _run(delay, controller="pid")
+    assert pid.ok and pid.summary.collision and pid.signals["y"].max() > 10.0  # off the road
+    mpc = _run(delay, controller="mpc-sloped")
+    assert mpc.ok and not mpc.summary.collision and mpc.summary.min_clearance > 1.0
