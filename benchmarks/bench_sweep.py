@@ -9,9 +9,9 @@ bookkeeping included). Every executor is started and warmed up by one untimed sw
 ``--repeats`` rounds, each a timed sweep on every executor in turn (interleaved, so a
 busy spell of the shared machine hits all alike), timed from the first dispatch to the
 last row written; the median is reported, and the 2-vs-1 ratio of each round. Also: the
-per-run wall time inside the worker (median / p95 / max), the parent's cost per point
-(the checks, which overlap the runs) and of the table rewrites, and a free-core check
-(how many cores two busy processes got) before each round.
+per-run wall time inside the worker (median / p95 / max), the bound those per-run times
+set on the speedup, the cost of a full check of one point in the parent and of a table
+rewrite, and a free-core check (how many cores two busy processes got) before each round.
 
 Goal (issue 5): 2 workers at least 1.8 x the runs/s of 1 worker. The machine has 2 cores
 and is shared: the parent process (and Dask's scheduler in it) competes with 2 workers.
@@ -156,6 +156,12 @@ def main() -> None:
             per_round = two / one
             print(f"{name:<10} speedup 2 vs 1 workers: {ratio:.2f} x of the medians (rounds: "
                   f"{', '.join(f'{x:.2f}' for x in per_round)})")
+            # Two runs side by side each take longer than one alone (shared caches and
+            # memory, the other tenants): no executor can beat 2 x that ratio.
+            bound = 2 * np.median(results[name, 1]["per_run"]) / np.median(
+                results[name, 2]["per_run"])
+            print(f"{'':<10} bound from the per-run times, 2 x median(1 worker) / median(2 "
+                  f"workers): {bound:.2f} x; the executor reaches {ratio / bound:.0%} of it")
             if clean.any():
                 calm = float(np.median(per_round[clean]))
                 verdict = "meets" if calm >= 1.8 else "misses"
@@ -164,7 +170,8 @@ def main() -> None:
         print(f"free cores before each round: {', '.join(f'{c:.2f}' for c in cores)} "
               f"(a round counts as free from {FREE})")
         print(f"free-core check after: {free_cores():.2f} cores")
-        print(f"\nparent, per point: checks (overlapping the runs) {check_ms:.2f} ms")
+        print(f"\nfull check of a point in the parent (--dry-run does it for every point; a "
+              f"sweep for one per controller and plant): {check_ms:.2f} ms")
         print(f"table rewrite, 1000 rows: {table_rewrite_ms(study, directory, template):.1f} ms")
 
 

@@ -21,7 +21,7 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sized
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Generic, Protocol, TypeVar
@@ -101,9 +101,17 @@ class _Source(Generic[T]):
     """The items, taken one at a time; an error taking one is kept for after the drain."""
 
     def __init__(self, items: Iterable[T]) -> None:
+        self._total = len(items) if isinstance(items, Sized) else None
+        self._taken = 0
         self._items = iter(items)
         self._front: list[T] = []
         self.error: Exception | None = None
+
+    def remaining(self) -> int | None:
+        """Items not taken yet, if the iterable had a length."""
+        if self._total is None:
+            return None
+        return self._total - self._taken + len(self._front)
 
     def take(self) -> tuple[bool, T | None]:
         """(True, item), or (False, None) when the items are done or one failed."""
@@ -112,7 +120,9 @@ class _Source(Generic[T]):
         if self.error is not None:
             return False, None
         try:
-            return True, next(self._items)
+            item = next(self._items)
+            self._taken += 1
+            return True, item
         except StopIteration:
             return False, None
         except Exception as error:  # noqa: BLE001 - re-raised once the runs in flight are in
@@ -291,13 +301,16 @@ class DaskExecutor:
     own; no result is reused by key) and collected with ``distributed.as_completed``. A
     Dask task costs a few milliseconds in the scheduler and the worker, as much as a short
     run, so short runs go several to a task: once the first results tell how long a run
-    takes, each task holds about ``CHUNK_SECONDS`` of runs (at most ``MAX_CHUNK``); a long
-    run is a task of its own. A worker that dies is Dask's to handle: it retries the task
-    elsewhere and, after ``distributed.scheduler.allowed-failures`` deaths, fails it with
-    ``KilledWorker``; the runs of a failed task are then tried again one at a time with
-    nothing beside them, so the failure lands on the run that caused it, as its row. Workers of an
-    existing cluster need testbench installed, and ``--keep-rrd`` writes recordings on the
-    workers' file systems.
+    takes, each task holds about ``CHUNK_SECONDS`` of runs (at most ``MAX_CHUNK``, and at
+    most the runs left over twice the workers, so the last tasks are small and the workers
+    finish together); a long run is a task of its own.
+
+    A worker that dies is Dask's to handle: it retries the task elsewhere and, after
+    ``distributed.scheduler.allowed-failures`` deaths, fails it with ``KilledWorker``; the
+    runs of a failed task are then tried again one at a time with nothing beside them, so
+    the failure lands on the run that caused it, as its row. Workers of an existing cluster
+    need testbench installed, and ``--keep-rrd`` writes recordings on the workers' file
+    systems.
     """
 
     def __init__(self, address: str, workers: int) -> None:
@@ -359,6 +372,9 @@ class DaskExecutor:
                     chunk, by_itself = [alone.pop(0)], True
                 else:
                     size = 1 if per_run is None else int(CHUNK_SECONDS / per_run)
+                    left = source.remaining()
+                    if left is not None:  # smaller tasks towards the end: an even finish
+                        size = min(size, left // (2 * max(self.workers, 1)))
                     chunk, by_itself = [], False
                     while len(chunk) < max(1, min(MAX_CHUNK, size)):
                         more, item = source.take()

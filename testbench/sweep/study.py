@@ -38,8 +38,8 @@ controller and plant in full (plant parameters, MPC settings, the FMU build). A 
 whose combination of values is refused (a latency longer than its duration, say) is not
 an error of the sweep but that point's failed row (failure kind 'setup'): a grid cannot
 leave such combinations out, and the rest of it is still worth running. Checking every
-point in the parent as well would cost a millisecond a point on the cores the workers
-need (about 8 % of the throughput of two workers on two cores, benchmarks/README.md);
+point in the parent as well would cost 1-3 ms a point on the cores the workers need
+(about a tenth of the throughput of two workers on two cores, benchmarks/README.md);
 ``--dry-run`` does check every point.
 """
 
