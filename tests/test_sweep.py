@@ -4,7 +4,6 @@ One local pool and one Dask LocalCluster (two workers each) serve the whole modu
 takes a few seconds to start.
 """
 
-import argparse
 import math
 import os
 import textwrap
@@ -295,40 +294,27 @@ def test_report_draws_pngs_and_markdown(tmp_path):
     assert "collision rate" in text and "(vs_lead_v.png)" in text
 
 
-def _main(argv, monkeypatch):
-    """``testbench.cli.main`` with the sweep commands registered (if cli.py does not yet)."""
-    import testbench.cli as cli
-    from testbench.sweep import register
+def _main(argv):
+    from testbench.cli import main
 
-    original = cli.build_parser
-
-    def build_parser():
-        parser = original()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "sweep" not in sub.choices:
-            register(sub)
-        return parser
-
-    monkeypatch.setattr(cli, "build_parser", build_parser)
-    return cli.main(argv)
+    return main(argv)
 
 
-def test_cli_sweep_resume_report_and_errors(tmp_path, monkeypatch, capsys):
+def test_cli_sweep_resume_report_and_errors(tmp_path, capsys):
     path = write_study(tmp_path, SMALL)
     table = str(tmp_path / "out.parquet")
-    assert _main(["sweep", str(path), "--workers", "0", "--table", table], monkeypatch) == 0
+    assert _main(["sweep", str(path), "--workers", "0", "--table", table]) == 0
     assert "sweep: 4 points: 4 ran" in capsys.readouterr().out
-    assert _main(["sweep", str(path), "--workers", "0", "--table", table, "--dry-run"],
-                 monkeypatch) == 0
+    assert _main(["sweep", str(path), "--workers", "0", "--table", table, "--dry-run"]) == 0
     assert "0 of 4 points to run" in capsys.readouterr().out
     refusing = write_study(tmp_path, SMALL.replace("duration = 4.0\n", "") +
                            '"latency" = [0.01, 5.0]\n"duration" = [12.0, 4.0]\n', "refusing.toml")
-    assert _main(["sweep", str(refusing), "--dry-run"], monkeypatch) == 0
+    assert _main(["sweep", str(refusing), "--dry-run"]) == 0
     out = capsys.readouterr().out
     assert out.count("[refused: ") == 4 and "16 of 16 points to run, 4 refused" in out
-    assert _main(["sweep", str(path), "--workers", "0", "--table", table], monkeypatch) == 0
+    assert _main(["sweep", str(path), "--workers", "0", "--table", table]) == 0
     assert "4 already in the table" in capsys.readouterr().out
-    assert _main(["report", table, "--out", str(tmp_path / "r")], monkeypatch) == 0
+    assert _main(["report", table, "--out", str(tmp_path / "r")]) == 0
     assert (tmp_path / "r" / "report.md").exists() and (tmp_path / "r" / "vs_lead_v.png").exists()
     capsys.readouterr()
     for argv in (["sweep", str(tmp_path / "nowhere.toml")],
@@ -336,7 +322,7 @@ def test_cli_sweep_resume_report_and_errors(tmp_path, monkeypatch, capsys):
                  ["sweep", str(path), "--dask", "nonsense"],
                  ["report", str(tmp_path / "nothing.parquet")],
                  ["report", table, "--metrics", "colision"]):
-        assert _main(argv, monkeypatch) == 2, argv
+        assert _main(argv) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("testbench: error: "), err
 
