@@ -2,7 +2,6 @@
 
 import argparse
 import csv
-import io
 
 import numpy as np
 import pytest
@@ -127,15 +126,6 @@ def test_a_failing_run_names_itself():
     bad = sweep.RunSpec("bad", "pid", "lane-change", ("pid.kc=true",))
     with pytest.raises(testbench.RunError, match="run 'bad'"):
         sweep.run_sweep([bad], None, workers=1, progress=False)
-
-
-def test_progress_bar_lines_without_a_terminal():
-    stream = io.StringIO()
-    bar = sweep.Progress(2, stream)
-    bar.update("a")
-    bar.update("b")
-    lines = stream.getvalue().splitlines()
-    assert len(lines) == 2 and lines[1].startswith("[" + "#" * 28 + "] 2/2")
 
 
 def test_measures():

@@ -3,20 +3,17 @@
 A ``RunSpec`` says what to run; ``execute`` runs it (in whatever process) through
 ``testbench.run`` with a recording under ``runs/`` and returns the arrays the figures and
 claims need as a picklable ``RunData``. ``run_sweep`` executes many specs on a
-``ProcessPoolExecutor`` (or in this process for one worker) and returns them in spec order,
+pool of local processes (or in this process for one worker) and returns them in spec order,
 so results do not depend on which worker finished first: every run is deterministic, and a
 parallel sweep gives the same arrays as a serial one (only the wall times differ).
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import TextIO
 
@@ -102,36 +99,6 @@ def _run_logged(spec: RunSpec, runs_dir: Path | None) -> RunData:
                        f"{' '.join(spec.overrides) or 'no overrides'}): {error}") from None
 
 
-class Progress:
-    """A one-line progress bar on stderr (a line per run when stderr is not a terminal)."""
-
-    def __init__(self, total: int, stream: TextIO | None = None, width: int = 28,
-                 enabled: bool = True) -> None:
-        self.total = total
-        self.done = 0
-        self.stream = stream if stream is not None else sys.stderr
-        self.width = width
-        self.enabled = enabled
-        self.start = time.perf_counter()
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-
-    def update(self, label: str) -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        filled = int(self.width * self.done / max(self.total, 1))
-        bar = "#" * filled + "-" * (self.width - filled)
-        text = (f"[{bar}] {self.done}/{self.total} {time.perf_counter() - self.start:5.1f} s  "
-                f"{label}")
-        if self.tty:
-            self.stream.write("\r" + text[:110].ljust(110))
-            if self.done == self.total:
-                self.stream.write("\n")
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
-
-
 def unique_specs(specs: Sequence[RunSpec]) -> list[RunSpec]:
     """Specs in first-seen order, one per key; a key reused for a different run is an error."""
     seen: dict[str, RunSpec] = {}
@@ -148,39 +115,29 @@ def run_sweep(specs: Sequence[RunSpec], runs_dir: Path | None, workers: int = 2,
               progress: bool = True, stream: TextIO | None = None) -> dict[str, RunData]:
     """Execute every spec once; ``workers`` processes (1 = in this process). Keyed by spec key.
 
-    Workers are started with the ``spawn`` method: a fresh interpreter per worker, so no
-    thread of the parent (Rerun's, in a test session that recorded) is forked half-way.
+    The processes are the sweep engine's (``testbench.sweep.executors``): spawned fresh, so
+    no thread of the parent (Rerun's) is forked half-way, and a worker that dies is reported
+    as its run's failure.
     """
+    from testbench.sweep.executors import make_executor
+    from testbench.sweep.progress import ProgressBar
+
     if workers < 1:
         raise ScenarioError(f"--workers {workers}: need at least 1")
     todo = unique_specs(specs)
     if runs_dir is not None:
         runs_dir.mkdir(parents=True, exist_ok=True)
-    bar = Progress(len(todo), stream, enabled=progress)
+    bar = ProgressBar(len(todo), stream, enabled=progress)
+    executor = make_executor(min(workers, len(todo)) if workers > 1 and len(todo) > 1 else 0)
     results: dict[str, RunData] = {}
-    if workers == 1 or len(todo) <= 1:
-        for spec in todo:
-            results[spec.key] = _run_logged(spec, runs_dir)
+    try:
+        executor.start()
+        for spec, out in executor.map_unordered(partial(_run_logged, runs_dir=runs_dir), todo):
+            if isinstance(out, BaseException):
+                raise out
+            results[spec.key] = out
             bar.update(spec.key)
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context) as pool:
-            pending: dict[Future, RunSpec] = {pool.submit(_run_logged, s, runs_dir): s for s in todo}
-            try:
-                while pending:
-                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        spec = pending.pop(future)
-                        results[spec.key] = future.result()
-                        bar.update(spec.key)
-            except BrokenProcessPool as error:
-                raise RunError(
-                    f"a worker process died ({error}); when calling reproduce() from a script, "
-                    f"guard the call with `if __name__ == '__main__':` (workers are spawned and "
-                    f"import the main module), or use workers=1") from None
-            except BaseException:
-                for future in pending:
-                    future.cancel()
-                raise
+    finally:
+        bar.close()
+        executor.close()
     return {spec.key: results[spec.key] for spec in todo}
-
