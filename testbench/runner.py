@@ -210,6 +210,7 @@ def run(
         failure=trace.failure,
         errors=trace.calls[blocks[-1].name].errors,
         last_error=trace.calls[blocks[-1].name].last_error,
+        scalars=main.scalars,
     )
     summary_file = None
     if recording is not None:

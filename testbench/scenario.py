@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import tomllib
 import types
@@ -291,10 +292,15 @@ def check_period(s: Scenario, name: str) -> None:
         raise ScenarioError(f"{s.source}: {error}") from None
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
 def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,
                    skip: typing.Collection[str] = ()) -> Any:
     """Build ``cls`` from a table: unknown keys and wrong types are ``ScenarioError``s."""
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     names = [f.name for f in dataclasses.fields(cls) if f.name not in skip]
     values = {}
     for key, value in raw.items():
