@@ -47,10 +47,10 @@ from typing import Any
 
 import numpy as np
 
+from models.stepping import check_step, substeps
 from testbench.errors import RunError, ScenarioError
 from testbench.suggest import unknown_parameters
 
-MAX_SUBSTEPS = 10_000_000
 VEHICLES = {1: "Ford Escort", 2: "BMW 320i", 3: "VW Vanagon", 4: "semi-trailer truck"}
 TYRE_MU = 1.0489
 """p_dy1 of the package's tyre set: the friction coefficient its models use by default."""
@@ -186,19 +186,9 @@ class CommonRoadPlant:
         self.delta = float(values[0])
 
     def do_step(self, t: float, dt: float) -> None:
-        if not (dt > 0.0 and math.isfinite(dt) and math.isfinite(t)):
-            raise RunError(f"{self.name}: step at t = {t:.6g} s: communication step {dt} must "
-                           f"be finite and > 0")
-        fail_at = self.params.fail_at_time
-        if fail_at >= 0.0 and t >= fail_at:
-            raise RunError(f"{self.name}: step failed at t = {t:.6g} s: injected failure "
-                           f"(fail_at_time={fail_at:g})")
+        check_step(self.name, t, dt, self.params.fail_at_time)
         h = self.params.integration_step
-        n_real = math.ceil(dt / h - 1e-9)
-        if n_real > MAX_SUBSTEPS:
-            raise RunError(f"{self.name}: step at t = {t:.6g} s: step {dt:g} needs more than "
-                           f"{MAX_SUBSTEPS} substeps of integration_step={h:g}")
-        n = 1 if n_real < 1 else n_real
+        n = substeps(self.name, t, dt, h)
         hs = dt / n
         half = 0.5 * hs
         sixth = hs / 6.0

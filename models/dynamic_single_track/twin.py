@@ -18,11 +18,10 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from models.stepping import check_step, substeps
 from testbench.errors import RunError, ScenarioError
 from testbench.suggest import unknown_parameters
 
-# Same guard as MODEL_MAX_SUBSTEPS in model.h.
-MAX_SUBSTEPS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -150,13 +149,7 @@ class DynamicSingleTrack:
         self.delta = float(values[0])
 
     def do_step(self, t: float, dt: float) -> None:
-        if not (dt > 0.0 and math.isfinite(dt) and math.isfinite(t)):
-            raise RunError(f"{self.name}: step at t = {t:.6g} s: communication step {dt} must "
-                           f"be finite and > 0")
-        fail_at = self.params.fail_at_time
-        if fail_at >= 0.0 and t >= fail_at:
-            raise RunError(f"{self.name}: step failed at t = {t:.6g} s: injected failure "
-                           f"(fail_at_time={fail_at:g})")
+        check_step(self.name, t, dt, self.params.fail_at_time)
         state, ay = self._advance(self.state, self.delta, t, dt)
         if not all(math.isfinite(s) for s in (*state, ay)):
             x, y, psi, beta, r = state
@@ -171,11 +164,7 @@ class DynamicSingleTrack:
         """One communication step: n equal classic RK4 substeps (mirror of model_do_step)."""
         p = self.params
         h = p.integration_step
-        n_real = math.ceil(dt / h - 1e-9)
-        if n_real > MAX_SUBSTEPS:
-            raise RunError(f"{self.name}: step at t = {t:.6g} s: step {dt:g} needs more than "
-                           f"{MAX_SUBSTEPS} substeps of integration_step={h:g}")
-        n = 1 if n_real < 1 else n_real
+        n = substeps(self.name, t, dt, h)
         hs = dt / n
         half = 0.5 * hs
         sixth = hs / 6.0
