@@ -294,11 +294,12 @@ def nan_build(source: Path, target: Path) -> Path:
     """From ``fail_at_time`` on, doStep returns OK but leaves output ``y`` NaN: an FMU whose
     outputs become NaN without a failing status (its own finiteness check bypassed)."""
     def patch(text: str) -> str:
+        step = "n = model_rk4_substeps(m, t, dt, h, s[VR_FAIL_AT_TIME]);"
         return _replace(
-            text, "if (s[VR_FAIL_AT_TIME] >= 0.0 && t >= s[VR_FAIL_AT_TIME]) {",
+            text, step,
             "if (s[VR_FAIL_AT_TIME] >= 0.0 && t >= s[VR_FAIL_AT_TIME]) {\n"
             "        s[VR_Y] = NAN;\n        s[VR_TIME] = t + dt;\n        return MODEL_OK;\n"
-            "    }\n    if (0) {", "model.c")
+            "    }\n    " + step, "model.c")
     return patched_build(source, target, {"model.c": patch})
 
 

@@ -127,24 +127,13 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     const double h = p[VR_INTEGRATION_STEP];
     const int kinematic = !(p[VR_V] >= p[VR_V_KINEMATIC]);
     double x = p[VR_X], y = p[VR_Y], psi = p[VR_THETA], beta = p[VR_BETA], r = p[VR_R];
-    double hs, half, sixth, n_real, wheelbase, ay, f_f, f_r;
+    double hs, half, sixth, wheelbase, ay, f_f, f_r;
     double k1[5], k2[5], k3[5], k4[5];
     Step s;
     long n, i;
 
-    if (p[VR_FAIL_AT_TIME] >= 0.0 && t >= p[VR_FAIL_AT_TIME]) {
-        model_log_error(m, "doStep at t=%.17g: injected failure (fail_at_time=%g)", t,
-                        p[VR_FAIL_AT_TIME]);
-        m->phase = PHASE_FAILED;
-        return MODEL_ERROR;
-    }
-    n_real = ceil(dt / h - 1e-9);
-    if (!(n_real <= (double)MODEL_MAX_SUBSTEPS)) {
-        model_log_error(m, "doStep at t=%.17g: step %g needs more than %ld substeps of "
-                        "integration_step=%g", t, dt, MODEL_MAX_SUBSTEPS, h);
-        return MODEL_ERROR;
-    }
-    n = n_real < 1.0 ? 1 : (long)n_real;
+    n = model_rk4_substeps(m, t, dt, h, p[VR_FAIL_AT_TIME]);
+    if (n == 0) return MODEL_ERROR;
     hs = dt / (double)n;
     half = 0.5 * hs;
     sixth = hs / 6.0;

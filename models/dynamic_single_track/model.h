@@ -34,8 +34,6 @@
 /* Must equal the guid / instantiationToken of both modelDescription files. */
 #define MODEL_TOKEN "{faa40bc2-b4f8-47a1-97c0-157c44ae72e3}"
 
-/* Largest number of RK4 substeps one doStep may take (guards a tiny integration_step). */
-#define MODEL_MAX_SUBSTEPS 10000000L
 
 typedef enum {
     VR_TIME = 0,

@@ -22,6 +22,23 @@ void model_log_error(const Model *m, const char *format, ...) {
     va_end(args);
 }
 
+long model_rk4_substeps(Model *m, double t, double dt, double h, double fail_at_time) {
+    double n_real;
+    if (fail_at_time >= 0.0 && t >= fail_at_time) {
+        model_log_error(m, "doStep at t=%.17g: injected failure (fail_at_time=%g)", t,
+                        fail_at_time);
+        m->phase = PHASE_FAILED;
+        return 0;
+    }
+    n_real = ceil(dt / h - 1e-9);
+    if (!(n_real <= (double)MODEL_MAX_SUBSTEPS)) {
+        model_log_error(m, "doStep at t=%.17g: step %g needs more than %ld substeps of "
+                        "integration_step=%g", t, dt, MODEL_MAX_SUBSTEPS, h);
+        return 0;
+    }
+    return n_real < 1.0 ? 1 : (long)n_real;
+}
+
 void model_log_call(const Model *m, const char *format, ...) {
     va_list args;
     if (m == NULL || !m->logging_on || !m->log_calls) return;

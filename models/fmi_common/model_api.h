@@ -96,6 +96,14 @@ void model_reset(Model *model);
 void model_log_error(const Model *model, const char *format, ...);
 void model_log_call(const Model *model, const char *format, ...);
 
+/* Largest number of RK4 substeps one doStep may take (guards a tiny integration_step). */
+#define MODEL_MAX_SUBSTEPS 10000000L
+
+/* What every integrating model checks first in its doStep: the injected failure from
+ * fail_at_time on (negative: never; the model then stays failed), and the substep count
+ * n = ceil(dt / h - 1e-9), at least 1. Returns n, or 0 after logging an error. */
+long model_rk4_substeps(Model *model, double t, double dt, double h, double fail_at_time);
+
 /* Fails (and logs) unless the model is in one of the phases of the bit mask (1 << phase). */
 ModelStatus model_require_phase(Model *model, const char *function, unsigned phase_mask);
 

@@ -88,23 +88,12 @@ ModelStatus model_do_step(Model *m, double t, double dt) {
     const double v = s[VR_V];
     const double h = s[VR_INTEGRATION_STEP];
     double x = s[VR_X], y = s[VR_Y], theta = s[VR_THETA];
-    double omega, hs, half, sixth, n_real;
+    double omega, hs, half, sixth;
     double k1[MODEL_N_STATES], k2[MODEL_N_STATES], k3[MODEL_N_STATES], k4[MODEL_N_STATES];
     long n, i;
 
-    if (s[VR_FAIL_AT_TIME] >= 0.0 && t >= s[VR_FAIL_AT_TIME]) {
-        model_log_error(m, "doStep at t=%.17g: injected failure (fail_at_time=%g)", t,
-                        s[VR_FAIL_AT_TIME]);
-        m->phase = PHASE_FAILED;
-        return MODEL_ERROR;
-    }
-    n_real = ceil(dt / h - 1e-9);
-    if (!(n_real <= (double)MODEL_MAX_SUBSTEPS)) {
-        model_log_error(m, "doStep at t=%.17g: step %g needs more than %ld substeps of "
-                        "integration_step=%g", t, dt, MODEL_MAX_SUBSTEPS, h);
-        return MODEL_ERROR;
-    }
-    n = n_real < 1.0 ? 1 : (long)n_real;
+    n = model_rk4_substeps(m, t, dt, h, s[VR_FAIL_AT_TIME]);
+    if (n == 0) return MODEL_ERROR;
     hs = dt / (double)n;
     half = 0.5 * hs;
     sixth = hs / 6.0;

@@ -26,8 +26,6 @@
 /* Must equal the guid / instantiationToken of both modelDescription files. */
 #define MODEL_TOKEN "{6f1f3a52-8d0e-4b8a-9d1c-3b5a1c2e7f10}"
 
-/* Largest number of RK4 substeps one doStep may take (guards a tiny integration_step). */
-#define MODEL_MAX_SUBSTEPS 10000000L
 
 typedef enum {
     VR_TIME = 0,
