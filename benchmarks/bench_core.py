@@ -23,8 +23,8 @@ from _stats import machine, pin_to_one_core, repeat, row, stats  # noqa: E402
 from fmu_step import STEPS, plant_loop  # noqa: E402
 
 import testbench  # noqa: E402
-from testbench.fmu_build import cached_fmu  # noqa: E402
-from testbench.fmu_plant import FmuPlant  # noqa: E402
+from testbench.fmi.build import cached_fmu  # noqa: E402
+from testbench.fmi.cs_plant import FmuPlant  # noqa: E402
 
 
 def main() -> None:

@@ -29,9 +29,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _stats import machine, pin_to_one_core, repeat, row  # noqa: E402
 
 import testbench  # noqa: E402
-from testbench.fmu_build import build_fmu  # noqa: E402
-from testbench.fmu_me_plant import FmuMePlant, MeSolverSettings  # noqa: E402
-from testbench.fmu_plant import FmuPlant  # noqa: E402
+from testbench.fmi.build import build_fmu  # noqa: E402
+from testbench.fmi.me_plant import FmuMePlant, MeSolverSettings  # noqa: E402
+from testbench.fmi.cs_plant import FmuPlant  # noqa: E402
 
 STEPS = 1200
 DT = 0.01

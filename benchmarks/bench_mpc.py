@@ -22,12 +22,13 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the MPC oracle
 
 from _stats import machine, pin_to_one_core, stats  # noqa: E402
 
 import testbench  # noqa: E402
 from controllers.mpc import MpcSettings, make_mpc  # noqa: E402
-from controllers.mpc import reference as ref  # noqa: E402
+from oracles import mpc_reference as ref  # noqa: E402
 
 OVERTAKERS = ("mpc-mixed-integer", "mpc-elliptical", "mpc-straight", "mpc-sloped")
 TABLE_II = {  # s, the thesis' MATLAB/Yalmip figures for the 12 s overtake
@@ -158,8 +159,8 @@ def alternatives(r_ell, r_mi) -> None:
 
 def run_settings(r) -> MpcSettings:
     """The MpcSettings the run's controller had, built the way the registry builds them."""
-    from testbench.registry import mpc_table
-    from testbench.scenario import fill_dataclass
+    from testbench.assembly.registry import mpc_table
+    from testbench.core.tables import fill_dataclass
 
     return fill_dataclass(MpcSettings, mpc_table(r.scenario), r.scenario.source, "mpc.")
 

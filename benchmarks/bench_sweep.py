@@ -3,7 +3,7 @@
 Run: python benchmarks/bench_sweep.py [--repeats N] [--lead-speeds N]
 
 The fixed set: the 12 s overtake under PID and mpc-sloped, lead speed x gap grid (64 runs
-by default), through ``testbench.sweep.run_study`` into a fresh table each time, exactly
+by default), through ``testbench.studies.sweep.run_study`` into a fresh table each time, exactly
 as ``testbench sweep`` runs them (the parent's checks, table writes and progress
 bookkeeping included). Every executor is started and warmed up by one untimed sweep; then
 ``--repeats`` rounds, each a timed sweep on every executor in turn (interleaved, so a
@@ -31,10 +31,10 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from _stats import machine, stats  # noqa: E402
 
-from testbench.sweep import SweepSettings, load_study, read_table, run_study  # noqa: E402
-from testbench.sweep.executors import DaskExecutor, InlineExecutor, LocalExecutor  # noqa: E402
-from testbench.sweep.study import check_points  # noqa: E402
-from testbench.sweep.table import ResultTable  # noqa: E402
+from testbench.studies.sweep import SweepSettings, load_study, read_table, run_study  # noqa: E402
+from testbench.studies.sweep.executors import DaskExecutor, InlineExecutor, LocalExecutor  # noqa: E402
+from testbench.studies.sweep.study import check_points  # noqa: E402
+from testbench.studies.sweep.table import ResultTable  # noqa: E402
 
 
 FREE = 1.85

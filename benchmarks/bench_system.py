@@ -37,10 +37,10 @@ sys.path.insert(0, str(Path(__file__).parent.parent))
 from _stats import machine, pin_to_one_core, row  # noqa: E402
 
 from controllers.open_loop import OpenLoop, OpenLoopSettings  # noqa: E402
-from testbench.runner import build_plants  # noqa: E402
-from testbench.scenario import scenario_from_dict  # noqa: E402
-from testbench.scheduler import simulate  # noqa: E402
-from testbench.system import build_system, parse_system  # noqa: E402
+from testbench.assembly.runner import build_plants  # noqa: E402
+from testbench.config.scenario import scenario_from_dict  # noqa: E402
+from testbench.master.algorithm import simulate  # noqa: E402
+from testbench.assembly.system import build_system, parse_system  # noqa: E402
 
 GOAL_US = 20.0
 DURATION = 12.0

@@ -27,8 +27,8 @@ from _stats import machine, pin_to_one_core, repeat, row  # noqa: E402
 from models.commonroad import CommonRoadKS, CommonRoadMB, CommonRoadST  # noqa: E402
 from models.dynamic_single_track import DynamicSingleTrack  # noqa: E402
 from models.kinematic_bicycle import KinematicBicycle  # noqa: E402
-from testbench.fmu_build import build_fmu  # noqa: E402
-from testbench.fmu_plant import FmuPlant  # noqa: E402
+from testbench.fmi.build import build_fmu  # noqa: E402
+from testbench.fmi.cs_plant import FmuPlant  # noqa: E402
 
 STEPS = 1200
 DT = 0.01

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from testbench.blocks import Diagnostics
-from testbench.errors import ScenarioError
+from testbench.core.blocks import Diagnostics
+from testbench.core.errors import ScenarioError
 
 
 @dataclass

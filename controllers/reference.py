@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from testbench.blocks import Diagnostics
+from testbench.core.blocks import Diagnostics
 
 
 class LaneReference:

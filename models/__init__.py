@@ -1,8 +1,8 @@
 """Built-in plant models, by the name used on the command line and in scenarios.
 
 Each entry says where the model's FMU sources live (``None``: Python only), which Python
-class twins it, and its default signals; ``testbench.plants.load_plant`` and
-``testbench.fmu_build`` look models up here.
+class twins it, and its default signals; ``testbench.assembly.plants.load_plant`` and
+``testbench.fmi.build`` look models up here.
 """
 
 from __future__ import annotations

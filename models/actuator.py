@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from testbench.blocks import Plant
-from testbench.errors import ScenarioError
-from testbench.suggest import unknown_parameters
+from testbench.core.blocks import Plant
+from testbench.core.errors import ScenarioError
+from testbench.core.suggest import unknown_parameters
 
 
 @dataclass(frozen=True)

@@ -48,8 +48,8 @@ from typing import Any
 import numpy as np
 
 from models.stepping import check_step, substeps
-from testbench.errors import RunError, ScenarioError
-from testbench.suggest import unknown_parameters
+from testbench.core.errors import RunError, ScenarioError
+from testbench.core.suggest import unknown_parameters
 
 VEHICLES = {1: "Ford Escort", 2: "BMW 320i", 3: "VW Vanagon", 4: "semi-trailer truck"}
 TYRE_MU = 1.0489

@@ -7,8 +7,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from testbench.errors import ScenarioError
-from testbench.suggest import unknown_parameters
+from testbench.core.errors import ScenarioError
+from testbench.core.suggest import unknown_parameters
 
 _EMPTY = np.zeros(0)
 

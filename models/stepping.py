@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from testbench.errors import RunError
+from testbench.core.errors import RunError
 
 MAX_SUBSTEPS = 10_000_000
 

@@ -10,7 +10,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from testbench.errors import ScenarioError, TestbenchError
+from testbench.core.errors import ScenarioError, TestbenchError
 
 
 def _pairs(items: Sequence[str], option: str) -> dict[str, str]:
@@ -24,7 +24,7 @@ def _pairs(items: Sequence[str], option: str) -> dict[str, str]:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from testbench.runner import run
+    from testbench.assembly.runner import run
 
     overrides = list(args.set)
     if args.interface:
@@ -46,8 +46,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from models import BUILTIN_MODELS
-    from testbench.registry import CONTROLLERS
-    from testbench.scenario import SCENARIO_DIR, builtin_scenarios, load_scenario
+    from testbench.assembly.registry import CONTROLLERS
+    from testbench.config.scenario import SCENARIO_DIR, builtin_scenarios, load_scenario
 
     print("models:")
     for name, spec in BUILTIN_MODELS.items():
@@ -62,7 +62,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:
-    from testbench.fmu_plant import describe_fmu
+    from testbench.fmi.cs_plant import describe_fmu
 
     print(describe_fmu(args.fmu))
     return 0
@@ -71,7 +71,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
 def _cmd_fmu_build(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from testbench.fmu_build import build_fmu
+    from testbench.fmi.build import build_fmu
 
     # No --out: a built-in model goes to the current directory, a source .fmu is completed
     # in place (so the advice "build one with `testbench fmu build PATH`" makes PATH runnable).
@@ -134,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("recording")
     view.set_defaults(func=_cmd_view)
 
-    from testbench import reproduce, sweep, tuning
+    from testbench.studies import reproduce, sweep, tuning
 
     tuning.register(sub)
     reproduce.register(sub)

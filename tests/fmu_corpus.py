@@ -1,6 +1,6 @@
 """Broken FMUs, made from a good built FMU, for the "fails well" tests.
 
-Every function takes the path of a good FMU built by ``testbench.fmu_build.build_fmu``
+Every function takes the path of a good FMU built by ``testbench.fmi.build.build_fmu``
 (FMI 2 or 3) and writes one broken variant to ``target``; the file-level ones need no
 source FMU at all. The run-time variants (``discard_build``, ``nan_build``) are the real C
 FMU with one small patch to its sources, recompiled with ``compile_source_fmu``, so what
@@ -253,10 +253,10 @@ def token_mismatch(source: Path, target: Path) -> Path:
 def patched_build(source: Path, target: Path, patches: dict[str, Callable[[str], str]]) -> Path:
     """The FMU recompiled from its own sources with ``patches[file](text)`` applied.
 
-    The binary is dropped first and rebuilt by ``testbench.fmu_build.compile_source_fmu``,
+    The binary is dropped first and rebuilt by ``testbench.fmi.build.compile_source_fmu``,
     so the result is the real C FMU with only the patched lines changed.
     """
-    from testbench.fmu_build import compile_source_fmu
+    from testbench.fmi.build import compile_source_fmu
 
     def edit(name: str, data: bytes) -> bytes:
         short = name.removeprefix("sources/")

@@ -11,10 +11,10 @@ from models.actuator import ActuatorSettings, SteeringActuator, wrap_with_actuat
 from models.dynamic_single_track import DynamicSingleTrack
 from models.kinematic_bicycle import KinematicBicycle
 from models.lead_vehicle import LeadVehicle
-from testbench.blocks import Plant
-from testbench.errors import ScenarioError
-from testbench.fmu_build import find_c_compiler
-from testbench.plants import load_plant
+from testbench.core.blocks import Plant
+from testbench.core.errors import ScenarioError
+from testbench.fmi.build import find_c_compiler
+from testbench.assembly.plants import load_plant
 
 DT = 0.01
 

@@ -21,8 +21,8 @@ import pytest
 import fmu_corpus as corpus
 import testbench
 from testbench.cli import main
-from testbench.errors import ModelError, ScenarioError
-from testbench.fmu_build import build_fmu, find_c_compiler
+from testbench.core.errors import ModelError, ScenarioError
+from testbench.fmi.build import build_fmu, find_c_compiler
 from testbench.recording import read_recording, read_texts
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")

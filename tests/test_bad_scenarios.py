@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from testbench.cli import main
-from testbench.scenario import SCENARIO_DIR
+from testbench.config.scenario import SCENARIO_DIR
 
 
 def _error_line(capsys, args: list[str]) -> str:

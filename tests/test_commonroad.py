@@ -23,10 +23,10 @@ import pytest
 import testbench
 from models import BUILTIN_MODELS
 from models.commonroad import TYRE_MU, CommonRoadKS, CommonRoadMB, CommonRoadST
-from testbench.blocks import Plant
-from testbench.errors import RunError, ScenarioError
-from testbench.fmu_build import find_c_compiler
-from testbench.plants import load_plant
+from testbench.core.blocks import Plant
+from testbench.core.errors import RunError, ScenarioError
+from testbench.fmi.build import find_c_compiler
+from testbench.assembly.plants import load_plant
 
 DT = 0.01
 A, B = 1.1561957064, 1.4227170936  # vehicle 2: centre of gravity to front / rear axle

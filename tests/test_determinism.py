@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import testbench
-from testbench.fmu_build import build_fmu, find_c_compiler
+from testbench.fmi.build import build_fmu, find_c_compiler
 from testbench.recording import read_recording
 
 needs_cc = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")

@@ -15,11 +15,11 @@ from fmpy.validation import validate_fmu
 
 import testbench
 from models.dynamic_single_track import DynamicSingleTrack, DynamicSingleTrackParameters
-from testbench.blocks import Plant
-from testbench.errors import RunError, ScenarioError
-from testbench.fmu_build import build_fmu, find_c_compiler
-from testbench.fmu_plant import FmuPlant
-from testbench.plants import load_plant
+from testbench.core.blocks import Plant
+from testbench.core.errors import RunError, ScenarioError
+from testbench.fmi.build import build_fmu, find_c_compiler
+from testbench.fmi.cs_plant import FmuPlant
+from testbench.assembly.plants import load_plant
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
 
@@ -189,7 +189,7 @@ def test_load_plant_leaves_the_scenario_length_to_the_controllers():
 
 # --- closed loop ------------------------------------------------------------------------
 
-def _overtake(controller: str, *overrides: str) -> testbench.runner.RunResult:
+def _overtake(controller: str, *overrides: str) -> testbench.assembly.runner.RunResult:
     return testbench.run(plant="dynamic-single-track", controller=controller,
                          scenario="overtake", overrides=list(overrides), record=False)
 

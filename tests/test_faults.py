@@ -10,8 +10,8 @@ import testbench
 from controllers.pid import Pid, PidSettings
 from controllers.reference import LaneReference
 from models.kinematic_bicycle import KinematicBicycle
-from testbench.errors import ScenarioError
-from testbench.scenario import load_scenario, scenario_from_dict
+from testbench.core.errors import ScenarioError
+from testbench.config.scenario import load_scenario, scenario_from_dict
 
 
 def _run(faults, controller="pid", scenario="overtake", duration=None, **scenario_changes):
@@ -111,7 +111,7 @@ class FailingPid(Pid):
 
 
 def test_a_controller_that_raises_is_counted_and_its_output_held():
-    from testbench.scheduler import simulate
+    from testbench.master.algorithm import simulate
 
     blocks = [LaneReference(7.5, 0.1), FailingPid(PidSettings())]
     trace = simulate([KinematicBicycle()], blocks, duration=1.0, base_step=0.01)

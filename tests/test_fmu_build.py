@@ -15,16 +15,16 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import models
-from testbench.errors import ModelError, ScenarioError
-from testbench.fmu_build import (
+from testbench.core.errors import ModelError, ScenarioError
+from testbench.fmi.build import (
     NoCompilerError,
     build_fmu,
     cached_fmu,
     find_c_compiler,
     source_hash,
 )
-from testbench.fmu_plant import FmuPlant
-from testbench.plants import load_plant
+from testbench.fmi.cs_plant import FmuPlant
+from testbench.assembly.plants import load_plant
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
 

@@ -12,11 +12,11 @@ import pytest
 
 from models.kinematic_bicycle import KinematicBicycle
 from models.lead_vehicle import LeadVehicle
-from testbench.blocks import Plant
-from testbench.errors import ModelError, RunError, ScenarioError
-from testbench.fmu_build import build_fmu, find_c_compiler
-from testbench.fmu_plant import FmuPlant, describe_fmu
-from testbench.plants import load_plant
+from testbench.core.blocks import Plant
+from testbench.core.errors import ModelError, RunError, ScenarioError
+from testbench.fmi.build import build_fmu, find_c_compiler
+from testbench.fmi.cs_plant import FmuPlant, describe_fmu
+from testbench.assembly.plants import load_plant
 
 needs_cc = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
 
@@ -230,7 +230,7 @@ def test_twin_checks_parameters_like_the_fmu():
 
 
 def test_a_closed_plant_refuses_to_step_instead_of_crashing(tmp_path):
-    from testbench.errors import RunError
+    from testbench.core.errors import RunError
 
     plant = FmuPlant(build_fmu("kinematic-bicycle", 3, tmp_path))
     plant.close()

@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from testbench.cli import main
-from testbench.scenario import SCENARIO_DIR
+from testbench.config.scenario import SCENARIO_DIR
 
 try:
     import controllers.mpc  # noqa: F401 - only whether the MPC family is there

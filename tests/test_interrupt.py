@@ -19,7 +19,7 @@ import pytest
 
 import testbench
 from testbench.recording import read_recording, read_texts
-from testbench.runner import summary_path_for
+from testbench.assembly.runner import summary_path_for
 
 # 6000 s at 0.01 s is 600 000 ticks, about 10 s of wall time here: far more than the ~1 s
 # the test waits before Ctrl-C, so the run is surely still going when the signal comes.

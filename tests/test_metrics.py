@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from controllers.safety import greibe_distance
-from testbench.metrics import rectangle_clearance, rectangle_corners
+from testbench.assembly.metrics import rectangle_clearance, rectangle_corners
 
 
 def _rect(x, y, heading=0.0):
@@ -38,7 +38,7 @@ def test_greibe_distance_takes_kmh():
 
 
 def test_pruned_minimum_equals_the_full_minimum():
-    from testbench.metrics import min_rectangle_clearance
+    from testbench.assembly.metrics import min_rectangle_clearance
 
     rng = np.random.default_rng(1)
     n = 500

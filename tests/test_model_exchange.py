@@ -28,12 +28,13 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import testbench
-from testbench import fmu_build, fmu_me_plant
-from testbench.blocks import Plant
-from testbench.errors import ModelError, RunError, ScenarioError
-from testbench.fmu_build import build_fmu, find_c_compiler
-from testbench.fmu_me_plant import FmuMePlant, MeSolverSettings, open_fmu_plant
-from testbench.fmu_plant import FmuPlant
+from testbench.fmi import build as fmu_build
+from testbench.fmi import me_plant as fmu_me_plant
+from testbench.core.blocks import Plant
+from testbench.core.errors import ModelError, RunError, ScenarioError
+from testbench.fmi.build import build_fmu, find_c_compiler
+from testbench.fmi.me_plant import FmuMePlant, MeSolverSettings, open_fmu_plant
+from testbench.fmi.cs_plant import FmuPlant
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
 

@@ -11,7 +11,7 @@ import pytest
 
 import controllers.mpc.ocp as ocp
 from controllers.mpc import MpcSettings, make_mpc
-from controllers.mpc import reference as ref
+from oracles import mpc_reference as ref
 
 
 def overtake_calls(s: MpcSettings, n_calls: int):

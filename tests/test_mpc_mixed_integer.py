@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from controllers.mpc import MpcSettings, make_mpc
-from controllers.mpc import reference as ref
+from oracles import mpc_reference as ref
 from controllers.mpc.mixed_integer import allowed_modes, choose_modes, mode_bounds
 
 

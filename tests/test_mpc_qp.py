@@ -1,6 +1,6 @@
 """The QP formulations (mpc, mpc-straight, mpc-sloped) against an independent reference.
 
-The reference (controllers.mpc.reference) keeps the states as variables under the
+The reference (tests/oracles/mpc_reference.py) keeps the states as variables under the
 dynamics of eq. (10), one explicit slack per constraint side and solves with qpOASES; the
 controllers solve the condensed problem with DAQP's soft constraints. They must agree.
 """
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from controllers.mpc import MpcSettings, make_mpc
-from controllers.mpc import reference as ref
+from oracles import mpc_reference as ref
 from controllers.mpc.dynamic import dynamic_ymin
 from controllers.mpc.ocp import INF, CondensedModel, predict_nonlinear
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from controllers.mpc import FORMULATIONS, MpcSettings, greibe_distance, make_mpc
-from testbench.blocks import DiscreteBlock, Diagnostics
-from testbench.errors import ScenarioError
+from testbench.core.blocks import DiscreteBlock, Diagnostics
+from testbench.core.errors import ScenarioError
 
 
 def test_greibe_takes_kmh():

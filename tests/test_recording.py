@@ -21,9 +21,9 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from testbench.blocks import Diagnostics
-from testbench.errors import ScenarioError
-from testbench.observers import Geometry
+from testbench.core.blocks import Diagnostics
+from testbench.core.errors import ScenarioError
+from testbench.core.observers import Geometry
 from testbench.recording import APP_ID, RerunRecorder, open_viewer, read_recording, read_texts
 from testbench.recording import reader as reader_module
 from testbench.recording.demo import SIGNALS, FakeMpc, QuietBlock, drive, make_run

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import testbench
-from testbench import reproduce as rp
-from testbench.errors import ScenarioError
+from testbench.studies import reproduce as rp
+from testbench.core.errors import ScenarioError
 from testbench.recording.reader import read_recording
-from testbench.reproduce import claims, measures, studies, sweep
+from testbench.studies.reproduce import claims, measures, studies, sweep
 
 
 @pytest.fixture(scope="module")

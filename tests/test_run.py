@@ -112,7 +112,7 @@ def test_model_exchange_through_the_scenario_matches_co_simulation(solver, toler
 
 
 def test_an_fmu_reused_across_runs_gives_the_same_numbers_as_a_fresh_one():
-    from testbench import plants
+    from testbench.assembly import plants
 
     def overtake(*overrides):
         return testbench.run(controller="pid", scenario="overtake", record=False,

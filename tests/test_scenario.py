@@ -4,8 +4,9 @@ import math
 
 import pytest
 
-from testbench.errors import ScenarioError
-from testbench.scenario import apply_override, builtin_scenarios, load_scenario
+from testbench.core.errors import ScenarioError
+from testbench.config.scenario import builtin_scenarios, load_scenario
+from testbench.core.tables import apply_override
 
 
 def test_builtin_scenarios_carry_the_papers_settings():

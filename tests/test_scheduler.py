@@ -10,8 +10,8 @@ from controllers.pid import Pid, PidSettings
 from controllers.reference import LaneReference
 from models.kinematic_bicycle import KinematicBicycle
 from models.lead_vehicle import LeadVehicle
-from testbench.errors import ScenarioError
-from testbench.scheduler import Latency, simulate
+from testbench.core.errors import ScenarioError
+from testbench.master.algorithm import Latency, simulate
 
 
 class CountingBicycle(KinematicBicycle):

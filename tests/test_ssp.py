@@ -7,9 +7,9 @@ import pytest
 
 import testbench
 
-from testbench.errors import ScenarioError
-from testbench.ssp import read_ssp, ssp_scenario, write_ssp
-from testbench.scenario import load_scenario
+from testbench.core.errors import ScenarioError
+from testbench.config.ssp import read_ssp, ssp_scenario, write_ssp
+from testbench.config.scenario import load_scenario
 
 SCENARIO = """
 name = "multi"

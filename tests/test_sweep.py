@@ -11,14 +11,14 @@ import textwrap
 import numpy as np
 import pytest
 
-from testbench.errors import ScenarioError
-from testbench.metrics import lateral_acceleration, time_beyond
-from testbench.scenario import parse_value
-from testbench.sweep import SweepSettings, load_study, read_table, report, run_point, run_study
-from testbench.sweep.executors import DaskExecutor, InlineExecutor, LocalExecutor, WorkerDied
-from testbench.sweep.study import Point, check_points, toml_value
-from testbench.sweep.table import ResultTable
-from testbench.sweep.worker import TIMING_COLUMNS
+from testbench.core.errors import ScenarioError
+from testbench.assembly.metrics import lateral_acceleration, time_beyond
+from testbench.core.tables import parse_value
+from testbench.studies.sweep import SweepSettings, load_study, read_table, report, run_point, run_study
+from testbench.studies.sweep.executors import DaskExecutor, InlineExecutor, LocalExecutor, WorkerDied
+from testbench.studies.sweep.study import Point, check_points, toml_value
+from testbench.studies.sweep.table import ResultTable
+from testbench.studies.sweep.worker import TIMING_COLUMNS
 
 SMALL = """\
 scenario = "overtake"

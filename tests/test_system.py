@@ -9,11 +9,11 @@ import pytest
 
 import testbench
 from models.steering_actuator import SteeringActuatorTwin
-from testbench.errors import ScenarioError
+from testbench.core.errors import ScenarioError
 from testbench.recording import read_recording
-from testbench.scheduler import simulate
-from testbench.scenario import load_scenario
-from testbench.system import parse_system
+from testbench.master.algorithm import simulate
+from testbench.config.scenario import load_scenario
+from testbench.assembly.system import parse_system
 
 
 def run_system(scenario, out=None):

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from controllers.pid import Pid, PidSettings
-from testbench import tuning
-from testbench.errors import ScenarioError
+from testbench.studies import tuning
+from testbench.core.errors import ScenarioError
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,8 @@ differs only in the keep-out constraint around the lead car:
 
 from __future__ import annotations
 
-from testbench.blocks import DiscreteBlock
-from testbench.errors import ScenarioError
+from testbench.core.blocks import DiscreteBlock
+from testbench.core.errors import ScenarioError
 
 from controllers.mpc.dynamic import DynamicMpc
 from controllers.mpc.elliptical import EllipticalMpc

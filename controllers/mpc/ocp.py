@@ -33,8 +33,8 @@ import numpy as np
 import daqp
 
 from controllers.safety import greibe_distance as _greibe
-from testbench.blocks import Diagnostics
-from testbench.errors import ScenarioError
+from testbench.core.blocks import Diagnostics
+from testbench.core.errors import ScenarioError
 
 INF = 1e30
 """What DAQP reads as an absent bound."""

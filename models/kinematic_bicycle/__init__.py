@@ -3,7 +3,7 @@
 ``model.c`` holds the equations and the integrator; the shared FMI layer of
 ``models/fmi_common`` wraps it (with Model Exchange: ``MODEL_HAS_ME`` in ``model.h``);
 ``modelDescription.fmi2.xml`` / ``modelDescription.fmi3.xml`` and ``buildDescription.xml``
-describe them. ``testbench.fmu_build`` compiles them into an .fmu;
+describe them. ``testbench.fmi.build`` compiles them into an .fmu;
 ``twin.KinematicBicycle`` is the same model in Python, used when no C compiler is present.
 """
 

@@ -15,8 +15,8 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from models.stepping import check_step, substeps
-from testbench.errors import RunError, ScenarioError
-from testbench.suggest import unknown_parameters
+from testbench.core.errors import RunError, ScenarioError
+from testbench.core.suggest import unknown_parameters
 
 
 

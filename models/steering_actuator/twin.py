@@ -14,8 +14,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from testbench.errors import RunError, ScenarioError
-from testbench.suggest import unknown_parameters
+from testbench.core.errors import RunError, ScenarioError
+from testbench.core.suggest import unknown_parameters
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ import rerun_bindings
 from rerun.blueprint.api import create_in_memory_blueprint
 from rerun.chunk import Chunk, RrdReader
 
-from testbench.observers import Geometry
+from testbench.core.observers import Geometry
 
 # The follow view's window around the ego car (m): more road ahead than behind.
 FOLLOW_BEHIND = 40.0

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from testbench.blocks import Diagnostics
-from testbench.observers import Geometry, Observer, RunInfo
+from testbench.core.blocks import Diagnostics
+from testbench.core.observers import Geometry, Observer, RunInfo
 
 SIGNALS = ("x", "y", "theta", "delta", "y_ref", "lead_x", "lead_y", "lead_v", "v", "yaw_rate")
 EGO_SPEED = 30.0

@@ -11,7 +11,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from rerun.chunk import LazyChunkStream, RrdReader
 
-from testbench.errors import ScenarioError
+from testbench.core.errors import ScenarioError
 from testbench.recording.columns import TIMELINE
 
 _SCALARS = "Scalars:scalars"

@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from testbench.blocks import DiscreteBlock, Diagnostics
-from testbench.observers import RunInfo
+from testbench.core.blocks import DiscreteBlock, Diagnostics
+from testbench.core.observers import RunInfo
 from testbench.recording import columns as col
 from testbench.recording import scene
 from testbench.recording.blueprint import send_blueprint

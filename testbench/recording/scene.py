@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from testbench.observers import Geometry
+from testbench.core.observers import Geometry
 
 # Swedish motorway lane divider: 3 m of paint, 9 m gap (a 12 m period).
 DASH_LENGTH = 3.0

@@ -1,0 +1,341 @@
+"""What a run achieved: the summary table of a run, and the geometry behind it.
+
+Cars are rectangles (length x width) centred on their (x, y) and turned by their heading;
+the ego car by theta, the lead car drives straight. Clearance is the shortest distance
+between the two rectangles, zero when they overlap (a collision).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from testbench.core.blocks import DiscreteBlock
+from testbench.core.observers import Geometry, RunInfo
+
+
+def rectangle_corners(x: np.ndarray, y: np.ndarray, heading: np.ndarray,
+                      length: float, width: float) -> np.ndarray:
+    """Corners of centred, turned rectangles: shape (n, 4, 2), counter-clockwise."""
+    local = 0.5 * np.array([[length, width], [-length, width], [-length, -width], [length, -width]])
+    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    cx = x[:, None] + c * local[:, 0] - s * local[:, 1]
+    cy = y[:, None] + s * local[:, 0] + c * local[:, 1]
+    return np.stack([cx, cy], axis=-1)
+
+
+@np.errstate(invalid="ignore", over="ignore")
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
+    closest = a + t[..., None] * ab
+    return np.linalg.norm(p - closest, axis=-1)
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Separating-axis test for pairs of convex quadrilaterals, (n, 4, 2) each."""
+    overlapping = np.ones(a.shape[0], dtype=bool)
+    for poly in (a, b):
+        for i in range(2):  # a rectangle has two edge directions
+            edge = poly[:, i + 1] - poly[:, i]
+            axis = np.stack([-edge[:, 1], edge[:, 0]], axis=-1)
+            pa = np.einsum("nkd,nd->nk", a, axis)
+            pb = np.einsum("nkd,nd->nk", b, axis)
+            separated = (pa.max(1) < pb.min(1)) | (pb.max(1) < pa.min(1))
+            overlapping &= ~separated
+    return overlapping
+
+
+def rectangle_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Shortest distance between rectangles a[i] and b[i]; 0 where they overlap."""
+    dists = []
+    for p, q in ((a, b), (b, a)):
+        for k in range(4):
+            start, end = q[:, k], q[:, (k + 1) % 4]
+            for j in range(4):
+                dists.append(_point_segment_distance(p[:, j], start, end))
+    clearance = np.min(np.stack(dists), axis=0)
+    return np.where(_overlap(a, b), 0.0, clearance)
+
+
+def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
+    """The smallest clearance over all pairs, computing the exact value only where needed.
+
+    The distance of the centres bounds the clearance from above, and that distance less
+    both half-diagonals bounds it from below; only pairs whose lower bound is below the
+    smallest upper bound can hold the minimum.
+    """
+    centre_a, centre_b = a.mean(axis=1), b.mean(axis=1)
+    upper = np.linalg.norm(centre_a - centre_b, axis=1)
+    reach = np.linalg.norm(a[:, 0] - centre_a, axis=1) + np.linalg.norm(b[:, 0] - centre_b, axis=1)
+    # "not >" keeps NaN rows (cars at the float limit) among the candidates
+    candidates = np.flatnonzero(~(upper - reach > np.nanmin(upper, initial=np.inf)))
+    if len(candidates) == 0:
+        return float("nan")
+    return float(rectangle_clearance(a[candidates], b[candidates]).min())
+
+
+@dataclass
+class ControllerTiming:
+    """Compute time of one block's calls (ms) and its deadline overruns."""
+
+    calls: int
+    median_ms: float
+    p95_ms: float
+    max_ms: float
+    total_ms: float
+    overruns: int
+
+
+@dataclass
+class Summary:
+    """The summary table of a run, also written as JSON beside the recording."""
+
+    scenario: str
+    controller: str
+    plant: str
+    completed: bool
+    failure: str | None
+    simulated_time: float
+    lane_change_time: float | None
+    """First time y is within 5 % of a lane width of the passing lane centre (s)."""
+    overshoot: float
+    """How far y went beyond the passing lane centre (m, >= 0)."""
+    min_clearance: float | None
+    """Shortest distance between the two cars' rectangles (m); None without a lead car."""
+    collision: bool
+    max_abs_delta: float
+    max_abs_theta: float
+    final_y: float
+    controller_timing: ControllerTiming | None
+    fallbacks: int = 0
+    """Controller calls that fell back to a previous plan (failed or infeasible solves)."""
+    statuses: dict[str, int] = field(default_factory=dict)
+    """How many controller calls ended with each status."""
+    controller_errors: int = 0
+    """Controller calls that raised (their output was held); the last one's message below."""
+    last_controller_error: str | None = None
+    time_in_left_lane: float = 0.0
+    """Time the ego car's centre spent beyond the first lane boundary, y > lane_width (s)."""
+    max_lateral_acceleration: float | None = None
+    """Largest |lateral acceleration| (m/s^2): the plant's ``ay`` output when it has one,
+    else from the trace (see ``lateral_acceleration``); None for runs under three rows."""
+    lateral_acceleration_source: str = ""
+    """Where ``max_lateral_acceleration`` came from: 'ay' (plant output) or 'trace'."""
+    max_slack: float | None = None
+    """Largest soft-constraint slack of the controller's solves; None if it reports none."""
+    failed_solves: int = 0
+    """Controller calls whose status marks a failure: an MPC fallback (the solve failed or
+    was infeasible) or a call that raised."""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def table(self) -> str:
+        """A readable two-column table for the terminal."""
+
+        def fmt(value: object, unit: str = "") -> str:
+            if value is None:
+                return "-"
+            if isinstance(value, bool):
+                return "yes" if value else "no"
+            if isinstance(value, float):
+                return f"{value:.4g}{unit}"
+            return f"{value}{unit}"
+
+        rows = [
+            ("scenario", self.scenario), ("controller", self.controller), ("plant", self.plant),
+            ("completed", fmt(self.completed)),
+        ]
+        if self.failure:
+            rows.append(("failure", self.failure))
+        rows += [
+            ("simulated time", fmt(self.simulated_time, " s")),
+            ("lane-change time", fmt(self.lane_change_time, " s")),
+            ("overshoot", fmt(self.overshoot, " m")),
+            ("min clearance", fmt(self.min_clearance, " m")),
+            ("collision", fmt(self.collision)),
+            ("max |delta|", fmt(self.max_abs_delta, " rad")),
+            ("max |theta|", fmt(self.max_abs_theta, " rad")),
+            ("final y", fmt(self.final_y, " m")),
+            ("time in left lane", fmt(self.time_in_left_lane, " s")),
+            ("max lateral accel", fmt(self.max_lateral_acceleration, " m/s^2")),
+        ]
+        timing = self.controller_timing
+        if timing is not None:
+            rows += [
+                ("controller calls", fmt(timing.calls)),
+                ("compute median / max", f"{timing.median_ms:.3g} / {timing.max_ms:.3g} ms"),
+                ("compute total", fmt(timing.total_ms, " ms")),
+                ("deadline overruns", fmt(timing.overruns)),
+                ("fallbacks", fmt(self.fallbacks)),
+                ("failed solves", fmt(self.failed_solves)),
+            ]
+            if self.max_slack is not None:
+                rows.append(("max slack", fmt(self.max_slack)))
+        if self.controller_errors:
+            rows += [("controller errors", fmt(self.controller_errors)),
+                     ("last error", self.last_controller_error)]
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+class DiagnosticsLog:
+    """Observer that keeps every block's diagnostics, call by call, as arrays for results."""
+
+    def __init__(self) -> None:
+        self.times: dict[str, list[float]] = {}
+        self.statuses: dict[str, list[str]] = {}
+        self.scalars: dict[str, dict[str, list[float]]] = {}
+        self._info: RunInfo | None = None
+
+    def start(self, info: RunInfo) -> None:
+        self._info = info
+        for block in info.blocks:
+            self.times[block.name] = []
+            self.statuses[block.name] = []
+            self.scalars[block.name] = {}
+
+    def step_complete(self, tick: int) -> None:
+        pass
+
+    def block_stepped(self, tick: int, block: DiscreteBlock, wall_time: float) -> None:
+        self.times[block.name].append(float(self._info.times[tick]))
+        diagnostics = block.diagnostics
+        self.statuses[block.name].append(diagnostics.status if diagnostics else "ok")
+        if diagnostics is None:
+            return
+        columns = self.scalars[block.name]
+        n = len(self.times[block.name]) - 1
+        for key, value in diagnostics.scalars.items():
+            column = columns.setdefault(key, [np.nan] * n)
+            column.extend([np.nan] * (n - len(column)))
+            column.append(float(value))
+
+    def finish(self, last_tick: int, failure: str | None) -> None:
+        pass
+
+
+def summarize(
+    signals: dict[str, np.ndarray],
+    *,
+    scenario: str,
+    controller: str,
+    plant: str,
+    passing_y: float,
+    lane_width: float,
+    geometry: Geometry,
+    wall_times: list[float],
+    overruns: int,
+    statuses: list[str],
+    fallbacks: int,
+    failure: str | None,
+    errors: int = 0,
+    last_error: str | None = None,
+    scalars: Mapping[str, np.ndarray] | None = None,
+) -> Summary:
+    """Compute the summary of a (possibly partial) run from its signal arrays.
+
+    ``scalars`` are the controller's per-call diagnostics (``BlockRecord.scalars``); they
+    give ``max_slack`` when the controller reports one.
+    """
+    t, y = signals["time"], signals["y"]
+    reached = np.flatnonzero(np.abs(y - passing_y) <= 0.05 * lane_width)
+    min_clearance = None
+    collision = False
+    if "lead_x" in signals and len(t):
+        ego = rectangle_corners(signals["x"], y, signals["theta"],
+                                geometry.car_length, geometry.car_width)
+        lead = rectangle_corners(signals["lead_x"], signals["lead_y"], np.zeros_like(t),
+                                 geometry.car_length, geometry.car_width)
+        min_clearance = min_rectangle_clearance(ego, lead)
+        collision = bool(min_clearance <= 0.0)
+    timing = None
+    if wall_times:
+        ms = np.asarray(wall_times) * 1e3
+        timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
+                                  float(ms.max()), float(ms.sum()), overruns)
+    lateral, lateral_source = max_lateral_acceleration(signals)
+    counts: dict[str, int] = {}
+    for status in statuses:
+        counts[status] = counts.get(status, 0) + 1
+    return Summary(
+        scenario=scenario,
+        controller=controller,
+        plant=plant,
+        completed=failure is None,
+        failure=failure,
+        simulated_time=float(t[-1]) if len(t) else 0.0,
+        lane_change_time=float(t[reached[0]]) if len(reached) else None,
+        overshoot=float(max(0.0, y.max() - passing_y)) if len(y) else 0.0,
+        min_clearance=min_clearance,
+        collision=collision,
+        max_abs_delta=float(np.abs(signals["delta"]).max()) if len(t) else 0.0,
+        max_abs_theta=float(np.abs(signals["theta"]).max()) if len(t) else 0.0,
+        final_y=float(y[-1]) if len(y) else float("nan"),
+        controller_timing=timing,
+        fallbacks=fallbacks,
+        statuses=counts,
+        controller_errors=errors,
+        last_controller_error=last_error,
+        time_in_left_lane=time_beyond(t, y, lane_width),
+        max_lateral_acceleration=lateral,
+        lateral_acceleration_source=lateral_source,
+        max_slack=max_slack(scalars) if scalars is not None else None,
+        failed_solves=failed_solves(statuses),
+    )
+
+
+def time_beyond(t: np.ndarray, y: np.ndarray, boundary: float) -> float:
+    """Time with y > boundary (s), each row holding until the next (the trace is sampled)."""
+    if len(t) < 2:
+        return 0.0
+    return float(np.sum(np.diff(t)[y[:-1] > boundary]))
+
+
+def lateral_acceleration(t: np.ndarray, x: np.ndarray, y: np.ndarray,
+                         theta: np.ndarray) -> np.ndarray:
+    """Lateral acceleration (m/s^2) at the interior rows, from the trace alone.
+
+    The second derivative of the path (x, y) by three-point differences, projected on the
+    car's left direction (-sin theta, cos theta). Model-independent, so it serves any FMU;
+    for the kinematic bicycle at constant speed it is exactly v^2 / l * tan(delta), and where
+    delta steps (a zero-order-hold input) the difference averages over the step, never
+    exceeding the values on either side.
+    """
+    if len(t) < 3:
+        return np.empty(0)
+    h1, h2 = np.diff(t)[:-1], np.diff(t)[1:]
+
+    def second(v: np.ndarray) -> np.ndarray:
+        return 2.0 * ((v[2:] - v[1:-1]) / h2 - (v[1:-1] - v[:-2]) / h1) / (h1 + h2)
+
+    th = theta[1:-1]
+    return -second(x) * np.sin(th) + second(y) * np.cos(th)
+
+
+def max_lateral_acceleration(signals: Mapping[str, np.ndarray]) -> tuple[float | None, str]:
+    """Largest |lateral acceleration| and its source: the plant's ``ay`` if it has one
+    (a dynamic model knows its own, with tyre slip), else ``lateral_acceleration``."""
+    if "ay" in signals:
+        ay = np.abs(np.asarray(signals["ay"], dtype=float))
+        return (float(np.nanmax(ay)) if len(ay) and not np.isnan(ay).all() else None), "ay"
+    if not all(k in signals for k in ("time", "x", "y", "theta")):
+        return None, ""
+    a = np.abs(lateral_acceleration(signals["time"], signals["x"], signals["y"], signals["theta"]))
+    return (float(np.nanmax(a)) if len(a) and not np.isnan(a).all() else None), "trace"
+
+
+def max_slack(scalars: Mapping[str, np.ndarray]) -> float | None:
+    """The largest ``max_slack`` a controller reported over its calls, or None."""
+    values = np.asarray(scalars.get("max_slack", []), dtype=float)
+    if not len(values) or np.isnan(values).all():
+        return None
+    return float(np.nanmax(values))
+
+
+def failed_solves(statuses: list[str]) -> int:
+    """Calls that fell back (MPC statuses 'fallback-...') or raised (status 'error')."""
+    return sum(1 for s in statuses if s.startswith("fallback") or s == "error")

@@ -1,0 +1,76 @@
+"""Names a user can type: the built-in controllers and how each becomes blocks of a run."""
+
+from __future__ import annotations
+
+import difflib
+
+from controllers.open_loop import OpenLoop
+from controllers.pid import Pid
+from controllers.reference import LaneReference, OvertakeReference
+from controllers.safety import greibe_distance
+from testbench.core.blocks import DiscreteBlock
+from testbench.core.errors import ScenarioError
+from testbench.config.scenario import Scenario
+from testbench.core.tables import fill_dataclass
+
+CONTROLLERS: dict[str, str] = {
+    "pid": "PID on y (paper Table I); with a lead car it follows a lane-switching reference",
+    "none": "open loop: plays back the [open_loop] input signal (for testing plants)",
+    "mpc": "lane-change MPC, linearised model eq. (10), cost eq. (15) (paper Figs. 8, 9)",
+    "mpc-elliptical": "overtaking MPC with an elliptical keep-out constraint eq. (17), an NLP",
+    "mpc-mixed-integer": "overtaking MPC with big-M binaries eqs. (18)-(22), an exact MIQP",
+    "mpc-straight": "overtaking MPC, dynamic constraint eq. (23) with a 90 degree edge, a QP",
+    "mpc-sloped": "overtaking MPC, dynamic constraint eq. (23) with a 22.5 degree slope, a QP",
+}
+
+
+def check_controller_name(name: str) -> None:
+    if name not in CONTROLLERS:
+        hint = difflib.get_close_matches(name, CONTROLLERS, n=1)
+        suggestion = f"did you mean '{hint[0]}'? " if hint else ""
+        raise ScenarioError(
+            f"unknown controller '{name}': {suggestion}(controllers: {', '.join(CONTROLLERS)})"
+        )
+
+
+def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
+    """The discrete blocks of a run with controller ``name``; the controller comes last."""
+    check_controller_name(name)
+    if name == "none":
+        return [OpenLoop(scenario.open_loop)]
+    if name == "pid":
+        return [_pid_reference(scenario), Pid(scenario.pid)]
+    from controllers.mpc import MpcSettings, make_mpc  # the solvers load only when an MPC runs
+
+    settings = fill_dataclass(MpcSettings, mpc_table(scenario), scenario.source, "mpc.")
+    if name != "mpc" and not scenario.lead.enabled:
+        raise ScenarioError(
+            f"{scenario.source}: controller '{name}' overtakes a lead car but the scenario has "
+            "none: set lead.enabled = true or use the controller 'mpc'"
+        )
+    try:
+        return [make_mpc(name, settings)]
+    except ScenarioError as error:
+        raise ScenarioError(f"{scenario.source}: {error}") from None
+
+
+def mpc_table(scenario: Scenario) -> dict:
+    """The [mpc] table, with what it leaves out taken from the scenario.
+
+    The controller's own model speed and length default to the plant's; the friction factor
+    to the road's; the reference lane to ``reference.y``.
+    """
+    table = dict(scenario.mpc)
+    table.setdefault("v", scenario.plant_parameter("v", 30.0))
+    table.setdefault("l", scenario.plant_parameter("l", 4.7))
+    table.setdefault("friction", scenario.road.friction)
+    table.setdefault("y_ref", scenario.reference.y)
+    return table
+
+
+def _pid_reference(scenario: Scenario) -> DiscreteBlock:
+    period = scenario.pid.period
+    if not scenario.lead.enabled:
+        return LaneReference(scenario.reference.y, period)
+    x_s = greibe_distance(scenario.plant_parameter("v", 30.0), scenario.road.friction)
+    return OvertakeReference(scenario.reference.y, scenario.reference.passing_y, x_s, period)

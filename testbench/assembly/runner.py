@@ -1,0 +1,229 @@
+"""One closed-loop run, end to end: scenario -> plant and blocks -> scheduler -> results.
+
+This is the Python API behind ``testbench run``: ``testbench.run(...)`` returns a
+``RunResult`` with numpy arrays and the summary. A run that fails midway still returns (and
+writes) its recording and summary up to the failure, marked failed.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from models.actuator import wrap_with_actuator
+from models.lead_vehicle import LeadVehicle
+from testbench.core.blocks import Plant
+from testbench.core.errors import ScenarioError
+from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault, make_manipulators
+from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
+from testbench.core.observers import Geometry, Observer
+from testbench.assembly.plants import load_plant, release_plant
+from testbench.assembly.registry import make_blocks
+from testbench.config.scenario import Scenario, load_scenario
+from testbench.master.algorithm import Latency, simulate
+from testbench.config.ssp import ssp_scenario
+from testbench.assembly.system import build_system
+
+
+@dataclass
+class BlockRecord:
+    """Every call of one block: times (s), wall times (s), statuses and scalar diagnostics."""
+
+    times: np.ndarray
+    wall_times: np.ndarray
+    delay_ticks: np.ndarray
+    statuses: list[str]
+    scalars: dict[str, np.ndarray]
+    overruns: int
+
+
+@dataclass
+class RunResult:
+    """What ``testbench.run`` returns."""
+
+    scenario: Scenario
+    controller: str
+    plant: str
+    times: np.ndarray
+    signals: dict[str, np.ndarray]
+    blocks: dict[str, BlockRecord]
+    summary: Summary
+    plants: tuple[str, ...] = ()
+    """Names of the plants that ran (the ego plant first)."""
+    recording: Path | None = None
+    summary_path: Path | None = None
+    failure: str | None = None
+    error: BaseException | None = field(default=None, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+
+def default_output(scenario: str, controller: str, directory: Path = Path("runs")) -> Path:
+    """A new file under ``runs/`` named after scenario, controller and the time."""
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    path = directory / f"{scenario}-{controller}-{stamp}.rrd"
+    n = 1
+    while path.exists():
+        n += 1
+        path = directory / f"{scenario}-{controller}-{stamp}-{n}.rrd"
+    return path
+
+
+def summary_path_for(recording: Path) -> Path:
+    """``run.rrd`` -> ``run.summary.json``."""
+    return recording.with_name(recording.stem + ".summary.json")
+
+
+def build_plants(scenario: Scenario) -> list[Plant]:
+    """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle."""
+    p = scenario.plant
+    plants = [load_plant(p.model, p.parameters, p.map, p.period, prefer=p.implementation,
+                         fmi_version=p.fmi_version, source=scenario.source,
+                         interface=p.interface, solver=p.solver, solver_step=p.solver_step,
+                         rtol=p.rtol)]
+    if p.actuator is not None:
+        plants[0] = wrap_with_actuator(plants[0], p.actuator,
+                                       where=f"{scenario.source}: plant.actuator")
+    if scenario.lead.enabled:
+        lead = scenario.lead
+        x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
+        manoeuvres: dict[str, float] = {}
+        for fault in scenario.faults:
+            if isinstance(fault, LeadBrakeFault):
+                manoeuvres.update(brake_at=fault.at, decel=fault.decel, min_speed=fault.min_speed)
+            elif isinstance(fault, LeadLaneChangeFault):
+                manoeuvres.update(lane_change_at=fault.at, lane_change_y=fault.y,
+                                  lane_change_duration=fault.duration)
+        plants.append(LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=p.period, **manoeuvres))
+    elif any(isinstance(f, (LeadBrakeFault, LeadLaneChangeFault)) for f in scenario.faults):
+        raise ScenarioError(f"{scenario.source}: a lead-car fault needs a lead car: "
+                            "set lead.enabled = true")
+    return plants
+
+
+def plant_label(scenario: Scenario, plant: Plant) -> str:
+    """What ran as the plant, for the summary: model and implementation."""
+    info = getattr(plant, "info", None)  # an FMU plant's model description
+    kind = f"FMU, FMI {info.description.fmiVersion}" if info else "Python twin"
+    solver = getattr(getattr(plant, "settings", None), "solver", None)
+    if info and solver:  # integrated by the master (Model Exchange)
+        kind += f", model exchange, {solver}"
+    return f"{Path(scenario.plant.model).name} ({kind})"
+
+
+def run(
+    plant: str | None = None,
+    controller: str | None = None,
+    scenario: str | Path | Scenario = "overtake",
+    *,
+    duration: float | None = None,
+    overrides: Iterable[str] = (),
+    mapping: Mapping[str, str] | None = None,
+    latency: str | float | None = None,
+    out: str | Path | None = None,
+    record: bool = True,
+    view: bool = False,
+    observers: Iterable[Observer] = (),
+) -> RunResult:
+    """Run one closed loop and return its arrays and summary.
+
+    ``plant`` is a built-in model name or an .fmu path (default: the scenario's), or an
+    .ssp file whose system (its plant, the other FMUs, their connections) replaces it;
+    ``controller`` a name from ``testbench list`` (default: the scenario's); ``overrides``
+    are ``key=value`` strings as for ``--set``; ``mapping`` maps testbench signals to FMU
+    variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
+    with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
+    """
+    if isinstance(scenario, Scenario):
+        if list(overrides) or duration is not None:
+            raise ScenarioError("overrides and duration apply to a scenario name or file")
+        spec = scenario
+    else:
+        extra = [*overrides]
+        if plant is not None and Path(plant).suffix.lower() != ".ssp":
+            extra.append(f"plant.model={json.dumps(str(plant))}")
+        for signal, variable in (mapping or {}).items():
+            extra.append(f"plant.map.{signal}={json.dumps(variable)}")
+        if latency is not None:
+            extra.append(f"latency={json.dumps(latency)}")
+        spec = load_scenario(scenario, extra, duration)
+    if plant is not None and Path(plant).suffix.lower() == ".ssp":
+        spec, _ssp = ssp_scenario(spec, plant)  # _ssp holds the extracted FMUs: keep it
+    name = controller or spec.controller
+    latency_setting = Latency.parse(spec.latency)
+    blocks = make_blocks(name, spec)
+    plants = build_system(spec, build_plants(spec), blocks, spec.system)
+    label = plant_label(spec, plants[0])
+    road = spec.road
+    geometry = Geometry(road.lane_width, road.lanes, spec.plant_parameter("l", 4.7))
+
+    diagnostics = DiagnosticsLog()
+    all_observers: list[Observer] = [diagnostics, *observers]
+    recording = None
+    if record or view:
+        from testbench.recording import RerunRecorder  # rerun loads only when recording
+
+        recording = Path(out) if out is not None else default_output(spec.name, name)
+        recording.parent.mkdir(parents=True, exist_ok=True)
+        all_observers.append(RerunRecorder(recording, live=view))
+    try:
+        trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
+                         latency_setting, spec.name, name, geometry,
+                         make_manipulators(spec.faults, spec.base_step))
+    except BaseException:
+        for p in plants:
+            p.close()
+        raise
+    for p in plants:
+        release_plant(p, healthy=trace.failure is None)
+
+    n = trace.last_tick + 1
+    signals = {"time": trace.times[:n]}
+    signals.update({s: trace.values[:n, i] for i, s in enumerate(trace.signal_names)})
+    records = {}
+    for block in blocks:
+        calls = trace.calls[block.name]
+        count = len(calls.ticks)
+        records[block.name] = BlockRecord(
+            times=np.asarray(diagnostics.times[block.name]),
+            wall_times=np.asarray(calls.wall_times),
+            delay_ticks=np.asarray(calls.delay_ticks, dtype=int),
+            statuses=diagnostics.statuses[block.name],
+            scalars={k: _padded(v, count) for k, v in diagnostics.scalars[block.name].items()},
+            overruns=calls.overruns,
+        )
+    main = records[blocks[-1].name]
+    fallbacks = main.scalars.get("fallbacks")
+    summary = summarize(
+        signals,
+        scenario=spec.name, controller=name, plant=label,
+        passing_y=spec.reference.passing_y, lane_width=road.lane_width, geometry=geometry,
+        wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
+        fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
+        failure=trace.failure,
+        errors=trace.calls[blocks[-1].name].errors,
+        last_error=trace.calls[blocks[-1].name].last_error,
+        scalars=main.scalars,
+    )
+    summary_file = None
+    if recording is not None:
+        summary_file = summary_path_for(recording)
+        summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
+    result = RunResult(spec, name, label, signals["time"], signals, records, summary,
+                       tuple(p.name for p in plants), recording, summary_file, trace.failure,
+                       trace.error)
+    if isinstance(trace.error, KeyboardInterrupt):
+        trace.error.result = result  # the CLI still shows what was kept
+        raise trace.error
+    return result
+
+
+def _padded(values: list[float], count: int) -> np.ndarray:
+    return np.asarray(values + [np.nan] * (count - len(values)), dtype=float)

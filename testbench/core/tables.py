@@ -1,0 +1,111 @@
+"""The table engine: TOML tables -> checked dataclasses, and ``--set key=value`` overrides.
+
+Every settings dataclass of the project (scenario tables, faults, system components, a
+controller's own settings) is filled through ``fill_dataclass``: unknown keys and wrong
+types become ``ScenarioError``s that name the file and the field, with the nearest name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import functools
+import math
+import tomllib
+import types
+import typing
+from typing import Any
+
+from testbench.core.errors import ScenarioError
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value as TOML would read it (25, 0.3, true, "wet", [1, 2]); else text."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_override(data: dict[str, Any], item: str) -> None:
+    """Apply one ``--set table.key=value`` to the raw scenario tables."""
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"--set {item!r}: write it as key=value, e.g. --set plant.v=25")
+    *tables, leaf = key.split(".")
+    target = data
+    for depth, table in enumerate(tables):
+        child = target.setdefault(table, {})
+        if not isinstance(child, dict):
+            where = ".".join(tables[: depth + 1])
+            raise ScenarioError(f"--set {item!r}: '{where}' is a value, not a table")
+        target = child
+    target[leaf] = parse_value(text.strip())
+
+
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,
+                   skip: typing.Collection[str] = ()) -> Any:
+    """Build ``cls`` from a table: unknown keys and wrong types are ``ScenarioError``s."""
+    hints = _type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls) if f.name not in skip]
+    values = {}
+    for key, value in raw.items():
+        if key not in names:
+            hint = difflib.get_close_matches(key, names, n=1)
+            suggestion = f"did you mean '{prefix}{hint[0]}'?" if hint else f"valid: {', '.join(names)}"
+            raise ScenarioError(f"{source}: unknown key '{prefix}{key}': {suggestion}")
+        values[key] = _coerce(value, hints[key], source, prefix + key)
+    return cls(**values)
+
+
+def _coerce(value: Any, hint: Any, source: str, key: str) -> Any:
+    """Check one value against a field's type hint (float takes ints; None where allowed)."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if type(None) in args and (value is None or value == "none"):
+            return None
+        rest = [a for a in args if a is not type(None)]
+        errors = []
+        for arg in rest:
+            try:
+                return _coerce(value, arg, source, key)
+            except ScenarioError as error:
+                errors.append(error)
+        # The error of the type the value has (a NaN latency: "finite number", not "text").
+        kinds = [(int, float) if arg is float else arg for arg in rest]
+        raise next((e for e, kind in zip(errors, kinds)
+                    if isinstance(kind, (type, tuple)) and isinstance(value, kind)), errors[0])
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a number")
+        if not math.isfinite(value):  # nan/inf would only fail later, mid-run, as exit 1
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a finite number")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a whole number")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected true or false")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a text in quotes")
+        return value
+    if origin is list:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a list like [0, 1]")
+        return [_coerce(v, args[0], source, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{source}: {key} = {value!r}: expected a table")
+        return {k: _coerce(v, args[1], source, f"{key}.{k}") for k, v in value.items()}
+    return value

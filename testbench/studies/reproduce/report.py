@@ -1,0 +1,170 @@
+"""``report.md``: every claim of the paper next to our figure and a verdict, then the data."""
+
+from __future__ import annotations
+
+import os
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+
+from testbench.studies.reproduce.claims import (DIFFERS, HOLDS, NOT_CHECKED, ClaimResult,
+                                        lane_change_metrics, overtake_metrics)
+from testbench.studies.reproduce.measures import DEFINITIONS, fmt_time
+from testbench.studies.reproduce.studies import Figure, ReproduceSettings, TimingRow
+from testbench.studies.reproduce.sweep import RunData
+
+
+@dataclass
+class ReportInputs:
+    """What the report is made of."""
+
+    out: Path
+    targets: tuple[str, ...]
+    settings: ReproduceSettings
+    figures: list[Figure]
+    runs: dict[str, RunData]
+    claims: list[ClaimResult]
+    timing: list[TimingRow]
+    sweep_wall: float
+    total_wall: float
+    tuning_text: str | None = None
+    command: str = ""
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _rel(path: Path | None, out: Path) -> str:
+    if path is None:
+        return "-"
+    try:
+        return str(Path(path).resolve().relative_to(out.resolve()))
+    except ValueError:
+        return str(path)
+
+
+def counts(claims: list[ClaimResult]) -> dict[str, int]:
+    result = {HOLDS: 0, DIFFERS: 0, NOT_CHECKED: 0}
+    for c in claims:
+        result[c.verdict] += 1
+    return result
+
+
+def render(inputs: ReportInputs) -> str:
+    """The whole report as Markdown."""
+    s = inputs.settings
+    n = counts(inputs.claims)
+    form = "reduced (CI)" if s.reduced else "full (the paper's settings)"
+    lines = [
+        "# Reproduction of Andersson & Strinnholm (KTH 2018), *Autonomous Highway Overtaking "
+        "With Model Predictive Control*",
+        "",
+        f"Made by `{inputs.command or 'testbench reproduce'}`: the **{form}** form of "
+        f"{', '.join(inputs.targets)}; {len(inputs.runs)} runs through `testbench.run` on "
+        f"{s.workers} worker process(es), {inputs.sweep_wall:.1f} s for the runs and "
+        f"{inputs.total_wall:.1f} s in all, on {platform.python_implementation()} "
+        f"{platform.python_version()}, {os.cpu_count()} CPU(s). Every run is kept as a Rerun "
+        f"recording under `runs/` (open one with `rerun runs/<name>.rrd` or `testbench view`).",
+        "",
+        f"**Verdicts: {n[HOLDS]} hold, {n[DIFFERS]} differ, {n[NOT_CHECKED]} not checked.**",
+        "",
+        "## Claims",
+        "",
+        "| # | the paper says | measure | ours | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for i, r in enumerate(inputs.claims, 1):
+        c, o = r.claim, r.outcome
+        verdict = f"**{o.verdict}**" + (f": {o.reason}" if o.reason else "")
+        tag = " (CI)" if c.structural else ""
+        lines.append(f"| {i}. `{c.id}`{tag} | {_cell(c.where)}: \"{_cell(c.quote)}\" | "
+                     f"{_cell(c.measure)} | {_cell(o.measured)} | {_cell(verdict)} |")
+    lines += ["", "(CI) marks the structural claims the reduced form asserts in the test suite.", "",
+              "## Measures", "", DEFINITIONS]
+
+    for figure in inputs.figures:
+        lines += _figure_section(figure, inputs)
+    if inputs.timing:
+        lines += _timing_section(inputs)
+    if inputs.tuning_text:
+        lines += ["## PID tuning with python-control", "",
+                  "![PID step responses](pid-tuning.png)", "",
+                  "Data: [pid-tuning.csv](pid-tuning.csv). Output of `testbench tune pid "
+                  "--scenario lane-change`:", "", "```", inputs.tuning_text, "```", ""]
+    lines += _notes(inputs)
+    return "\n".join(lines) + "\n"
+
+
+def _figure_section(figure: Figure, inputs: ReportInputs) -> list[str]:
+    overtake = figure.name == "fig10"
+    lines = [f"## {figure.title}", "", f"![{figure.name}]({figure.name}.png)", "",
+             f"Data: [{figure.name}.csv]({figure.name}.csv) (time and y of each curve).", ""]
+    if overtake:
+        lines += ["| curve | beside lead (y >= 6.75 m) | y max | excess variation | reversals | "
+                  "min clearance | end y | compute | recording |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+    else:
+        lines += ["| curve | t50 | t95 | settled (2 %) | overshoot | excess variation | reversals | "
+                  "compute | recording |", "|---|---|---|---|---|---|---|---|---|"]
+    rows = [(c.label, c.spec) for c in figure.curves + figure.extra]
+    for label, spec in rows:
+        run = inputs.runs[spec.key]
+        rec = _rel(run.recording, inputs.out)
+        if overtake:
+            x = overtake_metrics(run)
+            lines.append(f"| {label} | {fmt_time(x.pass_time)} | {x.y_max:.3f} m | {x.excess:.3f} m | "
+                         f"{x.reversals} | {x.clearance:.2f} m | {x.y_end:.3f} m | "
+                         f"{1e3 * x.compute:.3g} ms | `{rec}` |")
+        else:
+            x = lane_change_metrics(run)
+            lines.append(f"| {label} | {fmt_time(x.t50)} | {fmt_time(x.t95)} | {fmt_time(x.settle)} | "
+                         f"{x.overshoot:.3f} m | {x.excess:.3f} m | {x.reversals} | "
+                         f"{1e3 * x.compute:.3g} ms | `{rec}` |")
+    lines.append("")
+    return lines
+
+
+def _timing_section(inputs: ReportInputs) -> list[str]:
+    s = inputs.settings
+    lines = ["## Table II: calculation time of the 12 s overtake", "",
+             "![table2](table2.png)", "",
+             f"Data: [table2.csv](table2.csv). Ours: the sum of the controller's wall times over the run "
+             f"(its `step` calls only), best of {s.timing_repeats} run(s) (median beside it), measured "
+             f"while {s.workers} worker process(es) shared the machine. QP iterations are DAQP's "
+             f"active-set iterations summed over the run: they do not depend on the machine.", "",
+             "| constraint type | paper [s] | ours, best [s] | ours, median [s] | ours / paper | calls "
+             "| QPs solved | QP iterations | ours per call |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in inputs.timing:
+        lines.append(f"| {r.label} | {r.paper:.2f} | {r.ours:.4f} | {r.median:.4f} | 1/{1 / r.ratio:.0f} "
+                     f"| {r.calls} | {r.qp_solves:.0f} | {r.iterations:.0f} | {r.per_call_ms:.3g} ms |")
+    lines.append("")
+    return lines
+
+
+def _notes(inputs: ReportInputs) -> list[str]:
+    return [
+        "## Decisions and caveats",
+        "",
+        "- Runs: the plant is the kinematic bicycle FMU stepped at 0.01 s, the controllers at "
+        "their own period (PID 0.1 s, an MPC at its sample time T, so Fig. 9's pairs change both); "
+        "the controller's output reaches the plant in the tick it is computed (`latency = zero`, the "
+        "paper's assumption).",
+        "- Settings the paper prints (q, N, T, the PID gains of Table I) are passed to each run as "
+        "overrides; the limits are the scenarios': Figs. 8/9 only |delta| <= pi/8 (sec. V-B), Fig. 10 "
+        "all of eq. (25), including the 0.05 rad/s rate limit that makes the overtake's steering slow.",
+        "- x_s of eq. (1) reads v in km/h: 58.3 m at 30 m/s (in m/s it would be 4.5 m, shorter than "
+        "a car). With it the 50 m start gap is already inside x_s.",
+        "- The paper shows figures, not numbers (except Tables I and II), so each verdict compares "
+        "our measure with the paper's words; thresholds are in the measure column.",
+        "- Compute times are wall times of one process on a shared machine; they vary by some "
+        "tens of percent between runs, which matters only for the close Table II orderings.",
+        "",
+    ]
+
+
+def write(inputs: ReportInputs) -> Path:
+    path = inputs.out / "report.md"
+    path.write_text(render(inputs), encoding="utf-8")
+    return path
