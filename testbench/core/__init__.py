@@ -8,9 +8,10 @@ from testbench.core.errors import ModelError, RunError, ScenarioError, Testbench
 from testbench.core.observers import Geometry, Observer, RunInfo
 from testbench.core.tables import fill_dataclass
 from testbench.core.timebase import TimeBase
+from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 
 __all__ = [
     "Diagnostics", "DiscreteBlock", "Geometry", "Manipulator", "ModelError", "Observer",
-    "Plant", "RunError", "RunInfo", "ScenarioError", "TestbenchError", "TimeBase",
-    "fill_dataclass",
+    "Plant", "RunError", "RunInfo", "STUDY_SPEED", "STUDY_VEHICLE", "ScenarioError",
+    "TestbenchError", "TimeBase", "VehicleGeometry", "fill_dataclass",
 ]

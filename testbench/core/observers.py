@@ -12,6 +12,7 @@ from typing import Protocol
 import numpy as np
 
 from testbench.core.blocks import DiscreteBlock
+from testbench.core.vehicle import STUDY_VEHICLE
 
 
 @dataclass(frozen=True)
@@ -20,8 +21,8 @@ class Geometry:
 
     lane_width: float = 5.0
     n_lanes: int = 2
-    car_length: float = 4.7
-    car_width: float = 1.8
+    car_length: float = STUDY_VEHICLE.length
+    car_width: float = STUDY_VEHICLE.width
 
 
 @dataclass
