@@ -16,9 +16,9 @@ from testbench.assembly.metrics import lateral_acceleration, time_beyond
 from testbench.core.tables import parse_value
 from testbench.studies.sweep import SweepSettings, load_study, read_table, report, run_point, run_study
 from testbench.studies.sweep.executors import DaskExecutor, InlineExecutor, LocalExecutor, WorkerDied
-from testbench.studies.sweep.study import Point, check_points, toml_value
+from testbench.studies.sweep.columns import TIMING_COLUMNS, toml_value
+from testbench.studies.sweep.study import Point, check_points
 from testbench.studies.sweep.table import ResultTable
-from testbench.studies.sweep.worker import TIMING_COLUMNS
 
 SMALL = """\
 scenario = "overtake"

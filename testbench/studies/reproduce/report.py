@@ -7,8 +7,8 @@ import platform
 from dataclasses import dataclass
 from pathlib import Path
 
-from testbench.studies.reproduce.claims import (DIFFERS, HOLDS, NOT_CHECKED, ClaimResult,
-                                        lane_change_metrics, overtake_metrics)
+from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, ClaimResult,
+                                                  lane_change_metrics, overtake_metrics)
 from testbench.studies.reproduce.measures import DEFINITIONS, fmt_time
 from testbench.studies.reproduce.studies import Figure, ReproduceSettings, TimingRow
 from testbench.studies.reproduce.sweep import RunData

@@ -9,6 +9,7 @@ defaults cannot silently change the reproduction; what the paper leaves to the s
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +18,7 @@ import numpy as np
 
 from testbench.core.errors import RunError, ScenarioError
 from testbench.studies.reproduce.sweep import RunData, RunSpec
-from testbench.studies.tuning import PAPER_GAINS
+from testbench.studies.tuning.design import PAPER_GAINS
 
 PAPER_Q = (0.01, 1.0, 100.0, 10000.0)
 """Fig. 8: q22 of Q, with N = 10, T = 0.1."""
@@ -95,7 +96,10 @@ def lane_change_mpc(N: int, T: float, q: float) -> RunSpec:
 
 
 def lane_change_pid() -> RunSpec:
-    return RunSpec("lane-change-pid-table1", "pid", "lane-change", tuple(PAPER_GAINS.overrides()))
+    """The PID of Table I; its gains are written into the run as the paper prints them (a
+    ``RunSpec`` is text: it names the run and travels to the worker processes)."""
+    gains = tuple(f"pid.{name}={getattr(PAPER_GAINS, name)!r}" for name in ("kc", "ki", "kd"))
+    return RunSpec("lane-change-pid-table1", "pid", "lane-change", gains)
 
 
 def overtake(controller: str, duration: float, repeat: int = 1, extra: tuple[str, ...] = (),
@@ -274,8 +278,6 @@ def table2_rows(specs: dict[str, list[RunSpec]], runs: dict[str, RunData]) -> li
 
 def write_table2_csv(rows: list[TimingRow], path: Path) -> None:
     """Table II as CSV (the csv module quotes the labels' commas)."""
-    import csv
-
     with path.open("w", encoding="utf-8", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["constraint_type", "controller", "paper_s", "ours_best_s", "ours_median_s",

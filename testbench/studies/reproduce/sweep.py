@@ -19,7 +19,10 @@ from typing import TextIO
 
 import numpy as np
 
+from testbench.assembly.runner import run
 from testbench.core.errors import RunError, ScenarioError, TestbenchError
+from testbench.studies.sweep.executors import make_executor
+from testbench.studies.sweep.progress import ProgressBar
 
 SIGNALS = ("x", "y", "theta", "delta", "lead_x", "lead_y")
 """The signals kept from each run (those present)."""
@@ -70,8 +73,6 @@ class RunData:
 
 def execute(spec: RunSpec, runs_dir: Path | None) -> RunData:
     """Run one spec through ``testbench.run``; a module-level function, so workers can pickle it."""
-    from testbench.assembly.runner import run
-
     out = runs_dir / f"{spec.key}.rrd" if runs_dir is not None else None
     start = time.perf_counter()
     result = run(controller=spec.controller, scenario=spec.scenario, overrides=list(spec.overrides),
@@ -119,9 +120,6 @@ def run_sweep(specs: Sequence[RunSpec], runs_dir: Path | None, workers: int = 2,
     no thread of the parent (Rerun's) is forked half-way, and a worker that dies is reported
     as its run's failure.
     """
-    from testbench.studies.sweep.executors import make_executor
-    from testbench.studies.sweep.progress import ProgressBar
-
     if workers < 1:
         raise ScenarioError(f"--workers {workers}: need at least 1")
     todo = unique_specs(specs)

@@ -27,6 +27,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Generic, Protocol, TypeVar
 
 from testbench.core.errors import RunError, ScenarioError
+from testbench.studies.sweep.worker import warm_up
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -77,8 +78,6 @@ def init_local_worker() -> None:
     A parent killed outright (SIGKILL) cannot shut the pool down, and its workers would
     wait for work forever: a thread watches the parent and ends the worker with it.
     """
-    from testbench.studies.sweep.worker import warm_up
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent = multiprocessing.parent_process()
     if parent is not None:
@@ -325,8 +324,6 @@ class DaskExecutor:
         """Start (or connect to) the cluster and import what a run needs on every worker."""
         import dask
         from distributed import Client, LocalCluster
-
-        from testbench.studies.sweep.worker import warm_up
 
         if self._client is not None:
             return

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 
 from testbench.core.errors import ScenarioError
+from testbench.core.suggest import did_you_mean
 from testbench.studies.sweep.table import read_table
-from testbench.studies.sweep.worker import METRIC_COLUMNS, RESULT_COLUMNS
+from testbench.studies.sweep.columns import METRIC_COLUMNS, RESULT_COLUMNS
 
 LABELS: dict[str, str] = {
     "collision": "collision rate",
@@ -77,8 +78,6 @@ def report(table: str | Path, out: str | Path | None = None,
     if metrics is not None:
         unknown = [m for m in metrics if m not in METRIC_COLUMNS]
         if unknown:
-            from testbench.core.suggest import did_you_mean
-
             raise ScenarioError(f"--metrics: unknown metric '{unknown[0]}'"
                                 f"{did_you_mean(unknown[0], METRIC_COLUMNS)}; metrics: "
                                 f"{', '.join(METRIC_COLUMNS)}")

@@ -56,10 +56,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from testbench.core.errors import ModelError, ScenarioError
+from models import BUILTIN_MODELS
+from testbench.assembly.registry import check_controller_name, make_blocks, mpc_table
+from testbench.assembly.runner import build_plants
 from testbench.config.scenario import SCENARIO_DIR, load_scenario
-from testbench.core.tables import apply_override, fill_dataclass
+from testbench.core.errors import ModelError, ScenarioError
 from testbench.core.suggest import did_you_mean
+from testbench.core.tables import apply_override, fill_dataclass
+from testbench.studies.sweep.columns import RESULT_COLUMNS, column_type, column_value, toml_value
 
 SPECIAL_KEYS = ("controller", "plant")
 """Sweepable keys that are not scenario fields: the controller and the plant of the run."""
@@ -212,8 +216,6 @@ class Study:
 
     def _plant_ref(self, plant: str) -> str:
         """A built-in model name as is; a file path relative to the study file."""
-        from models import BUILTIN_MODELS
-
         if plant in BUILTIN_MODELS or Path(plant).is_absolute():
             return plant
         return str((self.directory / plant).resolve())
@@ -364,8 +366,6 @@ def _dimension(key: str, kind: str, values: list[Any], source: str, where: str) 
 def _check_keys(grid: Sequence[Dimension], rand: Sequence[Dimension], fixed: Iterable[str],
                 source: str) -> None:
     """A key may be swept once and is then not also fixed; none may shadow a result column."""
-    from testbench.studies.sweep.worker import RESULT_COLUMNS
-
     grid_keys = {d.key for d in grid}
     for d in rand:
         if d.key in grid_keys:
@@ -387,8 +387,6 @@ def _check_keys(grid: Sequence[Dimension], rand: Sequence[Dimension], fixed: Ite
 
 def _check_values(study: Study) -> None:
     """Every swept value alone on the base scenario: errors name the table and the key."""
-    from testbench.assembly.registry import check_controller_name
-
     for where, d in [("[grid]", d) for d in study.grid] + [("[random]", d) for d in study.random]:
         values = d.values if d.kind != "uniform" else (d.low, d.high)
         for value in values:
@@ -425,9 +423,6 @@ class PointChecker:
 
     def check(self, point: Point) -> None:
         """Raise the point's first scenario or model error, naming the study and the point."""
-        from testbench.assembly.registry import make_blocks, mpc_table
-        from testbench.assembly.runner import build_plants
-
         try:
             spec = load_scenario(point.scenario, point.overrides)
             if point.controller.startswith("mpc"):
@@ -464,54 +459,10 @@ def representatives(points: Iterable[Point]) -> list[Point]:
     return list(seen.values())
 
 
-def toml_value(value: Any) -> str:
-    """A value as TOML text, the way ``--set`` reads it back (``parse_value``)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)  # the shortest text that reads back as the same double
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)  # JSON's escapes are TOML's
-    if isinstance(value, list):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{json.dumps(str(k))} = {toml_value(v)}"
-                               for k, v in value.items()) + "}"
-    return str(value)
-
-
-def column_type(values: Sequence[Any]) -> str:
-    """The table column type that holds all of ``values``: bool, int, float or string."""
-    if all(isinstance(v, bool) for v in values):
-        return "bool"
-    if any(isinstance(v, bool) for v in values):
-        return "string"
-    if all(isinstance(v, int) for v in values):
-        return "int"
-    if all(isinstance(v, (int, float)) for v in values):
-        return "float"
-    return "string"
-
-
-def column_value(value: Any, kind: str) -> Any:
-    """``value`` as its column holds it (a list or a table as its TOML text)."""
-    if kind == "float":
-        return float(value)
-    if kind == "string" and not isinstance(value, str):
-        return toml_value(value)
-    return value
-
-
 def _short(value: Any) -> str:
     return value if isinstance(value, str) else (f"{value:.6g}" if isinstance(value, float)
                                                   else toml_value(value))
 
 
 __all__ = ["Dimension", "Point", "PointChecker", "Study", "StudyFile", "check_points",
-           "load_study", "representatives", "toml_value"]
+           "load_study", "representatives"]

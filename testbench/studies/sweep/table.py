@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from testbench.core.errors import ScenarioError
-from testbench.studies.sweep.worker import RESULT_COLUMNS, STATUS_COLUMNS
+from testbench.studies.sweep.columns import RESULT_COLUMNS, STATUS_COLUMNS
 
 WRITE_BUDGET = 0.02
 """Largest share of the sweep's wall time spent rewriting the table."""

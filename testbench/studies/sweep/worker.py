@@ -16,65 +16,13 @@ import socket
 import time
 from typing import Any
 
+from testbench.assembly.metrics import failed_solves, max_slack
+from testbench.assembly.runner import run
 from testbench.core.errors import TestbenchError
 from testbench.studies.sweep.study import Point
 
-STATUS_COLUMNS: dict[str, str] = {
-    "point_id": "string",
-    "completed": "bool",
-    "failure": "string",
-    "failure_kind": "string",
-}
-"""``failure_kind``: None, 'run' (failed during the run; the metrics are of the partial
-run), 'setup' (a scenario or model error before it started) or 'crash' (any other
-exception, or the worker process died)."""
-
-METRIC_COLUMNS: dict[str, str] = {
-    "collision": "bool",
-    "min_clearance": "float",
-    "time_in_left_lane": "float",
-    "max_lateral_acceleration": "float",
-    "max_abs_delta": "float",
-    "max_slack": "float",
-    "lane_change_time": "float",
-    "overshoot": "float",
-    "controller_median_ms": "float",
-    "controller_max_ms": "float",
-    "deadline_overruns": "int",
-    "failed_solves": "int",
-    "fallbacks": "int",
-    "controller_errors": "int",
-    "controller_calls": "int",
-    "max_abs_theta": "float",
-    "final_y": "float",
-    "simulated_time": "float",
-}
-"""Per-run metrics (testbench.assembly.metrics.Summary), in the order the report lists them."""
-
-INFO_COLUMNS: dict[str, str] = {
-    "lateral_acceleration_source": "string",
-    "scenario": "string",
-    "overrides": "list<string>",
-    "recording": "string",
-    "elapsed_s": "float",
-    "worker": "string",
-    "finished_at": "timestamp",
-}
-
-RESULT_COLUMNS: dict[str, str] = {**STATUS_COLUMNS, **METRIC_COLUMNS, **INFO_COLUMNS}
-"""Every column that is not a parameter, in table order (the parameters come after
-``point_id``)."""
-
-TIMING_COLUMNS: tuple[str, ...] = ("controller_median_ms", "controller_max_ms",
-                                   "deadline_overruns", "elapsed_s", "worker", "finished_at")
-"""Columns that depend on wall time or on the worker: the rest of a row is the same
-wherever and however often the point runs (with latency = "zero")."""
-
-
 def run_point(point: Point) -> dict[str, Any]:
     """Run one point and return its row; a module-level function, so workers can pickle it."""
-    from testbench.assembly.runner import run
-
     start = time.perf_counter()
     row: dict[str, Any] = {}
     try:
@@ -118,8 +66,6 @@ def base_row(point: Point) -> dict[str, Any]:
 
 def metrics_row(result: Any) -> dict[str, Any]:
     """The metric columns of a ``RunResult``: its summary and its controller's diagnostics."""
-    from testbench.assembly.metrics import failed_solves, max_slack
-
     s = result.summary
     block = list(result.blocks.values())[-1] if result.blocks else None  # the controller
     timing = s.controller_timing

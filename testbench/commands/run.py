@@ -1,0 +1,41 @@
+"""``testbench run``: one closed-loop run, its summary printed."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from testbench.assembly.runner import run
+from testbench.core.errors import ScenarioError
+from testbench.studies.subcommand import one_line
+
+
+def mapping_pairs(items: Sequence[str], option: str) -> dict[str, str]:
+    """``--map signal=variable`` items as a dict."""
+    result = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise ScenarioError(f"{option} {item!r}: write it as signal=variable, e.g. {option} delta=steer")
+        result[key.strip()] = value.strip()
+    return result
+
+
+def run_command(args: argparse.Namespace) -> int:
+    overrides = list(args.set)
+    if args.interface:
+        overrides.append(f'plant.interface="{args.interface}"')
+    result = run(
+        args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=overrides,
+        mapping=mapping_pairs(args.map, "--map"), latency=args.latency,
+        out=args.out, record=not args.no_record, view=args.view,
+    )
+    print(result.summary.table())
+    if result.recording is not None:
+        print(f"recording: {result.recording}")
+        print(f"summary:   {result.summary_path}")
+    if result.failure:
+        print(f"testbench: run failed: {one_line(result.failure)}", file=sys.stderr)
+        return 1
+    return 0
