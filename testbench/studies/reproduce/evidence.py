@@ -95,8 +95,8 @@ class Metrics:
     """Overtake: first time y >= gamma2 - 0.25 m (beside the lead car, clear of it)."""
 
 
-def run_metrics(run: RunData, target: float, settle: float | None, monotone_through=(),
-                pass_time: float | None = None) -> Metrics:
+def run_metrics(run: RunData, target: float, settle: float | None,
+                monotone_through: tuple[float, ...] = (), pass_time: float | None = None) -> Metrics:
     """The measures of a run heading for the lane centre ``target``."""
     t, y, s = run.times, run.y, run.summary
     return Metrics(
@@ -124,7 +124,7 @@ def lane_change_metrics(run: RunData, target: float = STUDY.left_lane) -> Metric
 
 def overtake_metrics(run: RunData) -> Metrics:
     beside = m.first_time(run.times, run.y >= STUDY.gamma2 - 0.05 * STUDY.lane_width)
-    return run_metrics(run, STUDY.left_lane, None, [STUDY.gamma2], beside)
+    return run_metrics(run, STUDY.left_lane, None, (STUDY.gamma2,), beside)
 
 
 class Evidence:

@@ -14,6 +14,7 @@ the command line can register its subcommands cheaply.
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 from testbench.studies.sweep.cli import register
@@ -31,7 +32,5 @@ _LAZY = {
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(f"testbench.studies.sweep.{_LAZY[name]}"), name)
     raise AttributeError(f"module 'testbench.studies.sweep' has no attribute {name!r}")
