@@ -98,8 +98,11 @@ def metrics_row(result: Any) -> dict[str, Any]:
 
 
 def warm_up() -> None:
-    """Import what every run needs, once per worker, before the first point arrives."""
-    import testbench.assembly.runner  # noqa: F401 - fmpy, numpy, the scheduler
+    """Import what every run needs, once per worker, before the first point arrives.
+
+    The run's own modules came with this one; the MPC's solvers (casadi, daqp) load only
+    when an MPC is built, so they are imported here rather than by the first MPC point.
+    """
     import controllers.mpc  # noqa: F401 - casadi and the QP solver
 
 
