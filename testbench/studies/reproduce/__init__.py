@@ -15,10 +15,10 @@ import importlib
 from typing import Any
 
 from testbench.studies.reproduce.cli import register
-from testbench.studies.reproduce.targets import CLAIM_TARGETS, TARGETS, claim_target, expand_targets
+from testbench.studies.reproduce.targets import TARGETS, expand_targets
 
-__all__ = ["CLAIM_TARGETS", "TARGETS", "ReproduceResult", "ReproduceSettings", "claim_target",
-           "expand_targets", "register", "reproduce"]
+__all__ = ["TARGETS", "ReproduceResult", "ReproduceSettings", "expand_targets", "register",
+           "reproduce"]
 
 _LAZY = {"reproduce": "reproduction", "ReproduceResult": "reproduction",
          "ReproduceSettings": "studies"}

@@ -5,7 +5,7 @@ the paper's statement holds. Thresholds are part of each claim's stated measure.
 runs are not in this reproduction (the reduced form runs fewer points) is "not checked".
 Claims marked ``structural`` are orderings and facts the reduced form must confirm in CI.
 The claims live one module per figure (``claims_fig8`` ... ``claims_table2``); ``CLAIMS``
-lists them in the report's order.
+lists them in the report's order, ``BY_TARGET`` by target.
 """
 
 from __future__ import annotations
@@ -13,12 +13,16 @@ from __future__ import annotations
 from testbench.studies.reproduce import claims_fig8, claims_fig9, claims_fig10, claims_table2
 from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, VERDICTS, Claim,
                                                   ClaimResult, Evidence, Metrics, Missing, Outcome)
+from testbench.studies.reproduce.targets import TARGETS
 
-__all__ = ["CLAIMS", "DIFFERS", "HOLDS", "NOT_CHECKED", "VERDICTS", "Claim", "ClaimResult",
+__all__ = ["BY_TARGET", "CLAIMS", "DIFFERS", "HOLDS", "NOT_CHECKED", "VERDICTS", "Claim", "ClaimResult",
            "Evidence", "Metrics", "Missing", "Outcome", "evaluate"]
 
-CLAIMS: list[Claim] = [*claims_fig8.CLAIMS, *claims_fig9.CLAIMS, *claims_fig10.CLAIMS,
-                       *claims_table2.CLAIMS]
+BY_TARGET: dict[str, list[Claim]] = {"fig8": claims_fig8.CLAIMS, "fig9": claims_fig9.CLAIMS,
+                                     "fig10": claims_fig10.CLAIMS, "table2": claims_table2.CLAIMS}
+"""The claims of each target of ``testbench reproduce`` (Fig. 8 includes the PID against the
+MPC, Table II the paper's conclusion)."""
+CLAIMS: list[Claim] = [c for target in TARGETS for c in BY_TARGET[target]]
 
 
 def evaluate(evidence: Evidence, claims: list[Claim] | None = None) -> list[ClaimResult]:

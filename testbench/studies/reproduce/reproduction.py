@@ -15,7 +15,7 @@ from testbench.studies.reproduce.claims import ClaimResult
 from testbench.studies.reproduce.report import counts
 from testbench.studies.reproduce.studies import ReproduceSettings, TimingRow
 from testbench.studies.reproduce.sweep import RunData, run_sweep
-from testbench.studies.reproduce.targets import TARGETS, claim_target, expand_targets
+from testbench.studies.reproduce.targets import TARGETS, expand_targets
 from testbench.studies.tuning.analysis import pid_tuning
 from testbench.studies.tuning.report import format_report, plot_report, write_csv
 
@@ -83,7 +83,7 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
         files += [out / "pid-tuning.png", out / "pid-tuning.csv"]
 
     evidence = claims_mod.Evidence(runs, settings, timing)
-    relevant = [c for c in claims_mod.CLAIMS if claim_target(c.id) in chosen]
+    relevant = [c for target in chosen for c in claims_mod.BY_TARGET[target]]
     results = claims_mod.evaluate(evidence, relevant)
     total_wall = time.perf_counter() - start
     inputs = report_mod.ReportInputs(out, chosen, settings, figures, runs, results, timing,
