@@ -12,10 +12,11 @@ import numpy as np
 
 from testbench.core.blocks import Diagnostics
 from testbench.core.errors import ScenarioError
+from testbench.core.settings import PeriodicSettings
 
 
 @dataclass
-class OpenLoopSettings:
+class OpenLoopSettings(PeriodicSettings):
     """The input signal to apply."""
 
     times: list[float] = field(default_factory=lambda: [0.0])
@@ -49,7 +50,7 @@ class OpenLoop:
         settings.check()
         self.settings = settings
         self.name = name
-        self.period = settings.period
+        self.period = settings.call_period
         self.diagnostics: Diagnostics | None = None
 
     def reset(self) -> None:

@@ -16,10 +16,11 @@ import numpy as np
 
 from testbench.core.blocks import Diagnostics
 from testbench.core.errors import ScenarioError
+from testbench.core.settings import PeriodicSettings
 
 
 @dataclass
-class PidSettings:
+class PidSettings(PeriodicSettings):
     """Gains and limits of the PID (defaults: the paper's Table I)."""
 
     kc: float = 0.13
@@ -51,7 +52,7 @@ class Pid:
         settings.check()
         self.settings = settings
         self.name = name
-        self.period = settings.period
+        self.period = settings.call_period
         self.diagnostics: Diagnostics | None = None
         self.reset()
 

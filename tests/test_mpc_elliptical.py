@@ -9,7 +9,7 @@ own warm start, it must reach the same local optimum.
 import numpy as np
 import pytest
 
-import controllers.mpc.ocp as ocp
+import controllers.mpc.qp as ocp
 from controllers.mpc import MpcSettings, make_mpc
 from oracles import mpc_reference as ref
 

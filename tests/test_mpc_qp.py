@@ -13,7 +13,8 @@ import pytest
 from controllers.mpc import MpcSettings, make_mpc
 from oracles import mpc_reference as ref
 from controllers.mpc.dynamic import dynamic_ymin
-from controllers.mpc.ocp import INF, CondensedModel, predict_nonlinear
+from controllers.mpc.prediction import CondensedModel, predict_nonlinear
+from controllers.mpc.qp import INF
 
 
 def sample_problems(seed: int, n: int, lead: bool = True):

@@ -8,39 +8,58 @@ differs only in the keep-out constraint around the lead car:
 - ``mpc-elliptical``: eq. (17), an NLP (sequential convex programming over DAQP QPs);
 - ``mpc-mixed-integer``: eqs. (18)-(22), a big-M MIQP solved exactly as one QP;
 - ``mpc-straight`` / ``mpc-sloped``: eqs. (23)-(24) with a 90-degree / sloped edge (QPs).
+
+The settings (``controllers.mpc.settings``) load without the solver, so a scenario can be
+checked without DAQP; the formulations load when ``make_mpc`` first builds one.
 """
 
 from __future__ import annotations
 
+from controllers.mpc.settings import (DynamicSettings, EllipticalSettings,
+                                      MixedIntegerSettings, MpcSettings, OcpSettings)
+from controllers.safety import greibe_distance
 from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
 
-from controllers.mpc.dynamic import DynamicMpc
-from controllers.mpc.elliptical import EllipticalMpc
-from controllers.mpc.lane_change import LaneChangeMpc
-from controllers.mpc.mixed_integer import MixedIntegerMpc
-from controllers.mpc.ocp import MpcSettings, greibe_distance
-
 FORMULATIONS = ("mpc", "mpc-elliptical", "mpc-mixed-integer", "mpc-straight", "mpc-sloped")
 
-__all__ = ["FORMULATIONS", "MpcSettings", "greibe_distance", "make_mpc"]
+SETTINGS: dict[str, type[OcpSettings]] = {
+    "mpc": OcpSettings,
+    "mpc-elliptical": EllipticalSettings,
+    "mpc-mixed-integer": MixedIntegerSettings,
+    "mpc-straight": DynamicSettings,
+    "mpc-sloped": DynamicSettings,
+}
+"""The settings each formulation takes (the fields of ``MpcSettings`` it uses)."""
+
+__all__ = ["FORMULATIONS", "SETTINGS", "MpcSettings", "greibe_distance", "make_mpc"]
 
 
 def make_mpc(name: str, settings: MpcSettings | None = None) -> DiscreteBlock:
-    """Build the controller ``name`` (one of FORMULATIONS); ScenarioError on bad input."""
+    """Build the controller ``name`` (one of FORMULATIONS); ScenarioError on bad input.
+
+    ``settings`` is the whole ``[mpc]`` table (every formulation's keys, all checked); the
+    controller gets its own part of it.
+    """
     if settings is None:
         settings = MpcSettings()
     if not isinstance(settings, MpcSettings):
         raise ScenarioError(f"mpc settings: expected MpcSettings, got {type(settings).__name__}")
     settings.validate()
+    if name not in SETTINGS:
+        raise ScenarioError(f"controller {name!r} is not an MPC formulation: use one of "
+                            f"{', '.join(FORMULATIONS)}")
+    own = settings.for_class(SETTINGS[name])
+    # The formulations import DAQP: deferred so that reading the settings does not load it.
+    from controllers.mpc.dynamic import DynamicMpc
+    from controllers.mpc.elliptical import EllipticalMpc
+    from controllers.mpc.lane_change import LaneChangeMpc
+    from controllers.mpc.mixed_integer import MixedIntegerMpc
+
     if name == "mpc":
-        return LaneChangeMpc(name, settings)
+        return LaneChangeMpc(name, own)
     if name == "mpc-elliptical":
-        return EllipticalMpc(name, settings)
+        return EllipticalMpc(name, own)
     if name == "mpc-mixed-integer":
-        return MixedIntegerMpc(name, settings)
-    if name == "mpc-straight":
-        return DynamicMpc(name, settings, slope_deg=90.0)
-    if name == "mpc-sloped":
-        return DynamicMpc(name, settings, slope_deg=settings.slope_deg)
-    raise ScenarioError(f"controller {name!r} is not an MPC formulation: use one of {', '.join(FORMULATIONS)}")
+        return MixedIntegerMpc(name, own)
+    return DynamicMpc(name, own, slope_deg=90.0 if name == "mpc-straight" else own.slope_deg)

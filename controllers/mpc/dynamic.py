@@ -13,7 +13,9 @@ import math
 
 import numpy as np
 
-from controllers.mpc.ocp import INF, Lead, MpcSettings, QpMpcBlock, profile_arrays
+from controllers.mpc.ocp import KeepOut, KeepOutMpc, Lead, profile_arrays
+from controllers.mpc.qp import INF
+from controllers.mpc.settings import DynamicSettings
 
 
 def dynamic_ymin(xk: np.ndarray, xLk: np.ndarray, gamma2: float, x_s: float,
@@ -26,21 +28,23 @@ def dynamic_ymin(xk: np.ndarray, xLk: np.ndarray, gamma2: float, x_s: float,
     return np.minimum(gamma2, gamma2 + S * (x_s - dist))
 
 
-class DynamicMpc(QpMpcBlock):
+class DynamicMpc(KeepOutMpc):
     """``mpc-straight`` (90 degrees) and ``mpc-sloped`` (22.5 degrees by default)."""
 
     n_extra = 1
+    settings: DynamicSettings
 
-    def __init__(self, name: str, settings: MpcSettings, slope_deg: float) -> None:
+    def __init__(self, name: str, settings: DynamicSettings, slope_deg: float) -> None:
         super().__init__(name, settings)
         self.slope_deg = float(slope_deg)
 
-    def keep_out_bounds(self, t: float, xk: np.ndarray, lead: Lead):
+    def keep_out_bounds(self, t: float, xk: np.ndarray, lead: Lead) -> KeepOut:
         xLk = lead.x_at(self.model.k * self.settings.T)
         gamma2 = lead.y + self.settings.y_s
-        return [dynamic_ymin(xk, xLk, gamma2, self.x_s, self.slope_deg)], None
+        return KeepOut([dynamic_ymin(xk, xLk, gamma2, self.x_s, self.slope_deg)])
 
-    def keep_out_arrays(self, t, xk, lead, bounds):
+    def keep_out_arrays(self, t: float, xk: np.ndarray, lead: Lead,
+                        keep_out: KeepOut) -> dict[str, np.ndarray]:
         """The forbidden region at the call time around the lead (map frame), and the
         ymin vector the optimiser used at the predicted x (path frame)."""
         gamma2 = lead.y + self.settings.y_s
@@ -54,4 +58,4 @@ class DynamicMpc(QpMpcBlock):
         poly = np.array([(xl - xs - run, floor), (xl - xs, gamma2), (xl + xs, gamma2),
                          (xl + xs + run, floor), (xl - xs - run, floor)])
         return {"keep_out": poly,
-                "keep_out_bound": profile_arrays(xk, bounds[0])}
+                "keep_out_bound": profile_arrays(xk, keep_out.bounds[0])}

@@ -25,17 +25,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.mpc.ocp import INF, SLACK_REPORT, Lead, MpcSettings, Plan, QpMpcBlock, ellipse_polygon
+from controllers.mpc.ocp import SLACK_REPORT, KeepOutMpc, Lead, Plan, ellipse_polygon
+from controllers.mpc.qp import INF
+from controllers.mpc.settings import EllipticalSettings
 
 
-class EllipticalMpc(QpMpcBlock):
+class EllipticalMpc(KeepOutMpc):
     """``mpc-elliptical``: eq. (17) around the lead, semi-axes x_s and y_s."""
 
     n_extra = 1
+    settings: EllipticalSettings
 
-    def __init__(self, name: str, settings: MpcSettings) -> None:
+    def __init__(self, name: str, settings: EllipticalSettings) -> None:
         super().__init__(name, settings)
-        self._rho = self.qp._rho_default.copy()
+        # Work array: the soft weights of the QP's rows; each iterate rewrites the tangent
+        # rows, the others keep the QP's defaults.
+        self._rho = self.qp.rho_default.copy()
 
     def pass_side(self, lead: Lead, y0: float) -> float:
         """+1 to pass on the left (y > yL), -1 on the right."""
@@ -57,7 +62,7 @@ class EllipticalMpc(QpMpcBlock):
         N = s.N
         W = qp.W
         xs, ys, yL = self.x_s, s.y_s, lead.y
-        y_free = self.base_vectors(x0, y0, th0, u_prev)
+        y_free, f = self.base_vectors(x0, y0, th0, u_prev)
         xk = x0 + m.kvT
         dx2 = ((xk - lead.x_at(m.k * s.T)) / xs) ** 2
         r2 = 1.0 - dx2  # > 0 where the ellipse spans step k
@@ -89,7 +94,7 @@ class EllipticalMpc(QpMpcBlock):
             bl[sl] = np.where(use & ~upper, bound, -INF)
             bu[sl] = np.where(use & upper, bound, INF)
             rho[sl] = np.where(use, 1.0 / (2.0 * W * a2 * a2), qp.rho)
-            res = qp.solve(self._f, bu, bl, rho)
+            res = qp.solve(f, bu, bl, rho)
             n_qp += 1
             total_time += res.solve_time
             total_iter += res.iterations
@@ -116,8 +121,9 @@ class EllipticalMpc(QpMpcBlock):
                             "keep_out_bound": profile},
                     y=y, theta=th)
 
-    def _plan_without_lead(self, t, x0, y0, th0, u_prev) -> Plan:
+    def _plan_without_lead(self, t: float, x0: float, y0: float, th0: float,
+                           u_prev: float) -> Plan:
         sl = self.qp.extra_slices[0]
         self._bl[sl] = -INF
         self._bu[sl] = INF
-        return QpMpcBlock._plan(self, t, x0, y0, th0, u_prev, None)
+        return super()._plan(t, x0, y0, th0, u_prev, None)

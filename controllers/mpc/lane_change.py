@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from controllers.mpc.ocp import QpMpcBlock
+from controllers.mpc.settings import OcpSettings
 
 
 class LaneChangeMpc(QpMpcBlock):
@@ -11,3 +12,4 @@ class LaneChangeMpc(QpMpcBlock):
     inputs = ("x", "y", "theta", "delta")
     uses_lead = False
     n_extra = 0
+    settings: OcpSettings

@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.mpc.ocp import Lead, Plan, QpMpcBlock, profile_arrays
+from controllers.mpc.ocp import KeepOut, KeepOutMpc, Lead, Plan, profile_arrays
+from controllers.mpc.settings import MixedIntegerSettings
 
 
 def allowed_modes(xk: np.ndarray, xLk: np.ndarray, x_s: float, c: float) -> np.ndarray:
@@ -58,23 +59,24 @@ def mode_bounds(modes: np.ndarray, gamma1: float, gamma2: float, c: float) -> li
             np.where(modes == 3, gamma1, gamma1 - c)]
 
 
-class MixedIntegerMpc(QpMpcBlock):
+class MixedIntegerMpc(KeepOutMpc):
     """``mpc-mixed-integer``: the big-M MIQP, optimal by the reduction above."""
 
     n_extra = 3
+    settings: MixedIntegerSettings
 
-    def keep_out_bounds(self, t: float, xk: np.ndarray, lead: Lead):
+    def keep_out_bounds(self, t: float, xk: np.ndarray, lead: Lead) -> KeepOut:
         s = self.settings
         xLk = lead.x_at(self.model.k * s.T)
         gamma1, gamma2 = s.gamma1_value, lead.y + s.y_s
         modes = choose_modes(allowed_modes(xk, xLk, self.x_s, s.big_m), gamma1, gamma2)
-        self._modes = modes
         if np.any(modes == 0):
-            return [], Plan(np.zeros(s.N), "infeasible", False,
-                            scalars={"infeasible_steps": float(np.count_nonzero(modes == 0))})
-        return mode_bounds(modes, gamma1, gamma2, s.big_m), None
+            return KeepOut([], Plan(np.zeros(s.N), "infeasible", False, scalars={
+                "infeasible_steps": float(np.count_nonzero(modes == 0))}), modes)
+        return KeepOut(mode_bounds(modes, gamma1, gamma2, s.big_m), modes=modes)
 
-    def keep_out_arrays(self, t, xk, lead, bounds):
+    def keep_out_arrays(self, t: float, xk: np.ndarray, lead: Lead,
+                        keep_out: KeepOut) -> dict[str, np.ndarray]:
         """The region the binaries forbid at the call time (map frame): y below gamma2
         for phi1 <= x < phi2 (y below gamma1 is forbidden everywhere); and the selected
         bound at each predicted x (path frame); and the chosen modes."""
@@ -83,6 +85,6 @@ class MixedIntegerMpc(QpMpcBlock):
         lo, hi = min(gamma1, gamma2), max(gamma1, gamma2)
         p1, p2 = lead.x - self.x_s, lead.x + self.x_s
         poly = np.array([[p1, lo], [p1, hi], [p2, hi], [p2, lo], [p1, lo]])
-        selected = np.where(self._modes == 2, gamma2, gamma1)
+        selected = np.where(keep_out.modes == 2, gamma2, gamma1)
         return {"keep_out": poly, "keep_out_bound": profile_arrays(xk, selected),
-                "modes": self._modes.astype(float)}
+                "modes": keep_out.modes.astype(float)}

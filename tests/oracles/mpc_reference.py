@@ -22,7 +22,7 @@ import ctypes
 import casadi as ca
 import numpy as np
 
-from controllers.mpc.ocp import MpcSettings
+from controllers.mpc.settings import MpcSettings
 
 
 @dataclass
