@@ -11,13 +11,11 @@ from controllers.pid import Pid, PidSettings
 from controllers.reference import LaneReference
 from models.kinematic_bicycle import KinematicBicycle
 from testbench.core.errors import ScenarioError
-from testbench.config.scenario import load_scenario, scenario_from_dict
+from testbench.config.scenario import load_scenario
 
 
 def _run(faults, controller="pid", scenario="overtake", duration=None, **scenario_changes):
-    spec = load_scenario(scenario, duration=duration)
-    data = {"faults": faults}
-    spec.faults = scenario_from_dict(data, "test").faults
+    spec = load_scenario(scenario, duration=duration, values={"faults": faults})
     for key, value in scenario_changes.items():
         setattr(spec, key, value)
     return testbench.run(controller=controller, scenario=spec, record=False)

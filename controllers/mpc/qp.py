@@ -19,6 +19,7 @@ import daqp
 from controllers.mpc.prediction import CondensedModel
 from controllers.mpc.settings import OcpSettings
 from testbench.core.errors import ScenarioError
+from testbench.core.vehicle import STUDY_VEHICLE
 
 INF = 1e30
 """What DAQP reads as an absent bound."""
@@ -81,7 +82,8 @@ class HorizonQP:
             raise ScenarioError(
                 f"mpc settings v = {s.v}, l = {s.l}, T = {s.T}, N = {s.N}, q = {s.q}, "
                 f"slack_weight = {s.slack_weight}: the condensed QP overflows; use physical "
-                "values (m, s, rad; e.g. l = 4.7, T = 0.3, q = 1, slack_weight = 1e5)")
+                f"values (m, s, rad; e.g. l = {STUDY_VEHICLE.wheelbase:g}, T = 0.3, q = 1, "
+                "slack_weight = 1e5)")
         self.H = H
         rows: list[np.ndarray] = []
         soft: list[bool] = []

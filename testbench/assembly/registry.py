@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 
 from controllers.open_loop import OpenLoop
@@ -10,7 +11,7 @@ from controllers.reference import LaneReference, OvertakeReference
 from controllers.safety import greibe_distance
 from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
-from testbench.config.scenario import Scenario
+from testbench.config.scenario import Scenario, mpc_inherited
 from testbench.core.tables import fill_dataclass
 
 CONTROLLERS: dict[str, str] = {
@@ -42,7 +43,11 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
         return [_pid_reference(scenario), Pid(scenario.pid)]
     from controllers.mpc import MpcSettings, make_mpc  # the solvers load only when an MPC runs
 
-    settings = fill_dataclass(MpcSettings, mpc_table(scenario), scenario.source, "mpc.")
+    # The user's [mpc] keys were checked when the scenario was read; what the table takes
+    # from the plant, road and reference is checked now that an MPC uses it.
+    inherited = {k: v for k, v in mpc_inherited(scenario).items() if k not in scenario.mpc}
+    fill_dataclass(MpcSettings, inherited, scenario.source, "mpc.")
+    settings = scenario.mpc_settings
     if name != "mpc" and not scenario.lead.enabled:
         raise ScenarioError(
             f"{scenario.source}: controller '{name}' overtakes a lead car but the scenario has "
@@ -55,22 +60,17 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
 
 
 def mpc_table(scenario: Scenario) -> dict:
-    """The [mpc] table, with what it leaves out taken from the scenario.
+    """The MPC settings of a run as a plain table (every key; for keys and reports).
 
-    The controller's own model speed and length default to the plant's; the friction factor
-    to the road's; the reference lane to ``reference.y``.
+    ``scenario.mpc_settings`` is the typed form: the ``[mpc]`` table with what it leaves
+    out taken from the scenario (``config.scenario.resolve_defaults``).
     """
-    table = dict(scenario.mpc)
-    table.setdefault("v", scenario.plant_parameter("v", 30.0))
-    table.setdefault("l", scenario.plant_parameter("l", 4.7))
-    table.setdefault("friction", scenario.road.friction)
-    table.setdefault("y_ref", scenario.reference.y)
-    return table
+    return dataclasses.asdict(scenario.mpc_settings)
 
 
 def _pid_reference(scenario: Scenario) -> DiscreteBlock:
-    period = scenario.pid.period
+    period = scenario.pid.call_period
     if not scenario.lead.enabled:
         return LaneReference(scenario.reference.y, period)
-    x_s = greibe_distance(scenario.plant_parameter("v", 30.0), scenario.road.friction)
+    x_s = greibe_distance(scenario.ego_speed, scenario.road.friction)
     return OvertakeReference(scenario.reference.y, scenario.reference.passing_y, x_s, period)

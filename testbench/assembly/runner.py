@@ -19,12 +19,12 @@ from models.actuator import wrap_with_actuator
 from models.lead_vehicle import LeadVehicle
 from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
-from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault, make_manipulators
+from testbench.config.faults import make_manipulators
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
 from testbench.assembly.registry import make_blocks
-from testbench.config.scenario import Scenario, load_scenario
+from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.master.algorithm import Latency, simulate
 from testbench.config.ssp import ssp_scenario
 from testbench.assembly.system import build_system
@@ -92,20 +92,32 @@ def build_plants(scenario: Scenario) -> list[Plant]:
         plants[0] = wrap_with_actuator(plants[0], p.actuator,
                                        where=f"{scenario.source}: plant.actuator")
     if scenario.lead.enabled:
-        lead = scenario.lead
-        x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
-        manoeuvres: dict[str, float] = {}
-        for fault in scenario.faults:
-            if isinstance(fault, LeadBrakeFault):
-                manoeuvres.update(brake_at=fault.at, decel=fault.decel, min_speed=fault.min_speed)
-            elif isinstance(fault, LeadLaneChangeFault):
-                manoeuvres.update(lane_change_at=fault.at, lane_change_y=fault.y,
-                                  lane_change_duration=fault.duration)
-        plants.append(LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=p.period, **manoeuvres))
-    elif any(isinstance(f, (LeadBrakeFault, LeadLaneChangeFault)) for f in scenario.faults):
+        plants.append(lead_car(scenario))
+    elif scenario.lead.manoeuvres.any:
         raise ScenarioError(f"{scenario.source}: a lead-car fault needs a lead car: "
                             "set lead.enabled = true")
     return plants
+
+
+def lead_car(scenario: Scenario) -> LeadVehicle:
+    """The built-in lead car: ``lead.gap`` ahead of the ego car, with its manoeuvres."""
+    lead = scenario.lead
+    manoeuvres: dict[str, float] = {}
+    if lead.manoeuvres.brake is not None:
+        brake = lead.manoeuvres.brake
+        manoeuvres.update(brake_at=brake.at, decel=brake.decel, min_speed=brake.min_speed)
+    if lead.manoeuvres.lane_change is not None:
+        change = lead.manoeuvres.lane_change
+        manoeuvres.update(lane_change_at=change.at, lane_change_y=change.y,
+                          lane_change_duration=change.duration)
+    x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
+    return LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=scenario.plant.period, **manoeuvres)
+
+
+def scene_geometry(scenario: Scenario) -> Geometry:
+    """The road and the cars' outline, for pictures and clearances (``scenario.vehicle``)."""
+    road, vehicle = scenario.road, scenario.vehicle
+    return Geometry(road.lane_width, road.lanes, vehicle.length, vehicle.width)
 
 
 def plant_label(scenario: Scenario, plant: Plant) -> str:
@@ -141,37 +153,20 @@ def run(
     variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
     with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
     """
-    if isinstance(scenario, Scenario):
-        if list(overrides) or duration is not None:
-            raise ScenarioError("overrides and duration apply to a scenario name or file")
-        spec = scenario
-    else:
-        extra = [*overrides]
-        if plant is not None and Path(plant).suffix.lower() != ".ssp":
-            extra.append(f"plant.model={json.dumps(str(plant))}")
-        for signal, variable in (mapping or {}).items():
-            extra.append(f"plant.map.{signal}={json.dumps(variable)}")
-        if latency is not None:
-            extra.append(f"latency={json.dumps(latency)}")
-        spec = load_scenario(scenario, extra, duration)
-    if plant is not None and Path(plant).suffix.lower() == ".ssp":
-        spec, _ssp = ssp_scenario(spec, plant)  # _ssp holds the extracted FMUs: keep it
+    spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency)
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec)
     plants = build_system(spec, build_plants(spec), blocks, spec.system)
     label = plant_label(spec, plants[0])
-    road = spec.road
-    geometry = Geometry(road.lane_width, road.lanes, spec.plant_parameter("l", 4.7))
+    geometry = scene_geometry(spec)
 
     diagnostics = DiagnosticsLog()
     all_observers: list[Observer] = [diagnostics, *observers]
-    recording = None
-    if record or view:
+    recording = _recording_path(record, view, out, spec.name, name)
+    if recording is not None:
         from testbench.recording import RerunRecorder  # rerun loads only when recording
 
-        recording = Path(out) if out is not None else default_output(spec.name, name)
-        recording.parent.mkdir(parents=True, exist_ok=True)
         all_observers.append(RerunRecorder(recording, live=view))
     try:
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
@@ -184,9 +179,71 @@ def run(
     for p in plants:
         release_plant(p, healthy=trace.failure is None)
 
+    signals = _signals(trace)
+    records = _block_records(trace, blocks, diagnostics)
+    summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name)
+    summary_file = None
+    if recording is not None:
+        summary_file = summary_path_for(recording)
+        summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
+    result = RunResult(spec, name, label, signals["time"], signals, records, summary,
+                       tuple(p.name for p in plants), recording, summary_file, trace.failure,
+                       trace.error)
+    if isinstance(trace.error, KeyboardInterrupt):
+        trace.error.result = result  # the CLI still shows what was kept
+        raise trace.error
+    return result
+
+
+def _is_ssp(plant: str | Path | None) -> bool:
+    return plant is not None and Path(plant).suffix.lower() == ".ssp"
+
+
+def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
+                     duration: float | None, overrides: Iterable[str],
+                     mapping: Mapping[str, str] | None,
+                     latency: str | float | None) -> tuple[Scenario, object]:
+    """The checked scenario of a run, with the arguments of ``run`` applied, and the SSP
+    system it takes from an .ssp ``plant`` (None without; keep it: it holds the FMUs)."""
+    if isinstance(scenario, Scenario):
+        if list(overrides) or duration is not None:
+            raise ScenarioError("overrides and duration apply to a scenario name or file")
+        spec = scenario
+    else:
+        values: dict[str, object] = {}
+        if plant is not None and not _is_ssp(plant):
+            values["plant.model"] = str(plant)
+        for signal, variable in (mapping or {}).items():
+            values[f"plant.map.{signal}"] = variable
+        if latency is not None:
+            values["latency"] = latency
+        spec = load_scenario(scenario, overrides, duration, values=values)
+    if not _is_ssp(plant):
+        return spec, None
+    spec, ssp = ssp_scenario(spec, plant)
+    return resolve_defaults(spec), ssp  # the SSP's plant parameters: the MPC's v and l
+
+
+def _recording_path(record: bool, view: bool, out: str | Path | None, scenario: str,
+                    controller: str) -> Path | None:
+    """Where the run is recorded (its directory made), or None when it is not."""
+    if not (record or view):
+        return None
+    recording = Path(out) if out is not None else default_output(scenario, controller)
+    recording.parent.mkdir(parents=True, exist_ok=True)
+    return recording
+
+
+def _signals(trace) -> dict[str, np.ndarray]:
+    """The trace's valid rows as one array per signal, "time" first."""
     n = trace.last_tick + 1
     signals = {"time": trace.times[:n]}
     signals.update({s: trace.values[:n, i] for i, s in enumerate(trace.signal_names)})
+    return signals
+
+
+def _block_records(trace, blocks: list, diagnostics: DiagnosticsLog) -> dict[str, BlockRecord]:
+    """Every block's calls: the scheduler's timings beside the block's own diagnostics."""
     records = {}
     for block in blocks:
         calls = trace.calls[block.name]
@@ -199,30 +256,27 @@ def run(
             scalars={k: _padded(v, count) for k, v in diagnostics.scalars[block.name].items()},
             overruns=calls.overruns,
         )
-    main = records[blocks[-1].name]
+    return records
+
+
+def _summary(trace, spec: Scenario, controller: str, label: str, geometry: Geometry,
+             signals: dict[str, np.ndarray], records: dict[str, BlockRecord],
+             main_block: str) -> Summary:
+    """The run's summary, from the signals and the controller's (the last block's) record."""
+    main = records[main_block]
     fallbacks = main.scalars.get("fallbacks")
-    summary = summarize(
+    calls = trace.calls[main_block]
+    return summarize(
         signals,
-        scenario=spec.name, controller=name, plant=label,
-        passing_y=spec.reference.passing_y, lane_width=road.lane_width, geometry=geometry,
+        scenario=spec.name, controller=controller, plant=label,
+        passing_y=spec.reference.passing_y, lane_width=spec.road.lane_width, geometry=geometry,
         wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
         fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
         failure=trace.failure,
-        errors=trace.calls[blocks[-1].name].errors,
-        last_error=trace.calls[blocks[-1].name].last_error,
+        errors=calls.errors,
+        last_error=calls.last_error,
         scalars=main.scalars,
     )
-    summary_file = None
-    if recording is not None:
-        summary_file = summary_path_for(recording)
-        summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
-    result = RunResult(spec, name, label, signals["time"], signals, records, summary,
-                       tuple(p.name for p in plants), recording, summary_file, trace.failure,
-                       trace.error)
-    if isinstance(trace.error, KeyboardInterrupt):
-        trace.error.result = result  # the CLI still shows what was kept
-        raise trace.error
-    return result
 
 
 def _padded(values: list[float], count: int) -> np.ndarray:

@@ -5,8 +5,10 @@ per tick, on a copy of the bus (what the controllers see, or what the plant gets
 records the changed value beside the true one. Random faults draw from their own seeded
 generator, reset at the start of every run: the same seed gives the same run.
 
-The lead car's manoeuvres (braking, changing lane) are not manipulators: the lead car is a
-prescribed trajectory, so they become part of its model (``models.lead_vehicle``).
+The lead car's manoeuvres (braking, changing lane) are written as ``[[faults]]`` too, but
+they are not manipulators: the lead car is a prescribed trajectory, so the parsed scenario
+holds them in its lead settings (``LeadManoeuvres``, ``scenario.lead.manoeuvres``) and they
+become part of the lead car's model (``models.lead_vehicle``).
 """
 
 from __future__ import annotations
@@ -102,6 +104,18 @@ class LeadLaneChangeFault:
     duration: float = 2.0
 
 
+@dataclass
+class LeadManoeuvres:
+    """What the lead car does besides driving on: at most one braking, one lane change."""
+
+    brake: LeadBrakeFault | None = None
+    lane_change: LeadLaneChangeFault | None = None
+
+    @property
+    def any(self) -> bool:
+        return self.brake is not None or self.lane_change is not None
+
+
 FAULT_KINDS: dict[str, type] = {
     "noise": NoiseFault,
     "bias": BiasFault,
@@ -135,6 +149,13 @@ def parse_faults(raw: Any, source: str) -> list[Any]:
             sum(isinstance(f, LeadLaneChangeFault) for f in faults) > 1:
         raise ScenarioError(f"{source}: faults: at most one lead-brake and one lead-lane-change")
     return faults
+
+
+def lead_manoeuvres(faults: list[Any]) -> LeadManoeuvres:
+    """The lead-car entries of a parsed ``[[faults]]`` list (``parse_faults`` allows one each)."""
+    return LeadManoeuvres(
+        brake=next((f for f in faults if isinstance(f, LeadBrakeFault)), None),
+        lane_change=next((f for f in faults if isinstance(f, LeadLaneChangeFault)), None))
 
 
 def _check(fault: Any, where: str) -> None:

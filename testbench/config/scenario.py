@@ -3,26 +3,35 @@
 A scenario is read from a built-in name (``testbench/scenarios/NAME.toml``) or a file; then
 ``--set key=value`` overrides are applied to the parsed tables, and only then is the whole
 checked and turned into dataclasses. Unknown keys and wrong types are errors that name the
-file and the field, with the nearest valid name as a suggestion.
+file and the field, with the nearest valid name as a suggestion. A program hands typed
+values in with ``values`` (no round trip through ``--set`` text).
+
+What one table leaves out and another table says (the MPC model's speed and wheelbase, the
+car's outline) is resolved in one place, ``resolve_defaults``, from the study's vehicle of
+``testbench.core.vehicle``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from controllers.mpc.settings import MpcSettings
 from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
-from testbench.config.faults import parse_faults
+from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_faults
 from testbench.assembly.system import parse_system
-from testbench.core.tables import apply_override, fill_dataclass, parse_value
+from testbench.core.tables import apply_override, fill_dataclass
 from testbench.core.timebase import TimeBase
+from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -82,6 +91,9 @@ class LeadSettings:
     """Lateral position (m): the right lane centre."""
     v: float = 20.0
     """Speed (m/s)."""
+    manoeuvres: LeadManoeuvres = field(default_factory=LeadManoeuvres)
+    """Braking and lane change, from the ``[[faults]]`` list (kinds lead-brake and
+    lead-lane-change; not a key of ``[lead]``)."""
 
 
 @dataclass
@@ -115,13 +127,21 @@ class Scenario:
     pid: PidSettings = field(default_factory=PidSettings)
     open_loop: OpenLoopSettings = field(default_factory=OpenLoopSettings)
     mpc: dict[str, Any] = field(default_factory=dict)
-    """The ``[mpc]`` table, checked against the MPC settings when an MPC is built."""
+    """The ``[mpc]`` table as written (what the user set; ``mpc_settings`` is it typed)."""
     system: Any = None
     """The ``[system]`` table: more FMUs and their connections (``testbench.assembly.system``)."""
     faults: list[Any] = field(default_factory=list)
-    """The ``[[faults]]`` list: sensor, actuator and lead-car faults (testbench.config.faults)."""
+    """The ``[[faults]]`` list as written: sensor and actuator faults become manipulators;
+    the lead-car entries are also in ``lead.manoeuvres``, where the lead car reads them."""
     source: str = "<defaults>"
     """Where the scenario came from (file path or built-in name), for error messages."""
+    # Resolved by resolve_defaults from the tables above (not keys of the file):
+    ego_speed: float = STUDY_SPEED
+    """The ego car's speed (m/s): ``plant.v``, else the study's."""
+    vehicle: VehicleGeometry = STUDY_VEHICLE
+    """The ego car's geometry: wheelbase and outline length follow ``plant.l`` when set."""
+    mpc_settings: MpcSettings = field(default_factory=MpcSettings)
+    """The ``[mpc]`` table typed, what it leaves out taken from the scenario."""
 
     def plant_parameter(self, name: str, default: float) -> float:
         return float(self.plant.parameters.get(name, default))
@@ -133,6 +153,7 @@ MAX_TICKS = 10_000_000
 
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
+_RESOLVED = ("ego_speed", "vehicle", "mpc_settings")
 
 
 def builtin_scenarios() -> list[str]:
@@ -144,8 +165,15 @@ def load_scenario(
     name_or_path: str | Path,
     overrides: typing.Iterable[str] = (),
     duration: float | None = None,
+    *,
+    values: Mapping[str, Any] | None = None,
 ) -> Scenario:
-    """Read a built-in scenario or a TOML file, apply ``key=value`` overrides, check it."""
+    """Read a built-in scenario or a TOML file, apply ``key=value`` overrides, check it.
+
+    ``overrides`` are the user's ``--set`` texts; ``values`` maps dotted keys to values a
+    program already has typed (``{"plant.model": path, "latency": 0.02}``), applied after
+    them, as is ``duration``.
+    """
     path = Path(name_or_path)
     if not path.suffix and (SCENARIO_DIR / f"{path.name}.toml").exists():
         path = SCENARIO_DIR / f"{path.name}.toml"
@@ -163,9 +191,25 @@ def load_scenario(
         raise ScenarioError(f"{source}: cannot be read: {error}") from None
     for item in overrides:
         apply_override(data, item)
+    for key, value in (values or {}).items():
+        set_value(data, key, value)
     if duration is not None:
         data["duration"] = duration
     return scenario_from_dict(data, source)
+
+
+def set_value(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``table.key`` in the raw tables to a value that is already typed."""
+    *tables, leaf = key.split(".")
+    target = data
+    for depth, table in enumerate(tables):
+        child = target.setdefault(table, {})
+        if not isinstance(child, dict):
+            where = ".".join(tables[: depth + 1])
+            raise ScenarioError(f"--set {f'{key}={json.dumps(value)}'!r}: '{where}' is a "
+                                "value, not a table")
+        target = child
+    target[leaf] = value
 
 
 def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
@@ -188,13 +232,15 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     raw_faults = data.pop("faults", [])
     raw_system = data.pop("system", None)
     scenario = fill_dataclass(Scenario, data, source, "",
-                              skip={"source", "faults", "system", *_TABLES})
+                              skip={"source", "faults", "system", *_TABLES, *_RESOLVED})
     scenario.faults = parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
     # Not through the type check: the model itself judges its parameters (an FMU may take inf).
     scenario.plant.parameters = {k: float(v) for k, v in parameters.items()}
-    scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.")
+    scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.",
+                                   skip={"manoeuvres"})
+    scenario.lead.manoeuvres = lead_manoeuvres(scenario.faults)
     scenario.reference = fill_dataclass(ReferenceSettings, tables["reference"], source, "reference.")
     scenario.pid = fill_dataclass(PidSettings, tables["pid"], source, "pid.")
     scenario.open_loop = fill_dataclass(OpenLoopSettings, tables["open_loop"], source, "open_loop.")
@@ -202,7 +248,39 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     scenario.source = source
     scenario.system = parse_system(raw_system, source)
     _check(scenario)
+    scenario = resolve_defaults(scenario)
+    _check_mpc_periods(scenario)
     return scenario
+
+
+def resolve_defaults(s: Scenario) -> Scenario:
+    """The scenario with what one table takes from the others filled in: the one place.
+
+    The ego car's speed is ``plant.v`` (else the study's); its wheelbase is ``plant.l``,
+    and so is the length of its outline in pictures and clearances (the width is the
+    study's car's); without ``plant.l`` both are the study's car's (``core.vehicle``). The
+    ``[mpc]`` table, typed here (unknown keys and wrong types are errors), takes what it
+    leaves out from these: ``mpc.v``, ``mpc.l``, ``mpc.friction`` (``road.friction``),
+    ``mpc.y_ref`` (``reference.y``). Call it again after changing a loaded scenario's
+    plant, road or reference (an SSP file replaces the plant).
+    """
+    l = s.plant.parameters.get("l")  # noqa: E741 - the paper's symbol
+    vehicle = STUDY_VEHICLE if l is None else dataclasses.replace(
+        STUDY_VEHICLE, wheelbase=float(l), length=float(l))
+    s = dataclasses.replace(s, ego_speed=s.plant_parameter("v", STUDY_SPEED), vehicle=vehicle)
+    typed = fill_dataclass(MpcSettings, s.mpc, s.source, "mpc.")
+    inherited = {k: v for k, v in mpc_inherited(s).items() if k not in s.mpc}
+    return dataclasses.replace(s, mpc_settings=dataclasses.replace(typed, **inherited))
+
+
+def mpc_inherited(s: Scenario) -> dict[str, float]:
+    """The ``[mpc]`` keys whose defaults come from the rest of the scenario, and those values.
+
+    They are not type-checked here: only a run with an MPC checks them (``plant.v = nan``
+    is the plant's error in a PID run).
+    """
+    return {"v": s.ego_speed, "l": s.vehicle.wheelbase, "friction": s.road.friction,
+            "y_ref": s.reference.y}
 
 
 def _check(s: Scenario) -> None:
@@ -233,10 +311,15 @@ def _check(s: Scenario) -> None:
             f"{where}: duration = {s.duration!r} s is {ticks} base steps of {s.base_step!r} s, "
             f"more than the {MAX_TICKS} a run can hold: shorten the duration or raise base_step")
     _check_latency(s)
-    for key in ("T", "period"):  # the [mpc] table is checked when an MPC is built, but a
-        value = s.mpc.get(key)  # period too long for the clock must not reach the scheduler
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 1e9:
-            raise ScenarioError(f"{where}: mpc.{key} = {value!r} s: too long, at most 1e9 s")
+
+
+def _check_mpc_periods(s: Scenario) -> None:
+    """The [mpc] values are checked when an MPC is built, but a period too long for the
+    clock must not reach the scheduler."""
+    for key in ("T", "period"):
+        value = getattr(s.mpc_settings, key)
+        if key in s.mpc and value is not None and value > 1e9:
+            raise ScenarioError(f"{s.source}: mpc.{key} = {s.mpc[key]!r} s: too long, at most 1e9 s")
 
 
 def _check_latency(s: Scenario) -> None:
