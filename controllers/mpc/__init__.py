@@ -32,7 +32,8 @@ SETTINGS: dict[str, type[OcpSettings]] = {
 }
 """The settings each formulation takes (the fields of ``MpcSettings`` it uses)."""
 
-__all__ = ["FORMULATIONS", "SETTINGS", "MpcSettings", "greibe_distance", "make_mpc"]
+__all__ = ["FORMULATIONS", "SETTINGS", "DynamicSettings", "EllipticalSettings",
+           "MixedIntegerSettings", "MpcSettings", "OcpSettings", "greibe_distance", "make_mpc"]
 
 
 def make_mpc(name: str, settings: MpcSettings | None = None) -> DiscreteBlock:

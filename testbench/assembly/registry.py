@@ -5,14 +5,14 @@ from __future__ import annotations
 import dataclasses
 import difflib
 
+from controllers.mpc import make_mpc
 from controllers.open_loop import OpenLoop
 from controllers.pid import Pid
 from controllers.reference import LaneReference, OvertakeReference
 from controllers.safety import greibe_distance
 from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
-from testbench.config.scenario import Scenario, mpc_inherited
-from testbench.core.tables import fill_dataclass
+from testbench.config.scenario import Scenario, check_mpc_inherited
 
 CONTROLLERS: dict[str, str] = {
     "pid": "PID on y (paper Table I); with a lead car it follows a lane-switching reference",
@@ -41,12 +41,7 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
         return [OpenLoop(scenario.open_loop)]
     if name == "pid":
         return [_pid_reference(scenario), Pid(scenario.pid)]
-    from controllers.mpc import MpcSettings, make_mpc  # the solvers load only when an MPC runs
-
-    # The user's [mpc] keys were checked when the scenario was read; what the table takes
-    # from the plant, road and reference is checked now that an MPC uses it.
-    inherited = {k: v for k, v in mpc_inherited(scenario).items() if k not in scenario.mpc}
-    fill_dataclass(MpcSettings, inherited, scenario.source, "mpc.")
+    check_mpc_inherited(scenario)
     settings = scenario.mpc_settings
     if name != "mpc" and not scenario.lead.enabled:
         raise ScenarioError(

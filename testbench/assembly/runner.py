@@ -26,7 +26,7 @@ from testbench.assembly.plants import load_plant, release_plant
 from testbench.assembly.registry import make_blocks
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.master.algorithm import Latency, simulate
-from testbench.config.ssp import ssp_scenario
+from testbench.config.ssp import SspSystem, ssp_scenario
 from testbench.assembly.system import build_system
 
 
@@ -202,7 +202,7 @@ def _is_ssp(plant: str | Path | None) -> bool:
 def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
                      duration: float | None, overrides: Iterable[str],
                      mapping: Mapping[str, str] | None,
-                     latency: str | float | None) -> tuple[Scenario, object]:
+                     latency: str | float | None) -> tuple[Scenario, SspSystem | None]:
     """The checked scenario of a run, with the arguments of ``run`` applied, and the SSP
     system it takes from an .ssp ``plant`` (None without; keep it: it holds the FMUs)."""
     if isinstance(scenario, Scenario):
@@ -210,7 +210,7 @@ def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
             raise ScenarioError("overrides and duration apply to a scenario name or file")
         spec = scenario
     else:
-        values: dict[str, object] = {}
+        values: dict[str, str | float] = {}
         if plant is not None and not _is_ssp(plant):
             values["plant.model"] = str(plant)
         for signal, variable in (mapping or {}).items():

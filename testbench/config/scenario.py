@@ -108,7 +108,12 @@ class ReferenceSettings:
 
 @dataclass
 class Scenario:
-    """A whole run, checked."""
+    """A whole run, checked.
+
+    ``load_scenario`` and ``scenario_from_dict`` build it with its resolved fields
+    (``ego_speed``, ``vehicle``, ``mpc_settings``) filled in; a scenario built or changed in
+    code gets them from ``resolve_defaults``.
+    """
 
     name: str = "scenario"
     description: str = ""
@@ -276,11 +281,18 @@ def resolve_defaults(s: Scenario) -> Scenario:
 def mpc_inherited(s: Scenario) -> dict[str, float]:
     """The ``[mpc]`` keys whose defaults come from the rest of the scenario, and those values.
 
-    They are not type-checked here: only a run with an MPC checks them (``plant.v = nan``
-    is the plant's error in a PID run).
+    ``resolve_defaults`` does not type-check them: ``check_mpc_inherited`` does, for a run
+    with an MPC (``plant.v = nan`` is the plant's error in a PID run, not the MPC's).
     """
     return {"v": s.ego_speed, "l": s.vehicle.wheelbase, "friction": s.road.friction,
             "y_ref": s.reference.y}
+
+
+def check_mpc_inherited(s: Scenario) -> None:
+    """Check what ``[mpc]`` takes from the scenario as its own keys are checked (same
+    messages, e.g. ``mpc.v = nan: expected a finite number``); an MPC run calls it."""
+    inherited = {k: v for k, v in mpc_inherited(s).items() if k not in s.mpc}
+    fill_dataclass(MpcSettings, inherited, s.source, "mpc.")
 
 
 def _check(s: Scenario) -> None:
