@@ -90,3 +90,16 @@ def test_bad_settings_name_the_field(changes, field):
 def test_unknown_name_lists_the_formulations():
     with pytest.raises(ScenarioError, match="mpc-elliptical"):
         make_mpc("mpc-eliptical", MpcSettings())
+
+
+def test_each_formulation_gets_its_own_settings_from_the_shared_table():
+    from controllers.mpc import SETTINGS
+    from controllers.mpc.settings import DynamicSettings, EllipticalSettings, OcpSettings
+
+    table = MpcSettings(N=12, sqp_tol=1e-6, slope_deg=30.0)
+    assert not hasattr(make_mpc("mpc", table).settings, "x_s")
+    sloped = make_mpc("mpc-sloped", table)
+    assert type(sloped.settings) is DynamicSettings and sloped.settings.slope_deg == 30.0
+    assert not hasattr(sloped.settings, "sqp_tol") and sloped.settings.N == 12
+    assert make_mpc("mpc-elliptical", table).settings.sqp_tol == 1e-6
+    assert SETTINGS["mpc"] is OcpSettings and SETTINGS["mpc-elliptical"] is EllipticalSettings

@@ -78,3 +78,26 @@ def test_a_scenario_file_is_read_and_its_errors_name_it(tmp_path):
     broken.write_text("duration = = 3\n")
     with pytest.raises(ScenarioError, match="not valid TOML"):
         load_scenario(broken)
+
+
+def test_the_mpc_table_is_typed_when_read_with_its_defaults_from_the_scenario():
+    from testbench.core.vehicle import STUDY_VEHICLE
+
+    s = load_scenario("lane-change", ["plant.v=25", "plant.l=3.0", "road.friction=0.5"])
+    assert s.mpc_settings.delta_rate_max is None and s.mpc_settings.N == 10
+    assert (s.mpc_settings.v, s.mpc_settings.l, s.mpc_settings.friction) == (25.0, 3.0, 0.5)
+    assert s.mpc_settings.y_ref == 7.5  # reference.y
+    assert s.ego_speed == 25.0
+    assert (s.vehicle.wheelbase, s.vehicle.length, s.vehicle.width) == (3.0, 3.0, STUDY_VEHICLE.width)
+    assert load_scenario("lane-change", ["plant.l=3.0", "mpc.l=4.0"]).mpc_settings.l == 4.0
+    with pytest.raises(ScenarioError, match="unknown key 'mpc.Nx': did you mean 'mpc.N'?"):
+        load_scenario("lane-change", ["mpc.Nx=3"])
+
+
+def test_lead_manoeuvres_are_part_of_the_lead_settings_and_typed_values_go_in_directly():
+    faults = [{"kind": "lead-brake", "at": 2.0}, {"kind": "noise"}]
+    s = load_scenario("overtake", values={"faults": faults, "plant.map.delta": "steer",
+                                          "latency": 0.02})
+    assert s.lead.manoeuvres.brake.at == 2.0 and s.lead.manoeuvres.lane_change is None
+    assert s.plant.map == {"delta": "steer"} and s.latency == 0.02
+    assert not load_scenario("overtake").lead.manoeuvres.any
