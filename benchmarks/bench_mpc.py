@@ -158,11 +158,8 @@ def alternatives(r_ell, r_mi) -> None:
 
 
 def run_settings(r) -> MpcSettings:
-    """The MpcSettings the run's controller had, built the way the registry builds them."""
-    from testbench.assembly.registry import mpc_table
-    from testbench.core.tables import fill_dataclass
-
-    return fill_dataclass(MpcSettings, mpc_table(r.scenario), r.scenario.source, "mpc.")
+    """The MpcSettings the run's controller had (the scenario's typed [mpc] table)."""
+    return r.scenario.mpc_settings
 
 
 def main() -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 
 from controllers.mpc import make_mpc
@@ -52,15 +51,6 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
         return [make_mpc(name, settings)]
     except ScenarioError as error:
         raise ScenarioError(f"{scenario.source}: {error}") from None
-
-
-def mpc_table(scenario: Scenario) -> dict:
-    """The MPC settings of a run as a plain table (every key; for keys and reports).
-
-    ``scenario.mpc_settings`` is the typed form: the ``[mpc]`` table with what it leaves
-    out taken from the scenario (``config.scenario.resolve_defaults``).
-    """
-    return dataclasses.asdict(scenario.mpc_settings)
 
 
 def _pid_reference(scenario: Scenario) -> DiscreteBlock:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from testbench.studies.reproduce import measures as m
 from testbench.studies.reproduce.evidence import (SAME_CURVE, STUDY, Evidence, Metrics, Missing,
                                                   Outcome, claim_list, fmt, verdict)
 from testbench.studies.reproduce.studies import (FORMULATION_LABELS, FORMULATIONS,

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from testbench.studies.reproduce import measures as m
 from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, SAME_CURVE, STUDY, Evidence,
                                                   Missing, Outcome, claim_list, fmt, verdict)
 from testbench.studies.reproduce.studies import lane_change_mpc, lane_change_pid

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 from testbench.core.vehicle import STUDY_SPEED
-from testbench.studies.reproduce import measures as m
 from testbench.studies.reproduce.evidence import (STUDY, Evidence, Missing, Outcome, claim_list,
                                                   fmt, verdict)
 from testbench.studies.reproduce.studies import lane_change_mpc

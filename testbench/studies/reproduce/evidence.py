@@ -14,10 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.mpc import MpcSettings
 from controllers.safety import greibe_distance
 from testbench.config.scenario import load_scenario
-from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE
 from testbench.studies.reproduce import measures as m
 from testbench.studies.reproduce.studies import (FORMULATION_LABELS, ReproduceSettings, TimingRow,
                                                  lane_change_mpc, lane_change_pid, overtake)
@@ -54,12 +52,11 @@ class StudyValues:
     def from_scenarios(cls) -> StudyValues:
         lane, over = load_scenario("lane-change"), load_scenario("overtake")
         road = over.road
-        y_s = float(over.mpc.get("y_s", MpcSettings().y_s))
         return cls(base_step=lane.base_step, lane_duration=lane.duration,
                    lane_width=road.lane_width, right_lane=road.lane_centre(0),
-                   left_lane=road.lane_centre(1), gamma2=over.lead.y + y_s,
-                   x_s=greibe_distance(over.plant_parameter("v", STUDY_SPEED), road.friction),
-                   plant_gain=STUDY_SPEED ** 2 / STUDY_VEHICLE.wheelbase)
+                   left_lane=road.lane_centre(1), gamma2=over.lead.y + over.mpc_settings.y_s,
+                   x_s=greibe_distance(over.ego_speed, road.friction),
+                   plant_gain=over.ego_speed ** 2 / over.vehicle.wheelbase)
 
 
 STUDY = StudyValues.from_scenarios()

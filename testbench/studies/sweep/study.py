@@ -57,7 +57,7 @@ from pathlib import Path
 from typing import Any
 
 from models import BUILTIN_MODELS
-from testbench.assembly.registry import check_controller_name, make_blocks, mpc_table
+from testbench.assembly.registry import check_controller_name, make_blocks
 from testbench.assembly.runner import build_plants
 from testbench.config.scenario import SCENARIO_DIR, load_scenario
 from testbench.core.errors import ModelError, ScenarioError
@@ -427,7 +427,7 @@ class PointChecker:
             spec = load_scenario(point.scenario, point.overrides)
             if point.controller.startswith("mpc"):
                 key = (point.controller, spec.lead.enabled,
-                       json.dumps(mpc_table(spec), sort_keys=True, default=str))
+                       repr(spec.mpc_settings))
                 if key not in self._blocks:
                     make_blocks(point.controller, spec)
                     self._blocks.add(key)

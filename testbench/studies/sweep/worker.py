@@ -100,10 +100,10 @@ def metrics_row(result: Any) -> dict[str, Any]:
 def warm_up() -> None:
     """Import what every run needs, once per worker, before the first point arrives.
 
-    The run's own modules came with this one; the MPC's solvers (casadi, daqp) load only
-    when an MPC is built, so they are imported here rather than by the first MPC point.
+    The run's own modules came with this one; the MPC's solver (daqp) loads only
+    when an MPC is built, so it is imported here rather than by the first MPC point.
     """
-    import controllers.mpc  # noqa: F401 - casadi and the QP solver
+    import controllers.mpc.ocp  # noqa: F401 - the QP solver (daqp) and the MPC blocks
 
 
 def _number(value: float | None) -> float | None:

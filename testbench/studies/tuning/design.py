@@ -36,7 +36,6 @@ import numpy as np
 from controllers.pid import PidSettings
 from testbench.config.scenario import load_scenario
 from testbench.core.errors import ScenarioError
-from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE
 
 PAPER_SCENARIO = "lane-change"
 """The built-in scenario that runs the paper's PID (its Figs. 8/9 lane change)."""
@@ -74,8 +73,7 @@ class LoopSetup:
     @classmethod
     def from_scenario(cls, scenario: str, overrides: list[str] | None = None) -> "LoopSetup":
         spec = load_scenario(scenario, overrides or [])
-        setup = cls(spec.name, spec.plant_parameter("v", STUDY_SPEED),
-                    spec.plant_parameter("l", STUDY_VEHICLE.wheelbase),
+        setup = cls(spec.name, spec.ego_speed, spec.vehicle.wheelbase,
                     spec.pid.period, spec.pid.delta_max, spec.plant_parameter("y0", 0.0),
                     spec.reference.y)
         if setup.step == 0.0:
