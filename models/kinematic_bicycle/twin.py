@@ -17,6 +17,7 @@ import numpy as np
 from models.stepping import check_step, substeps
 from testbench.core.errors import RunError, ScenarioError
 from testbench.core.suggest import unknown_parameters
+from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE
 
 
 
@@ -24,9 +25,9 @@ from testbench.core.suggest import unknown_parameters
 class BicycleParameters:
     """Parameters of eq. (2a-c) and of the integrator; defaults are the study's."""
 
-    v: float = 30.0
-    """Constant speed (m/s)."""
-    l: float = 4.7  # noqa: E741 - the paper's symbol
+    v: float = STUDY_SPEED
+    """Constant speed (m/s); the FMU's start value in modelDescription.xml is the same."""
+    l: float = STUDY_VEHICLE.wheelbase  # noqa: E741 - the paper's symbol
     """Wheel base (m), the vehicle length in the study."""
     x0: float = 0.0
     """Initial x (m)."""
