@@ -11,7 +11,8 @@ from controllers.reference import LaneReference
 from models.kinematic_bicycle import KinematicBicycle
 from models.lead_vehicle import LeadVehicle
 from testbench.core.errors import ScenarioError
-from testbench.master.algorithm import Latency, simulate
+from testbench.master.algorithm import simulate
+from testbench.master.latency import Latency
 
 
 class CountingBicycle(KinematicBicycle):

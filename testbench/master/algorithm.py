@@ -1,5 +1,11 @@
 """The master: steps plants and calls discrete blocks on one integer-tick clock.
 
+``FixedStepAlgorithm`` runs in three phases, as libcosim's ``fixed_step_algorithm``:
+``setup`` resolves the bus, the connections, the rates, the feedthrough order and the fault
+stages, and refuses what cannot run (nothing is reset or stepped yet); ``initialize``
+allocates the trace, resets every plant, block and fault and starts the observers; ``step``
+advances one tick. ``run`` steps every tick and ends the run; ``simulate`` does all four.
+
 Order within tick k (time t_k = k * base_step), fixed for every run:
 
 1. read the outputs of every plant onto the bus (their values at t_k);
@@ -9,18 +15,19 @@ Order within tick k (time t_k = k * base_step), fixed for every run:
    the bus as it stands, so a reference block listed before a controller feeds it in the
    same tick. Outputs stay on the bus until the block's next call (zero-order hold);
 4. actuator faults (stage "actuate") change a copy of the bus the plants take inputs from;
-   then the direct-feedthrough plants (a plant whose ``feedthrough`` attribute says an
-   output depends on an input at the same instant, e.g. a saturation between controller
-   and vehicle) get their inputs and have their outputs read again, in topological order
-   of those dependencies, so a controller output passes through them within the tick
-   (actuator faults on their outputs act right after). A cycle among them is an algebraic
-   loop, refused before the run. Blocks saw these plants' outputs of step 1;
+   then the direct-feedthrough plants (a plant whose ``feedthrough`` attribute, or the
+   wiring, says an output depends on an input at the same instant, e.g. a saturation between
+   controller and vehicle) get their inputs and have their outputs read again, in
+   topological order of those dependencies, so a controller output passes through them
+   within the tick (actuator faults on their outputs act right after). A cycle among them is
+   an algebraic loop, refused before the run. Blocks saw these plants' outputs of step 1;
    the bus, and each changed signal, is now row k of the trace; observers are told;
 5. hand every plant its inputs and step it from t_k to t_k + its period.
 
 The last tick (t = duration) is read and recorded (after the feedthrough pass of step 4),
 but no block is called and nothing is stepped, so a 12 s run at 0.01 s
 makes exactly 1200 plant steps and calls a 0.1 s controller 120 times (t = 0 ... 11.9).
+A plant input reads the bus signal of its own name, or the one its ``PlantConnection`` names.
 The scheduler knows nothing of Rerun or of any one controller.
 """
 
@@ -29,79 +36,23 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from testbench.core.blocks import Diagnostics, DiscreteBlock, Manipulator, Plant
-from testbench.core.errors import RunError, ScenarioError, TestbenchError
+from testbench.core.errors import RunError, TestbenchError
 from testbench.core.observers import Geometry, Observer, RunInfo
-from testbench.master.feedthrough import feedthrough_order
 from testbench.core.timebase import TimeBase
-
-
-@dataclass(frozen=True)
-class Latency:
-    """When a controller's output reaches the plant.
-
-    ``zero``: at once, in the tick it was computed (the paper's assumption). ``measured``:
-    after the call's measured wall time, rounded up to whole base steps. ``fixed``: after
-    ``seconds``, rounded up to whole base steps. Applies to blocks that drive a plant input.
-    """
-
-    mode: str = "zero"
-    seconds: float = 0.0
-
-    @classmethod
-    def parse(cls, text: str | float) -> Latency:
-        if isinstance(text, (int, float)) and not isinstance(text, bool):
-            value = float(text)
-        elif text in ("zero", "measured"):
-            return cls(str(text))
-        else:
-            try:
-                value = float(text)
-            except (TypeError, ValueError):
-                raise ScenarioError(
-                    f"latency = {text!r}: use 'zero', 'measured' or a delay in seconds"
-                ) from None
-        if not (value >= 0 and math.isfinite(value)):
-            raise ScenarioError(f"latency = {text!r}: a fixed delay must be >= 0 seconds")
-        return cls("fixed", value)
+from testbench.master.connections import NO_WIRING, Wiring, bus_layout, input_signals
+from testbench.master.fault_stages import FaultStages, stage_faults
+from testbench.master.feedthrough import feedthrough_order
+from testbench.master.latency import Latency
+from testbench.master.trace import BlockCalls, Trace
 
 
 @dataclass
-class BlockCalls:
-    """The scheduler's own account of one block's calls."""
-
-    ticks: list[int] = field(default_factory=list)
-    wall_times: list[float] = field(default_factory=list)
-    delay_ticks: list[int] = field(default_factory=list)
-    overruns: int = 0
-    errors: int = 0
-    """Calls that raised; the block's outputs were held instead."""
-    last_error: str | None = None
-
-
-@dataclass
-class Trace:
-    """What a run produced: the bus at every tick and every block call."""
-
-    times: np.ndarray
-    signal_names: tuple[str, ...]
-    values: np.ndarray
-    calls: dict[str, BlockCalls]
-    last_tick: int
-    failure: str | None = None
-    error: BaseException | None = None
-
-    def signal(self, name: str) -> np.ndarray:
-        """One signal over the ticks that ran."""
-        return self.values[: self.last_tick + 1, self.signal_names.index(name)]
-
-
-@dataclass
-class _Wiring:
+class _BlockPort:
     """Bus indices of one block, resolved once before the run."""
 
     block: DiscreteBlock
@@ -111,27 +62,212 @@ class _Wiring:
     delayed: bool
 
 
-def _bus_layout(plants: Sequence[Plant], blocks: Sequence[DiscreteBlock]) -> tuple[str, ...]:
-    """Every signal once: plant outputs, then block outputs; one writer per signal."""
-    names: list[str] = []
-    writer: dict[str, str] = {}
-    for part in [*plants, *blocks]:
-        for name in part.outputs:
-            if name in writer:
-                raise ScenarioError(
-                    f"signal '{name}' is written by both '{writer[name]}' and '{part.name}': "
-                    "map one of them to another name"
-                )
-            writer[name] = part.name
-            names.append(name)
-    for part in [*plants, *blocks]:
-        for name in part.inputs:
-            if name not in writer:
-                raise ScenarioError(
-                    f"'{part.name}' reads signal '{name}' but no block provides it "
-                    f"(signals: {', '.join(names)})"
-                )
-    return tuple(names)
+_isfinite = math.isfinite
+
+
+def _indices(index: dict[str, int], names: Sequence[str]) -> np.ndarray:
+    return np.array([index[n] for n in names], dtype=np.intp)
+
+
+class FixedStepAlgorithm:
+    """One run of plants and blocks on a fixed base step; see the module for the phases."""
+
+    def __init__(self, plants: Sequence[Plant], blocks: Sequence[DiscreteBlock],
+                 base_step: float, *, wiring: Wiring = NO_WIRING, latency: Latency = Latency(),
+                 manipulators: Sequence[Manipulator] = (),
+                 observers: Sequence[Observer] = ()) -> None:
+        self.plants = list(plants)
+        self.blocks = list(blocks)
+        self.wiring = wiring
+        self.latency = latency
+        self.manipulators = list(manipulators)
+        self.observers = list(observers)
+        self.clock = TimeBase.from_seconds(base_step)
+        self.last_tick = -1
+        """The last tick whose row is complete."""
+
+    # --- setup: everything that can be refused before the run ---------------------------
+
+    def setup(self, duration: float) -> None:
+        """Resolve the bus and every index, rate and order; raise ScenarioError if the run
+        cannot be made (nothing is reset or stepped)."""
+        clock = self.clock
+        self.n_ticks = clock.ticks(duration, "duration")
+        reads = input_signals(self.plants, self.wiring.connections)
+        names = bus_layout(self.plants, self.blocks, reads)
+        index = {name: i for i, name in enumerate(names)}
+        self.names = names
+        in_idx = {id(p): _indices(index, r) for p, r in zip(self.plants, reads)}
+        periods = {id(p): clock.ticks(p.period, f"{p.name}.period") for p in self.plants}
+        self._block_ports = self._resolve_blocks(index, reads)
+        feed_plants = feedthrough_order(self.plants, self.wiring)
+        self.faults: FaultStages = stage_faults(self.manipulators, names, index, feed_plants)
+        self.signal_names = names + self.faults.columns
+        fed = {id(p) for p in feed_plants}
+        # Step 1 reads, step 4 passes through, step 5 sets inputs (but of step 4's) and steps.
+        self._reads = [(p, periods[id(p)], _indices(index, p.outputs)) for p in self.plants]
+        self._feeds = [(p, periods[id(p)], _indices(index, p.outputs), in_idx[id(p)],
+                        self.faults.after_plant[id(p)]) for p in feed_plants]
+        self._steps = [(p, periods[id(p)], in_idx[id(p)], id(p) not in fed)
+                       for p in self.plants]
+        self._fixed_delay = self.latency.fixed_ticks(clock.base_step)
+
+    def _resolve_blocks(self, index: dict[str, int], reads: Sequence[tuple[str, ...]]
+                        ) -> list[_BlockPort]:
+        plant_inputs = {name for r in reads for name in r}
+        delays = self.latency.mode != "zero"
+        return [_BlockPort(block, self.clock.ticks(block.period, f"{block.name}.period"),
+                           _indices(index, block.inputs), _indices(index, block.outputs),
+                           delayed=delays and bool(plant_inputs.intersection(block.outputs)))
+                for block in self.blocks]
+
+    # --- initialize: the trace, every part reset, observers started ----------------------
+
+    def initialize(self, scenario: str = "", controller: str = "",
+                   geometry: Geometry = Geometry()) -> RunInfo:
+        """Allocate the trace and the bus copies, reset every part, start the observers."""
+        n_ticks, n_bus = self.n_ticks, len(self.names)
+        self.times = np.arange(n_ticks + 1) * self.clock.base_ns / 1e9
+        self.values = np.full((n_ticks + 1, len(self.signal_names)), np.nan)
+        self.bus = np.zeros(n_bus)
+        self.seen = np.zeros(n_bus) if self.faults.sensors else self.bus  # what blocks read
+        self.applied = np.zeros(n_bus) if self.faults.actuators else self.bus  # plants get
+        self.pending: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self.calls = {block.name: BlockCalls() for block in self.blocks}
+        self.last_tick = -1
+        info = RunInfo(scenario, controller, self.clock.base_step,
+                       n_ticks, self.signal_names, self.times, self.values, list(self.blocks),
+                       geometry)
+        for part in (*self.plants, *self.blocks, *self.manipulators):
+            part.reset()
+        for observer in self.observers:
+            observer.start(info)
+        return info
+
+    # --- step: one tick in the documented order ---------------------------------------
+
+    def step(self, tick: int) -> None:
+        """Tick ``tick``: steps 1 to 5 of the module's order (no blocks, no stepping at the
+        last tick). Raises RunError when a plant fails or an output is not finite."""
+        t = self.times[tick]
+        row = self.values[tick]
+        bus = self.bus
+        faults = self.faults
+        for plant, period_ticks, out_idx in self._reads:  # 1. plant outputs at t_k
+            if tick % period_ticks == 0:
+                out = plant.get_outputs()
+                if not _isfinite(sum(out.tolist())):  # NaN and inf survive a sum
+                    _not_finite(plant, out, t)
+                bus[out_idx] = out
+        if self.pending:  # 2. delayed block outputs, then sensor faults
+            self._deliver(tick)
+        sensors = faults.sensors
+        seen = self.seen
+        if sensors:
+            seen[:] = bus
+            for m, i, col in sensors:
+                seen[i] = row[col] = m.apply(tick, t, seen[i])
+        last = tick == self.n_ticks
+        for port in self._block_ports:  # 3. the blocks due now, in order
+            if tick % port.period_ticks or last:
+                continue
+            self._call(port, tick, t, seen, bool(sensors))
+        applied = self.applied
+        if faults.actuators:  # 4. actuator faults, the feedthrough pass, the row
+            applied[:] = bus
+            for m, i, col in faults.actuators_now:
+                applied[i] = row[col] = m.apply(tick, t, applied[i])
+        if self._feeds:
+            self._feed_through(tick, t, row)
+        row[:len(bus)] = bus
+        self.last_tick = tick
+        for observer in self.observers:
+            observer.step_complete(tick)
+        if last:
+            return
+        for plant, period_ticks, in_idx, set_here in self._steps:  # 5. inputs, step
+            if tick % period_ticks == 0:
+                if set_here:  # feedthrough plants got theirs in step 4
+                    plant.set_inputs(applied[in_idx])
+                plant.do_step(t, plant.period)
+
+    def _deliver(self, tick: int) -> None:
+        """Step 2: put the delayed outputs that are due on the bus."""
+        still = []
+        for due, idx, out in self.pending:
+            if due <= tick:
+                self.bus[idx] = out
+            else:
+                still.append((due, idx, out))
+        self.pending = still
+
+    def _call(self, port: _BlockPort, tick: int, t: float, seen: np.ndarray,
+              sensed: bool) -> None:
+        """Step 3 for one block: call it, log the call, put its outputs on the bus (now or
+        after its latency)."""
+        block = port.block
+        log = self.calls[block.name]
+        start = time.perf_counter()
+        out = _call_block(block, t, seen[port.input_idx], log)
+        wall = time.perf_counter() - start
+        log.ticks.append(tick)
+        log.wall_times.append(wall)
+        if wall > block.period:
+            log.overruns += 1
+        delay = 0
+        if port.delayed and out is not None:
+            latency = self.latency
+            delay = (latency.measured_ticks(wall, self.clock.base_step) if latency.measured
+                     else self._fixed_delay)
+        log.delay_ticks.append(delay)
+        if out is None:
+            pass  # the block failed: its outputs stay as they were
+        elif delay:
+            self.pending.append((tick + delay, port.output_idx, out))
+        else:
+            self.bus[port.output_idx] = out
+            if sensed:
+                seen[port.output_idx] = out
+        for observer in self.observers:
+            observer.block_stepped(tick, block, wall)
+
+    def _feed_through(self, tick: int, t: float, row: np.ndarray) -> None:
+        """Step 4: the direct-feedthrough plants in dependency order, their outputs read
+        again, actuator faults on those outputs right after."""
+        bus, applied, faulted = self.bus, self.applied, bool(self.faults.actuators)
+        for plant, period_ticks, out_idx, in_idx, faults in self._feeds:
+            if tick % period_ticks == 0:
+                plant.set_inputs(applied[in_idx])
+                out = plant.get_outputs()
+                if not _isfinite(sum(out.tolist())):
+                    _not_finite(plant, out, t)
+                bus[out_idx] = out
+                if faulted:
+                    applied[out_idx] = out
+                    for m, i, col in faults:
+                        applied[i] = row[col] = m.apply(tick, t, applied[i])
+
+    # --- run: every tick, and the end of the run --------------------------------------
+
+    def run(self) -> Trace:
+        """Step every tick; a RunError or Ctrl-C ends the run at that tick (see simulate).
+        The observers are finished in any case."""
+        failure: str | None = None
+        error: BaseException | None = None
+        try:
+            step = self.step
+            for tick in range(self.n_ticks + 1):
+                step(tick)
+        except TestbenchError as caught:
+            failure, error = str(caught), caught
+        except KeyboardInterrupt as caught:
+            failure = f"interrupted by the user after t = {self.times[max(self.last_tick, 0)]:.6g} s"
+            error = caught
+        finally:
+            for observer in self.observers:
+                observer.finish(self.last_tick, failure)
+        return Trace(self.times, self.signal_names, self.values, self.calls, self.last_tick,
+                     failure, error)
 
 
 def simulate(
@@ -145,6 +281,7 @@ def simulate(
     controller: str = "",
     geometry: Geometry = Geometry(),
     manipulators: Sequence[Manipulator] = (),
+    wiring: Wiring = NO_WIRING,
 ) -> Trace:
     """Run plants and blocks together for ``duration`` seconds and return the trace.
 
@@ -153,171 +290,14 @@ def simulate(
     far, ``failure`` saying why and ``error`` holding the exception, and every observer has
     been finished with those rows. A block that raises does not stop the run: its outputs
     stay as they were (held), the call is counted in ``BlockCalls.errors`` and its
-    diagnostics say so. Errors in the setup are raised.
+    diagnostics say so. Errors in the setup are raised. ``wiring`` connects plant inputs
+    to other bus signals than their own names and declares feedthrough for plants.
     """
-    clock = TimeBase.from_seconds(base_step)
-    n_ticks = clock.ticks(duration, "duration")
-    names = _bus_layout(plants, blocks)
-    index = {name: i for i, name in enumerate(names)}
-    plant_inputs = {name for plant in plants for name in plant.inputs}
-
-    plant_wiring = []
-    for plant in plants:
-        plant_wiring.append(
-            (
-                plant,
-                clock.ticks(plant.period, f"{plant.name}.period"),
-                np.array([index[n] for n in plant.outputs], dtype=np.intp),
-                np.array([index[n] for n in plant.inputs], dtype=np.intp),
-            )
-        )
-    wiring = [
-        _Wiring(
-            block,
-            clock.ticks(block.period, f"{block.name}.period"),
-            np.array([index[n] for n in block.inputs], dtype=np.intp),
-            np.array([index[n] for n in block.outputs], dtype=np.intp),
-            delayed=latency.mode != "zero" and bool(plant_inputs.intersection(block.outputs)),
-        )
-        for block in blocks
-    ]
-    # Direct-feedthrough plants, in dependency order: re-read after the blocks (step 4).
-    feed_plants = feedthrough_order(plants)
-    feed_ids = {id(p) for p in feed_plants}
-    calls = {block.name: BlockCalls() for block in blocks}
-    measured = latency.mode == "measured"
-    fixed_delay = math.ceil(round(latency.seconds / clock.base_step, 9))
-
-    # Faults act on copies of the bus; each changed signal gets a column of its own.
-    sensors, actuators, extra = [], [], []
-    for m in manipulators:
-        if m.signal not in index:
-            raise ScenarioError(
-                f"fault '{m.name}' acts on signal '{m.signal}', which no block provides "
-                f"(signals: {', '.join(names)})"
-            )
-        if m.stage not in ("measure", "actuate"):
-            raise ScenarioError(f"fault '{m.name}': stage {m.stage!r} is not 'measure' or 'actuate'")
-        column = f"{m.signal}.{'measured' if m.stage == 'measure' else 'applied'}"
-        if column not in extra:
-            extra.append(column)
-        stage = sensors if m.stage == "measure" else actuators
-        stage.append((m, index[m.signal], len(names) + extra.index(column)))
-    all_names = names + tuple(extra)
-    # Actuator faults on a feedthrough plant's outputs act once those are read (step 4).
-    feed_outputs = {n for p in feed_plants for n in p.outputs}
-    late = {id(p): [a for a in actuators if names[a[1]] in p.outputs] for p in feed_plants}
-    actuators_now = [a for a in actuators if names[a[1]] not in feed_outputs]
-    feed_wiring = [
-        (p, clock.ticks(p.period, f"{p.name}.period"),
-         np.array([index[n] for n in p.outputs], dtype=np.intp),
-         np.array([index[n] for n in p.inputs], dtype=np.intp), late[id(p)])
-        for p in feed_plants
-    ]
-
-    times = np.arange(n_ticks + 1) * clock.base_ns / 1e9
-    values = np.full((n_ticks + 1, len(all_names)), np.nan)
-    n_bus = len(names)
-    bus = np.zeros(n_bus)
-    seen = np.zeros(n_bus) if sensors else bus  # what the blocks read
-    applied = np.zeros(n_bus) if actuators else bus  # what the plants get
-    pending: list[tuple[int, np.ndarray, np.ndarray]] = []
-    info = RunInfo(scenario, controller, clock.base_step, n_ticks, all_names, times, values,
-                   list(blocks), geometry)
-
-    for part in (*plants, *blocks, *manipulators):
-        part.reset()
-    for observer in observers:
-        observer.start(info)
-
-    completed = -1
-    failure: str | None = None
-    error: BaseException | None = None
-    perf = time.perf_counter
-    isfinite = math.isfinite
-    try:
-        for tick in range(n_ticks + 1):
-            t = times[tick]
-            row = values[tick]
-            for plant, period_ticks, out_idx, _ in plant_wiring:
-                if tick % period_ticks == 0:
-                    out = plant.get_outputs()
-                    if not isfinite(sum(out.tolist())):  # NaN and inf survive a sum
-                        _not_finite(plant, out, t)
-                    bus[out_idx] = out
-            if pending:
-                still = []
-                for due, idx, out in pending:
-                    if due <= tick:
-                        bus[idx] = out
-                    else:
-                        still.append((due, idx, out))
-                pending = still
-            if sensors:
-                seen[:] = bus
-                for m, i, col in sensors:
-                    seen[i] = row[col] = m.apply(tick, t, seen[i])
-            for w in wiring:
-                if tick % w.period_ticks or tick == n_ticks:
-                    continue
-                block = w.block
-                log = calls[block.name]
-                start = perf()
-                out = _call_block(block, t, seen[w.input_idx], log)
-                wall = perf() - start
-                log.ticks.append(tick)
-                log.wall_times.append(wall)
-                if wall > block.period:
-                    log.overruns += 1
-                delay = 0
-                if w.delayed and out is not None:
-                    delay = math.ceil(wall / clock.base_step) if measured else fixed_delay
-                log.delay_ticks.append(delay)
-                if out is None:
-                    pass  # the block failed: its outputs stay as they were
-                elif delay:
-                    pending.append((tick + delay, w.output_idx, out))
-                else:
-                    bus[w.output_idx] = out
-                    if sensors:
-                        seen[w.output_idx] = out
-                for observer in observers:
-                    observer.block_stepped(tick, block, wall)
-            if actuators:
-                applied[:] = bus
-                for m, i, col in actuators_now:
-                    applied[i] = row[col] = m.apply(tick, t, applied[i])
-            for plant, period_ticks, out_idx, in_idx, faults in feed_wiring:
-                if tick % period_ticks == 0:
-                    plant.set_inputs(applied[in_idx])
-                    out = plant.get_outputs()
-                    if not isfinite(sum(out.tolist())):
-                        _not_finite(plant, out, t)
-                    bus[out_idx] = out
-                    if actuators:
-                        applied[out_idx] = out
-                        for m, i, col in faults:
-                            applied[i] = row[col] = m.apply(tick, t, applied[i])
-            row[:n_bus] = bus
-            completed = tick
-            for observer in observers:
-                observer.step_complete(tick)
-            if tick == n_ticks:
-                break
-            for plant, period_ticks, _, in_idx in plant_wiring:
-                if tick % period_ticks == 0:
-                    if id(plant) not in feed_ids:  # those got theirs in step 4
-                        plant.set_inputs(applied[in_idx])
-                    plant.do_step(t, plant.period)
-    except TestbenchError as caught:
-        failure, error = str(caught), caught
-    except KeyboardInterrupt as caught:
-        failure = f"interrupted by the user after t = {times[max(completed, 0)]:.6g} s"
-        error = caught
-    finally:
-        for observer in observers:
-            observer.finish(completed, failure)
-    return Trace(times, all_names, values, calls, completed, failure, error)
+    algorithm = FixedStepAlgorithm(plants, blocks, base_step, wiring=wiring, latency=latency,
+                                   manipulators=manipulators, observers=observers)
+    algorithm.setup(duration)
+    algorithm.initialize(scenario, controller, geometry)
+    return algorithm.run()
 
 
 def _not_finite(plant: Plant, out: np.ndarray, t: float) -> None:
@@ -341,3 +321,6 @@ def _call_block(block: DiscreteBlock, t: float, inputs: np.ndarray,
         log.last_error = message
         block.diagnostics = Diagnostics("error", {"errors": float(log.errors)})
         return None
+
+
+__all__ = ["BlockCalls", "FixedStepAlgorithm", "Latency", "Trace", "simulate"]

@@ -1,42 +1,52 @@
 """Direct feedthrough between plants: which plants pass an input to an output within a
 tick, in which order to evaluate them, and the algebraic loops that make it impossible.
 
-A plant declares ``feedthrough: dict[output, tuple[input, ...]]`` (FMUs: from their
-ModelStructure, see ``testbench.assembly.system.fmu_feedthrough``); a plant without it has none.
+A plant declares ``feedthrough: dict[output, tuple[input, ...]]`` in its own input names, or
+the wiring declares it for the plant (FMUs: from their ModelStructure, see
+``testbench.assembly.system.fmu_feedthrough``); a plant with neither has none. The
+connections turn input names into the bus signals they read.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
+from testbench.master.connections import NO_WIRING, Wiring, input_signals
 
 
-def feedthrough_of(plant: Plant) -> dict[str, tuple[str, ...]]:
-    """Output signal -> the input signals it depends on at the same instant (may be empty).
+def feedthrough_of(plant: Plant, reads: Sequence[str],
+                   declared: Mapping[str, Sequence[str]] | None = None
+                   ) -> dict[str, tuple[str, ...]]:
+    """Output signal -> the bus signals it depends on at the same instant (may be empty).
 
-    From the plant's optional ``feedthrough`` attribute; a plant without it has none (its
-    inputs act on its outputs only through a step), as the built-in vehicle models.
+    ``reads`` are the bus signals of the plant's inputs (in their order); ``declared``
+    (default: the plant's optional ``feedthrough`` attribute) names them by the plant's own
+    inputs. A plant without either has none (its inputs act on its outputs only through a
+    step), as the built-in vehicle models.
     """
-    declared = getattr(plant, "feedthrough", None) or {}
-    inputs = set(plant.inputs)
-    found = {out: tuple(i for i in deps if i in inputs)
+    if declared is None:
+        declared = getattr(plant, "feedthrough", None) or {}
+    signal_of = dict(zip(plant.inputs, reads))
+    found = {out: tuple(signal_of[i] for i in deps if i in signal_of)
              for out, deps in declared.items() if out in plant.outputs}
     return {out: deps for out, deps in found.items() if deps}
 
 
-def feedthrough_order(plants: Sequence[Plant]) -> list[Plant]:
+def feedthrough_order(plants: Sequence[Plant], wiring: Wiring = NO_WIRING) -> list[Plant]:
     """The direct-feedthrough plants, each after those whose feedthrough outputs it reads.
 
     Raises ScenarioError naming the loop when the feedthrough dependencies form a cycle.
     """
-    deps = {id(p): feedthrough_of(p) for p in plants}
+    reads = dict(zip(map(id, plants), input_signals(plants, wiring.connections)))
+    deps = {id(p): feedthrough_of(p, reads[id(p)], wiring.feedthrough.get(p.name))
+            for p in plants}
     direct = [p for p in plants if deps[id(p)]]
     writer = {out: p for p in direct for out in deps[id(p)]}
     after: dict[int, list[Plant]] = {id(p): [] for p in direct}
     for p in direct:
-        needed = {writer[s] for s in p.inputs if s in writer and writer[s] is not p}
+        needed = {writer[s] for s in reads[id(p)] if s in writer and writer[s] is not p}
         after[id(p)] = [q for q in direct if q in needed]
     order: list[Plant] = []
     state: dict[int, int] = {}  # 1 visiting, 2 done
