@@ -40,7 +40,8 @@ from controllers.open_loop import OpenLoop, OpenLoopSettings  # noqa: E402
 from testbench.assembly.runner import build_plants  # noqa: E402
 from testbench.config.scenario import scenario_from_dict  # noqa: E402
 from testbench.master.algorithm import simulate  # noqa: E402
-from testbench.assembly.system import build_system, parse_system  # noqa: E402
+from testbench.assembly.system import build_system  # noqa: E402
+from testbench.config.system import parse_system  # noqa: E402
 
 GOAL_US = 20.0
 DURATION = 12.0
@@ -95,7 +96,7 @@ def one_run(n_fmus: int, mode: str) -> float:
                                    "lead": {"enabled": False}}, "bench")
     block = OpenLoop(OpenLoopSettings(times=[0.0], values=[0.0], amplitude=0.05,
                                       frequency=0.2, period=0.1))
-    plants = build_system(scenario, build_plants(scenario), [block],
+    plants, wiring = build_system(scenario, build_plants(scenario), [block],
                           parse_system(system_table(n_fmus), "bench"))
     if len(plants) != n_fmus:
         raise RuntimeError(f"built {len(plants)} plants, wanted {n_fmus}")
@@ -106,7 +107,7 @@ def one_run(n_fmus: int, mode: str) -> float:
     _instrument(plants, mode, clock)
     try:
         start = time.perf_counter()
-        trace = simulate(plants, [block], DURATION, STEP)
+        trace = simulate(plants, [block], DURATION, STEP, wiring=wiring)
         wall = time.perf_counter() - start
     finally:
         for p in plants:

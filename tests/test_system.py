@@ -13,7 +13,7 @@ from testbench.core.errors import ScenarioError
 from testbench.recording import read_recording
 from testbench.master.algorithm import simulate
 from testbench.config.scenario import load_scenario
-from testbench.assembly.system import parse_system
+from testbench.config.system import parse_system
 
 
 def run_system(scenario, out=None):

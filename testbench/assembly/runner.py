@@ -159,7 +159,7 @@ def run(
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec)
-    plants = build_system(spec, build_plants(spec), blocks, spec.system)
+    plants, wiring = build_system(spec, build_plants(spec), blocks, spec.system)
     label = plant_label(spec, plants[0])
     road = spec.road
     geometry = Geometry(road.lane_width, road.lanes, spec.plant_parameter("l", 4.7))
@@ -176,7 +176,7 @@ def run(
     try:
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
                          latency_setting, spec.name, name, geometry,
-                         make_manipulators(spec.faults, spec.base_step))
+                         make_manipulators(spec.faults, spec.base_step), wiring=wiring)
     except BaseException:
         for p in plants:
             p.close()

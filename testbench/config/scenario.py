@@ -20,7 +20,7 @@ from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
 from testbench.config.faults import parse_faults
-from testbench.assembly.system import parse_system
+from testbench.config.system import parse_system
 from testbench.core.tables import apply_override, fill_dataclass, parse_value
 from testbench.core.timebase import TimeBase
 

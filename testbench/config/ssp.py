@@ -34,8 +34,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from models import BUILTIN_MODELS
+from testbench.config.system import LEAD_MODELS, Component, Connection, SystemSpec, lead_defaults
 from testbench.core.errors import ModelError, ScenarioError
-from testbench.assembly.system import Component, Connection, SystemSpec
+from testbench.fmi.build import cached_fmu
+from testbench.fmi.cs_plant import read_fmu
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -108,34 +111,11 @@ def read_ssp(path: str | Path, directory: str | Path | None = None) -> SspSystem
     The FMUs are extracted to ``directory`` (default: a temporary directory removed when
     the returned object is collected). Errors are one line naming the file and the element.
     """
-    from fmpy.ssp.ssd import read_ssd
-
     path = Path(path)
     source = str(path)
-    if not path.is_file():
-        raise ScenarioError(f"{source}: no such SSP file")
-    if not zipfile.is_zipfile(path):
-        raise ScenarioError(f"{source}: not an SSP file (a zip archive with SystemStructure.ssd)")
-    with zipfile.ZipFile(path) as zf:
-        names = set(zf.namelist())
-    if "SystemStructure.ssd" not in names:
-        raise ScenarioError(f"{source}: the archive has no SystemStructure.ssd")
-    try:
-        ssd = read_ssd(str(path), validate=True)
-    except Exception as error:  # fmpy raises plain Exception for schema violations
-        lines = [line.strip() for line in str(error).splitlines() if line.strip()]
-        first = next((line for line in lines if line.startswith("ERROR")),
-                     lines[0] if lines else type(error).__name__)
-        raise ScenarioError(f"{source}: SystemStructure.ssd is not valid SSP 1.0: {first}") from None
+    ssd, names = _read_ssd(path, source)
     extra = _annotations(path)
-    if directory is None:
-        directory = Path(tempfile.mkdtemp(prefix="testbench-ssp-"))
-        owned = True
-    else:
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        owned = False
-
+    directory, owned = _extraction_directory(directory)
     top = ssd.system
     system = SystemSpec(source=source)
     result = SspSystem(system, directory=directory)
@@ -144,33 +124,13 @@ def read_ssp(path: str | Path, directory: str | Path | None = None) -> SspSystem
     kinds: dict[tuple[str | None, str], str] = {(None, c.name): c.kind for c in top.connectors}
     with zipfile.ZipFile(path) as zf:
         for element in top.elements:
-            if element.__class__.__name__ != "Component":
-                raise ScenarioError(f"{source}: element {element.name!r} is a "
-                                    f"{element.__class__.__name__}; only FMU components are "
-                                    f"supported (no nested systems or signal dictionaries)")
-            where = f"{source}: component '{element.name}'"
-            if element.type not in (None, "application/x-fmu-sharedlibrary"):
-                raise ScenarioError(f"{where}: type {element.type!r}; only FMUs are supported")
-            entry = str(element.source or "")
-            if entry not in names:
-                raise ScenarioError(f"{where}: source {entry!r} is not in the archive "
-                                    f"(resources: {', '.join(sorted(n for n in names if n.startswith('resources/'))) or 'none'})")
+            where = _check_element(element, names, source)
             target = directory / f"{element.name}.fmu"
-            with zf.open(entry) as src, open(target, "wb") as dst:
+            with zf.open(str(element.source or "")) as src, open(target, "wb") as dst:
                 shutil.copyfileobj(src, dst)
             for c in element.connectors:
                 kinds[(element.name, c.name)] = c.kind
-            parameters: dict[str, float] = {}
-            for binding in element.parameterBindings:
-                if binding.parameterMapping:
-                    raise ScenarioError(f"{where}: parameter mappings (ssm) are not supported; "
-                                        f"bind the parameters by their FMU names")
-                prefix = binding.prefix or ""
-                for parameter_set in binding.parameterValues:
-                    for p in parameter_set.parameters:
-                        name = p.name[len(prefix):] if prefix and p.name.startswith(prefix) \
-                            else p.name
-                        parameters[name] = _value(p, where)
+            parameters = _bound_parameters(element, where)
             note = extra.get(element.name, {})
             period = float(note["period"]) if "period" in note else None
             signals = {k[len("signal."):]: v for k, v in note.items() if k.startswith("signal.")}
@@ -181,7 +141,78 @@ def read_ssp(path: str | Path, directory: str | Path | None = None) -> SspSystem
                 continue
             system.components.append(Component(element.name, str(target), period, parameters,
                                                signals=signals))
-    for conn in top.connections:
+    system.connections.extend(_connections(top.connections, kinds, source))
+    return result
+
+
+def _read_ssd(path: Path, source: str) -> tuple[Any, set[str]]:
+    """The schema-validated SystemStructure.ssd of the archive, and the archive's entries."""
+    from fmpy.ssp.ssd import read_ssd  # deferred: lxml and the SSP schemas load only for SSPs
+
+    if not path.is_file():
+        raise ScenarioError(f"{source}: no such SSP file")
+    if not zipfile.is_zipfile(path):
+        raise ScenarioError(f"{source}: not an SSP file (a zip archive with SystemStructure.ssd)")
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+    if "SystemStructure.ssd" not in names:
+        raise ScenarioError(f"{source}: the archive has no SystemStructure.ssd")
+    try:
+        return read_ssd(str(path), validate=True), names
+    except Exception as error:  # fmpy raises plain Exception for schema violations
+        lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+        first = next((line for line in lines if line.startswith("ERROR")),
+                     lines[0] if lines else type(error).__name__)
+        raise ScenarioError(f"{source}: SystemStructure.ssd is not valid SSP 1.0: {first}") from None
+
+
+def _extraction_directory(directory: str | Path | None) -> tuple[Path, bool]:
+    """Where the FMUs go, and whether it is a temporary directory of our own."""
+    if directory is None:
+        return Path(tempfile.mkdtemp(prefix="testbench-ssp-")), True
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    return directory, False
+
+
+def _check_element(element: Any, names: set[str], source: str) -> str:
+    """An FMU component whose file is in the archive; returns the name for its errors."""
+    if element.__class__.__name__ != "Component":
+        raise ScenarioError(f"{source}: element {element.name!r} is a "
+                            f"{element.__class__.__name__}; only FMU components are "
+                            f"supported (no nested systems or signal dictionaries)")
+    where = f"{source}: component '{element.name}'"
+    if element.type not in (None, "application/x-fmu-sharedlibrary"):
+        raise ScenarioError(f"{where}: type {element.type!r}; only FMUs are supported")
+    entry = str(element.source or "")
+    if entry not in names:
+        resources = ', '.join(sorted(n for n in names if n.startswith('resources/'))) or 'none'
+        raise ScenarioError(f"{where}: source {entry!r} is not in the archive "
+                            f"(resources: {resources})")
+    return where
+
+
+def _bound_parameters(element: Any, where: str) -> dict[str, float]:
+    """The component's ParameterBindings as FMU parameter name -> value."""
+    parameters: dict[str, float] = {}
+    for binding in element.parameterBindings:
+        if binding.parameterMapping:
+            raise ScenarioError(f"{where}: parameter mappings (ssm) are not supported; "
+                                f"bind the parameters by their FMU names")
+        prefix = binding.prefix or ""
+        for parameter_set in binding.parameterValues:
+            for p in parameter_set.parameters:
+                name = p.name[len(prefix):] if prefix and p.name.startswith(prefix) else p.name
+                parameters[name] = _value(p, where)
+    return parameters
+
+
+def _connections(connections: Any, kinds: dict[tuple[str | None, str], str], source: str
+                 ) -> list[Connection]:
+    """The system's connections, directed by the connector kinds; those to the system's own
+    outputs are dropped, linear transformations refused."""
+    found = []
+    for conn in connections:
         if getattr(conn, "linearTransformation", None) is not None:
             raise ScenarioError(f"{source}: connection {conn.startElement}.{conn.startConnector}"
                                 f" -> {conn.endElement}.{conn.endConnector}: linear "
@@ -193,8 +224,8 @@ def read_ssp(path: str | Path, directory: str | Path | None = None) -> SspSystem
         if end[0] is None:
             continue  # to the system's own output: the signal is on the bus already
         writer = "controller" if start[0] is None else start[0]
-        system.connections.append(Connection(f"{writer}.{start[1]}", f"{end[0]}.{end[1]}"))
-    return result
+        found.append(Connection(f"{writer}.{start[1]}", f"{end[0]}.{end[1]}"))
+    return found
 
 
 def _is_source(end: tuple[str | None, str], kinds: dict[tuple[str | None, str], str]) -> bool:
@@ -213,8 +244,6 @@ def ssp_scenario(scenario: Any, path: str | Path) -> tuple[Any, SspSystem]:
 # --- writing ---------------------------------------------------------------------------------
 
 def _fmu_file(model: str, fmi_version: int, where: str) -> Path:
-    from models import BUILTIN_MODELS
-
     spec = BUILTIN_MODELS.get(model)
     if spec is None:
         path = Path(model)
@@ -223,8 +252,6 @@ def _fmu_file(model: str, fmi_version: int, where: str) -> Path:
         return path
     if not spec.has_fmu:
         raise ScenarioError(f"{where}: model {model!r} is Python-only; an SSP holds FMUs")
-    from testbench.fmi.build import cached_fmu
-
     return Path(cached_fmu(model, fmi_version))
 
 
@@ -242,12 +269,25 @@ def _sub(parent: ET.Element, tag: str, **attrib: str) -> ET.Element:
 
 def _model_io(fmu: Path) -> tuple[dict[str, str], list[str]]:
     """Variable name -> 'input'/'output' of an FMU's scalar Reals, and its parameters."""
-    from testbench.fmi.cs_plant import read_fmu
-
     md = read_fmu(fmu).description
     io = {v.name: v.causality for v in md.modelVariables
           if v.causality in ("input", "output") and v.type in ("Real", "Float64")}
     return io, [v.name for v in md.modelVariables if v.causality == "parameter"]
+
+
+@dataclass
+class _Entry:
+    """One FMU of the SSP to write: the ego plant or a component."""
+
+    name: str
+    fmu: Path
+    parameters: dict[str, float]
+    period: float | None
+    signals: dict[str, str]
+
+
+SsdConnection = tuple[str | None, str, str, str]
+"""(start element or None for a system input, its connector, end element, its connector)."""
 
 
 def write_ssp(scenario: Any, system: SystemSpec, path: str | Path, name: str | None = None
@@ -259,86 +299,21 @@ def write_ssp(scenario: Any, system: SystemSpec, path: str | Path, name: str | N
     testbench annotation. Connections from blocks (``controller.x``, ``<block>.x``) start at a
     system input connector of that signal's name.
     """
-    from testbench.assembly.system import _LEAD_MODELS, _lead_defaults
-
     path = Path(path)
-    source = system.source
-    plant = scenario.plant
-    if plant.implementation != "fmu" or plant.actuator is not None:
-        raise ScenarioError(f"{scenario.source}: an SSP holds FMUs: the ego plant must be an "
-                            f"FMU without [plant.actuator] (use a steering-actuator component)")
-    if plant.map:
-        raise ScenarioError(f"{scenario.source}: plant.map is not carried into an SSP; "
-                            f"connect to the FMU's own variable names")
-    from models import BUILTIN_MODELS
-
-    spec = BUILTIN_MODELS.get(plant.model)
-    ego_parameters = {k: v for k, v in plant.parameters.items()
-                      if spec is None or k not in spec.ignored_parameters}
-    entries: list[tuple[str, Path, dict[str, float], float | None, dict[str, str]]] = [
-        (EGO, _fmu_file(plant.model, plant.fmi_version, f"{scenario.source}: plant"),
-         ego_parameters, plant.period, {})]
-    for c in system.components:
-        where = f"{source}: component '{c.name}'"
-        if c.implementation != "fmu":
-            raise ScenarioError(f"{where}: implementation {c.implementation!r}; an SSP holds "
-                                f"FMUs")
-        parameters = dict(c.parameters)
-        if c.model in _LEAD_MODELS:
-            parameters = {**_lead_defaults(scenario), **parameters}
-        entries.append((c.name, _fmu_file(c.model, c.fmi_version or plant.fmi_version, where),
-                        parameters, c.period, dict(c.signals)))
-
+    entries = [_ego_entry(scenario), *_component_entries(scenario, system)]
     root = ET.Element(f"{{{NS['ssd']}}}SystemStructureDescription",
                       {"version": "1.0", "name": name or scenario.name,
                        "generationTool": "testbench"})
     top = _sub(root, "ssd:System", name=name or scenario.name)
-    io = {n: _model_io(fmu) for n, fmu, *_ in entries}
-    used: dict[str, set[str]] = {n: set() for n, *_ in entries}
-    system_inputs: list[str] = []
-    connections: list[tuple[str | None, str, str, str]] = []
-    for conn in system.connections:
-        w, _, w_var = conn.source.partition(".")
-        r, _, r_var = conn.target.partition(".")
-        start = w if w in io else None
-        if start is None:
-            if w_var not in system_inputs:
-                system_inputs.append(w_var)
-        else:
-            used[w].add(w_var)
-        if r not in io:
-            raise ScenarioError(f"{source}: connection {conn}: {r!r} is not an FMU of the "
-                                f"system; an SSP connects FMUs")
-        used[r].add(r_var)
-        connections.append((start, w_var, r, r_var))
+    io = {e.name: _model_io(e.fmu) for e in entries}
+    system_inputs, connections = _ssd_connections(system, io)
     if system_inputs:
         connectors = _sub(top, "ssd:Connectors")
         for s in system_inputs:
             _sub(_sub(connectors, "ssd:Connector", name=s, kind="input"), "ssc:Real")
     elements = _sub(top, "ssd:Elements")
-    for n, fmu, parameters, period, signals in entries:
-        component = _sub(elements, "ssd:Component", name=n, source=f"resources/{n}.fmu")
-        variables, _ = io[n]
-        # every input and output: a reader sees the component's whole interface
-        if variables:
-            connectors = _sub(component, "ssd:Connectors")
-            for v, kind in variables.items():
-                _sub(_sub(connectors, "ssd:Connector", name=v, kind=kind), "ssc:Real")
-        if parameters:
-            bindings = _sub(component, "ssd:ParameterBindings")
-            values = _sub(_sub(bindings, "ssd:ParameterBinding"), "ssd:ParameterValues")
-            pset = _sub(values, "ssv:ParameterSet", version="1.0", name=f"{n}-parameters")
-            plist = _sub(pset, "ssv:Parameters")
-            for key, value in parameters.items():
-                _sub(_sub(plist, "ssv:Parameter", name=key), "ssv:Real", value=_text(value))
-        note = {}
-        if period is not None:
-            note["period"] = _text(period)
-        note.update({f"signal.{k}": v for k, v in signals.items()})
-        if note:
-            annotation = _sub(_sub(component, "ssd:Annotations"), "ssc:Annotation",
-                              type=ANNOTATION)
-            _sub(annotation, "tb:Component", **note)
+    for entry in entries:
+        _component_element(elements, entry, io[entry.name][0])
     if connections:
         block = _sub(top, "ssd:Connections")
         for start, s_var, end, e_var in connections:
@@ -347,16 +322,94 @@ def write_ssp(scenario: Any, system: SystemSpec, path: str | Path, name: str | N
                 attrib["startElement"] = start
             _sub(block, "ssd:Connection", **attrib)
     ET.indent(root)
-    xml = ET.tostring(root, encoding="utf-8", xml_declaration=True)
+    _write_archive(path, ET.tostring(root, encoding="utf-8", xml_declaration=True), entries)
+    return path
+
+
+def _ego_entry(scenario: Any) -> _Entry:
+    """The ego plant as component 'plant': an FMU without actuator or map."""
+    plant = scenario.plant
+    if plant.implementation != "fmu" or plant.actuator is not None:
+        raise ScenarioError(f"{scenario.source}: an SSP holds FMUs: the ego plant must be an "
+                            f"FMU without [plant.actuator] (use a steering-actuator component)")
+    if plant.map:
+        raise ScenarioError(f"{scenario.source}: plant.map is not carried into an SSP; "
+                            f"connect to the FMU's own variable names")
+    spec = BUILTIN_MODELS.get(plant.model)
+    parameters = {k: v for k, v in plant.parameters.items()
+                  if spec is None or k not in spec.ignored_parameters}
+    return _Entry(EGO, _fmu_file(plant.model, plant.fmi_version, f"{scenario.source}: plant"),
+                  parameters, plant.period, {})
+
+
+def _component_entries(scenario: Any, system: SystemSpec) -> list[_Entry]:
+    """The system's components, each an FMU (built-in models built for their FMI version)."""
+    entries = []
+    for c in system.components:
+        where = f"{system.source}: component '{c.name}'"
+        if c.implementation != "fmu":
+            raise ScenarioError(f"{where}: implementation {c.implementation!r}; an SSP holds "
+                                f"FMUs")
+        parameters = dict(c.parameters)
+        if c.model in LEAD_MODELS:
+            parameters = {**lead_defaults(scenario), **parameters}
+        fmu = _fmu_file(c.model, c.fmi_version or scenario.plant.fmi_version, where)
+        entries.append(_Entry(c.name, fmu, parameters, c.period, dict(c.signals)))
+    return entries
+
+
+def _ssd_connections(system: SystemSpec, io: dict[str, tuple[dict[str, str], list[str]]]
+                     ) -> tuple[list[str], list[SsdConnection]]:
+    """The system input connectors (signals from blocks) and the connections."""
+    system_inputs: list[str] = []
+    connections: list[SsdConnection] = []
+    for conn in system.connections:
+        w, _, w_var = conn.source.partition(".")
+        r, _, r_var = conn.target.partition(".")
+        start = w if w in io else None
+        if start is None and w_var not in system_inputs:
+            system_inputs.append(w_var)
+        if r not in io:
+            raise ScenarioError(f"{system.source}: connection {conn}: {r!r} is not an FMU of "
+                                f"the system; an SSP connects FMUs")
+        connections.append((start, w_var, r, r_var))
+    return system_inputs, connections
+
+
+def _component_element(elements: ET.Element, entry: _Entry, variables: dict[str, str]) -> None:
+    """An ssd:Component with its connectors, parameter values and testbench annotation."""
+    n = entry.name
+    component = _sub(elements, "ssd:Component", name=n, source=f"resources/{n}.fmu")
+    # every input and output: a reader sees the component's whole interface
+    if variables:
+        connectors = _sub(component, "ssd:Connectors")
+        for v, kind in variables.items():
+            _sub(_sub(connectors, "ssd:Connector", name=v, kind=kind), "ssc:Real")
+    if entry.parameters:
+        bindings = _sub(component, "ssd:ParameterBindings")
+        values = _sub(_sub(bindings, "ssd:ParameterBinding"), "ssd:ParameterValues")
+        pset = _sub(values, "ssv:ParameterSet", version="1.0", name=f"{n}-parameters")
+        plist = _sub(pset, "ssv:Parameters")
+        for key, value in entry.parameters.items():
+            _sub(_sub(plist, "ssv:Parameter", name=key), "ssv:Real", value=_text(value))
+    note = {}
+    if entry.period is not None:
+        note["period"] = _text(entry.period)
+    note.update({f"signal.{k}": v for k, v in entry.signals.items()})
+    if note:
+        annotation = _sub(_sub(component, "ssd:Annotations"), "ssc:Annotation", type=ANNOTATION)
+        _sub(annotation, "tb:Component", **note)
+
+
+def _write_archive(path: Path, xml: bytes, entries: list[_Entry]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
             zf.writestr("SystemStructure.ssd", xml)
-            for n, fmu, *_ in entries:
-                zf.write(fmu, f"resources/{n}.fmu")
+            for entry in entries:
+                zf.write(entry.fmu, f"resources/{entry.name}.fmu")
     except OSError as error:
         raise ModelError(f"{path}: cannot write the SSP file: {error}") from None
-    return path
 
 
 __all__ = ["SspSystem", "read_ssp", "ssp_scenario", "write_ssp"]

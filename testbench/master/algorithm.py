@@ -104,7 +104,8 @@ class FixedStepAlgorithm:
         self.faults: FaultStages = stage_faults(self.manipulators, names, index, feed_plants)
         self.signal_names = names + self.faults.columns
         fed = {id(p) for p in feed_plants}
-        # Step 1 reads, step 4 passes through, step 5 sets inputs (but of step 4's) and steps.
+        # Step 1 reads every plant, step 4 passes through the feedthrough plants, step 5 sets
+        # the inputs of the others and steps every plant.
         self._reads = [(p, periods[id(p)], _indices(index, p.outputs)) for p in self.plants]
         self._feeds = [(p, periods[id(p)], _indices(index, p.outputs), in_idx[id(p)],
                         self.faults.after_plant[id(p)]) for p in feed_plants]
@@ -261,7 +262,8 @@ class FixedStepAlgorithm:
         except TestbenchError as caught:
             failure, error = str(caught), caught
         except KeyboardInterrupt as caught:
-            failure = f"interrupted by the user after t = {self.times[max(self.last_tick, 0)]:.6g} s"
+            shown = self.times[max(self.last_tick, 0)]
+            failure = f"interrupted by the user after t = {shown:.6g} s"
             error = caught
         finally:
             for observer in self.observers:
