@@ -12,6 +12,7 @@ from models.kinematic_bicycle import KinematicBicycle
 from models.lead_vehicle import LeadVehicle
 from testbench.core.errors import ScenarioError
 from testbench.master.algorithm import simulate
+from testbench.master.connections import PlantConnection, Wiring
 from testbench.master.latency import Latency
 
 
@@ -64,6 +65,12 @@ def test_periods_that_are_not_multiples_of_the_base_step_are_refused_before_the_
 def test_a_block_reading_a_signal_nobody_writes_is_refused():
     with pytest.raises(ScenarioError, match="'pid' reads signal 'y_ref' but no block provides it"):
         simulate([KinematicBicycle()], [Pid(PidSettings())], duration=1.0, base_step=0.01)
+
+
+def test_a_connection_into_no_plant_input_is_refused():
+    wiring = Wiring([PlantConnection("delta", "plant", "steer")])
+    with pytest.raises(ScenarioError, match="delta -> plant.steer: no plant 'plant' with input"):
+        simulate([KinematicBicycle()], _pid_blocks(), 1.0, 0.01, wiring=wiring)
 
 
 def test_blocks_run_in_order_within_a_tick():

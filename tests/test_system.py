@@ -13,7 +13,11 @@ from testbench.core.errors import ScenarioError
 from testbench.recording import read_recording
 from testbench.master.algorithm import simulate
 from testbench.config.scenario import load_scenario
+from testbench.assembly.registry import make_blocks
+from testbench.assembly.runner import build_plants
+from testbench.assembly.system import build_system
 from testbench.config.system import parse_system
+from testbench.master.connections import PlantConnection
 
 
 def run_system(scenario, out=None):
@@ -121,6 +125,24 @@ class Gain:
 
     def close(self):
         pass
+
+
+def test_the_system_leaves_the_plants_as_built_and_wires_them_by_connections(tmp_path):
+    scenario = load_scenario(_scenario(tmp_path, "{tau = 0.1}", duration=1.0))
+    ego, lead = build_plants(scenario)
+    built_as = (ego.inputs, ego.outputs, hasattr(ego, "feedthrough"))
+    plants, wiring = build_system(scenario, [ego, lead], make_blocks("pid", scenario),
+                                  scenario.system)
+    try:
+        assert [p.name for p in plants] == ["plant", "lead", "actuator"]
+        assert plants[0] is ego and plants[1] is not lead  # the lead component replaces it
+        assert (ego.inputs, ego.outputs, hasattr(ego, "feedthrough")) == built_as
+        assert plants[2].inputs == ("u",)  # the model's own input name
+        assert set(wiring.connections) == {PlantConnection("delta", "actuator", "u"),
+                                           PlantConnection("actuator.y", "plant", "delta")}
+    finally:
+        for p in plants:
+            p.close()
 
 
 def test_an_algebraic_loop_is_refused_before_the_run():
