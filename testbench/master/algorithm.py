@@ -136,6 +136,9 @@ class FixedStepAlgorithm:
         self.pending: list[tuple[int, np.ndarray, np.ndarray]] = []
         self.calls = {block.name: BlockCalls() for block in self.blocks}
         self.last_tick = -1
+        self._loop = (self._reads, self._block_ports, self._feeds, self._steps, self.observers,
+                      self.times, self.values, self.bus, self.seen, self.applied, n_bus,
+                      n_ticks, bool(self.faults.sensors), bool(self.faults.actuators))
         info = RunInfo(scenario, controller, self.clock.base_step,
                        n_ticks, self.signal_names, self.times, self.values, list(self.blocks),
                        geometry)
@@ -150,11 +153,11 @@ class FixedStepAlgorithm:
     def step(self, tick: int) -> None:
         """Tick ``tick``: steps 1 to 5 of the module's order (no blocks, no stepping at the
         last tick). Raises RunError when a plant fails or an output is not finite."""
-        t = self.times[tick]
-        row = self.values[tick]
-        bus = self.bus
-        faults = self.faults
-        for plant, period_ticks, out_idx in self._reads:  # 1. plant outputs at t_k
+        (reads, ports, feeds, steps, observers, times, values, bus, seen, applied, n_bus,
+         n_ticks, sensed, actuated) = self._loop  # locals: the tick is the hot path
+        t = times[tick]
+        row = values[tick]
+        for plant, period_ticks, out_idx in reads:  # 1. plant outputs at t_k
             if tick % period_ticks == 0:
                 out = plant.get_outputs()
                 if not _isfinite(sum(out.tolist())):  # NaN and inf survive a sum
@@ -162,31 +165,28 @@ class FixedStepAlgorithm:
                 bus[out_idx] = out
         if self.pending:  # 2. delayed block outputs, then sensor faults
             self._deliver(tick)
-        sensors = faults.sensors
-        seen = self.seen
-        if sensors:
+        if sensed:
             seen[:] = bus
-            for m, i, col in sensors:
+            for m, i, col in self.faults.sensors:
                 seen[i] = row[col] = m.apply(tick, t, seen[i])
-        last = tick == self.n_ticks
-        for port in self._block_ports:  # 3. the blocks due now, in order
+        last = tick == n_ticks
+        for port in ports:  # 3. the blocks due now, in order
             if tick % port.period_ticks or last:
                 continue
-            self._call(port, tick, t, seen, bool(sensors))
-        applied = self.applied
-        if faults.actuators:  # 4. actuator faults, the feedthrough pass, the row
+            self._call(port, tick, t, seen, sensed)
+        if actuated:  # 4. actuator faults, the feedthrough pass, the row
             applied[:] = bus
-            for m, i, col in faults.actuators_now:
+            for m, i, col in self.faults.actuators_now:
                 applied[i] = row[col] = m.apply(tick, t, applied[i])
-        if self._feeds:
+        if feeds:
             self._feed_through(tick, t, row)
-        row[:len(bus)] = bus
+        row[:n_bus] = bus
         self.last_tick = tick
-        for observer in self.observers:
+        for observer in observers:
             observer.step_complete(tick)
         if last:
             return
-        for plant, period_ticks, in_idx, set_here in self._steps:  # 5. inputs, step
+        for plant, period_ticks, in_idx, set_here in steps:  # 5. inputs, step
             if tick % period_ticks == 0:
                 if set_here:  # feedthrough plants got theirs in step 4
                     plant.set_inputs(applied[in_idx])
