@@ -25,7 +25,8 @@ from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
 from testbench.assembly.registry import make_blocks
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
-from testbench.master.algorithm import Latency, simulate
+from testbench.core.latency import Latency
+from testbench.master.algorithm import simulate
 from testbench.config.ssp import SspSystem, ssp_scenario
 from testbench.assembly.system import build_system
 
@@ -157,7 +158,7 @@ def run(
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec)
-    plants = build_system(spec, build_plants(spec), blocks, spec.system)
+    plants, wiring = build_system(spec, build_plants(spec), blocks, spec.system)
     label = plant_label(spec, plants[0])
     geometry = scene_geometry(spec)
 
@@ -171,7 +172,7 @@ def run(
     try:
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
                          latency_setting, spec.name, name, geometry,
-                         make_manipulators(spec.faults, spec.base_step))
+                         make_manipulators(spec.faults, spec.base_step), wiring=wiring)
     except BaseException:
         for p in plants:
             p.close()

@@ -28,7 +28,8 @@ from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
 from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_faults
-from testbench.assembly.system import parse_system
+from testbench.config.system import parse_system
+from testbench.core.latency import Latency
 from testbench.core.tables import apply_override, fill_dataclass
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
@@ -336,8 +337,6 @@ def _check_mpc_periods(s: Scenario) -> None:
 
 def _check_latency(s: Scenario) -> None:
     """The latency is one of the words or a delay within the run (a longer one never arrives)."""
-    from testbench.master.algorithm import Latency
-
     try:
         latency = Latency.parse(s.latency)
     except ScenarioError as error:
