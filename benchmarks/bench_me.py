@@ -30,7 +30,8 @@ from _stats import machine, pin_to_one_core, repeat, row  # noqa: E402
 
 import testbench  # noqa: E402
 from testbench.fmi.build import build_fmu  # noqa: E402
-from testbench.fmi.me_plant import FmuMePlant, MeSolverSettings  # noqa: E402
+from testbench.fmi.me_plant import FmuMePlant  # noqa: E402
+from testbench.fmi.me_settings import MeSolverSettings  # noqa: E402
 from testbench.fmi.cs_plant import FmuPlant  # noqa: E402
 
 STEPS = 1200

@@ -62,7 +62,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:
-    from testbench.fmi.cs_plant import describe_fmu
+    from testbench.fmi.description import describe_fmu
 
     print(describe_fmu(args.fmu))
     return 0

@@ -15,7 +15,8 @@ from models.lead_vehicle import LeadVehicle
 from testbench.core.blocks import Plant
 from testbench.core.errors import ModelError, RunError, ScenarioError
 from testbench.fmi.build import build_fmu, find_c_compiler
-from testbench.fmi.cs_plant import FmuPlant, describe_fmu
+from testbench.fmi.cs_plant import FmuPlant
+from testbench.fmi.description import describe_fmu
 from testbench.assembly.plants import load_plant
 
 needs_cc = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")

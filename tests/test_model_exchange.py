@@ -29,11 +29,13 @@ from fmpy.validation import validate_fmu
 
 import testbench
 from testbench.fmi import build as fmu_build
-from testbench.fmi import me_plant as fmu_me_plant
+from testbench.fmi import integrators
 from testbench.core.blocks import Plant
 from testbench.core.errors import ModelError, RunError, ScenarioError
 from testbench.fmi.build import build_fmu, find_c_compiler
-from testbench.fmi.me_plant import FmuMePlant, MeSolverSettings, open_fmu_plant
+from testbench.fmi.chooser import open_fmu_plant
+from testbench.fmi.me_plant import FmuMePlant
+from testbench.fmi.me_settings import MeSolverSettings
 from testbench.fmi.cs_plant import FmuPlant
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
@@ -156,7 +158,7 @@ def test_me_rk4_equals_cs_bit_for_bit_on_the_recorded_pid_steering(bicycle, pid_
 def test_me_rk4_matches_cs_for_other_steps_and_both_kernels(bicycle, monkeypatch, kernel, step):
     """Any substep rule of doStep is matched; the numpy kernel (used above 8 states) too."""
     if kernel == "numpy":
-        monkeypatch.setattr(fmu_me_plant, "_SCALAR_MAX_STATES", 0)
+        monkeypatch.setattr(integrators, "SCALAR_MAX_STATES", 0)
     h = step.get("solver_step", DT / step.get("substeps", 1))
     delta = _sine(300)
     with FmuPlant(bicycle[3], {"integration_step": h}) as cs:

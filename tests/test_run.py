@@ -118,9 +118,9 @@ def test_an_fmu_reused_across_runs_gives_the_same_numbers_as_a_fresh_one():
         return testbench.run(controller="pid", scenario="overtake", record=False,
                              overrides=list(overrides))
 
-    plants._IDLE.clear()
+    plants.FMU_POOL.clear()
     fresh = overtake()
-    assert sum(len(v) for v in plants._IDLE.values()) == 1  # kept for the next run
+    assert plants.FMU_POOL.idle_count() == 1  # kept for the next run
     slower = overtake("plant.v=25", "plant.y0=3.0")  # the same instance, other parameters
     again = overtake()  # back to the defaults: reset restores every start value
     assert slower.signals["y"][0] == 3.0 and slower.signals["x"][-1] < fresh.signals["x"][-1]
@@ -129,5 +129,5 @@ def test_an_fmu_reused_across_runs_gives_the_same_numbers_as_a_fresh_one():
     with pytest.raises(testbench.ScenarioError, match="unknown parameter 'vv'"):
         overtake("plant.vv=3")
     failed = overtake("plant.fail_at_time=1.0")
-    assert not failed.ok and sum(len(v) for v in plants._IDLE.values()) == 0  # not kept
+    assert not failed.ok and plants.FMU_POOL.idle_count() == 0  # not kept
     np.testing.assert_array_equal(overtake().signals["y"], fresh.signals["y"])

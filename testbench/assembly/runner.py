@@ -23,6 +23,8 @@ from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault, make_ma
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
+from testbench.fmi.instance import fmu_info
+from testbench.fmi.options import FmuOptions
 from testbench.assembly.registry import make_blocks
 from testbench.config.scenario import Scenario, load_scenario
 from testbench.master.algorithm import Latency, simulate
@@ -84,10 +86,11 @@ def summary_path_for(recording: Path) -> Path:
 def build_plants(scenario: Scenario) -> list[Plant]:
     """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle."""
     p = scenario.plant
-    plants = [load_plant(p.model, p.parameters, p.map, p.period, prefer=p.implementation,
-                         fmi_version=p.fmi_version, source=scenario.source,
+    options = FmuOptions(parameters=p.parameters, map=p.map, period=p.period,
                          interface=p.interface, solver=p.solver, solver_step=p.solver_step,
-                         rtol=p.rtol)]
+                         rtol=p.rtol)
+    plants = [load_plant(p.model, prefer=p.implementation, fmi_version=p.fmi_version,
+                         source=scenario.source, options=options)]
     if p.actuator is not None:
         plants[0] = wrap_with_actuator(plants[0], p.actuator,
                                        where=f"{scenario.source}: plant.actuator")
@@ -110,7 +113,7 @@ def build_plants(scenario: Scenario) -> list[Plant]:
 
 def plant_label(scenario: Scenario, plant: Plant) -> str:
     """What ran as the plant, for the summary: model and implementation."""
-    info = getattr(plant, "info", None)  # an FMU plant's model description
+    info = fmu_info(plant)  # the FMU an FMU plant (or an actuator around one) runs
     kind = f"FMU, FMI {info.description.fmiVersion}" if info else "Python twin"
     solver = getattr(getattr(plant, "settings", None), "solver", None)
     if info and solver:  # integrated by the master (Model Exchange)

@@ -58,6 +58,7 @@ from typing import Any
 from testbench.core.blocks import DiscreteBlock, Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
+from testbench.fmi.instance import fmu_info
 
 RESERVED = ("plant", "controller")
 _COMPONENT_KEYS = ("name", "model", "period", "parameters", "fmi_version", "implementation",
@@ -226,7 +227,7 @@ def _model_variables(model: str, where: str) -> _Model:
         raise ScenarioError(f"{where}: unknown model {model!r}{did_you_mean(model, BUILTIN_MODELS)}; "
                             f"built-in models: {', '.join(BUILTIN_MODELS)}, or the path of an "
                             f".fmu file")
-    from testbench.fmi.cs_plant import read_fmu
+    from testbench.fmi.description import read_fmu
 
     md = read_fmu(path).description
     real = ("Real", "Float64")
@@ -241,7 +242,7 @@ def fmu_feedthrough(plant: Plant) -> dict[str, tuple[str, ...]]:
     An output whose dependency list is absent depends on every input (the FMI default);
     an empty list on none. Only dependencies on inputs count (states act through a step).
     """
-    info = getattr(plant, "info", None)
+    info = fmu_info(plant)
     if info is None:
         return {}
     variable_of = {signal: getattr(plant, "mapping", {}).get(signal, signal)
@@ -384,7 +385,7 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
     # Existing plants: re-point connected inputs (the plant reads another bus signal); the
     # feedthrough of an FMU is read first, while its signals still match its mapping.
     for p in plants:
-        if getattr(p, "info", None) is not None and not hasattr(p, "feedthrough"):
+        if fmu_info(p) is not None and not hasattr(p, "feedthrough"):
             p.feedthrough = fmu_feedthrough(p)
         renamed = tuple(feeds.get((p.name, s), s) for s in p.inputs)
         if renamed != tuple(p.inputs):
@@ -436,7 +437,7 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
             built.append(plant)
         every = [*plants, *built]
         for p in every:
-            if getattr(p, "info", None) is not None and not hasattr(p, "feedthrough"):
+            if fmu_info(p) is not None and not hasattr(p, "feedthrough"):
                 p.feedthrough = fmu_feedthrough(p)
         from testbench.master.feedthrough import feedthrough_order
 

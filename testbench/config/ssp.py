@@ -242,7 +242,7 @@ def _sub(parent: ET.Element, tag: str, **attrib: str) -> ET.Element:
 
 def _model_io(fmu: Path) -> tuple[dict[str, str], list[str]]:
     """Variable name -> 'input'/'output' of an FMU's scalar Reals, and its parameters."""
-    from testbench.fmi.cs_plant import read_fmu
+    from testbench.fmi.description import read_fmu
 
     md = read_fmu(fmu).description
     io = {v.name: v.causality for v in md.modelVariables

@@ -28,8 +28,13 @@ import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
+import fmpy
+from fmpy.model_description import read_build_description, read_model_description
+
+import models
 from testbench.core.errors import ModelError, ScenarioError
 from testbench.core.suggest import did_you_mean
+from testbench.fmi.description import read_fmu
 
 CFLAGS: tuple[str, ...] = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
 LIBS: tuple[str, ...] = ("-lm",)
@@ -69,8 +74,6 @@ def find_c_compiler() -> str | None:
 
 def fmi_header_dir() -> Path:
     """fmpy's copy of the FMI 2/3 headers (fmi2Functions.h, fmi3Functions.h, ...)."""
-    import fmpy
-
     path = Path(fmpy.__file__).resolve().parent / "c-code"
     if not (path / "fmi2Functions.h").is_file() or not (path / "fmi3Functions.h").is_file():
         raise ModelError(f"{path}: the FMI headers are missing from this fmpy installation; "
@@ -80,8 +83,6 @@ def fmi_header_dir() -> Path:
 
 def binary_dir_name(fmi_version: int) -> str:
     """Platform folder under ``binaries/``: ``linux64`` for FMI 2, ``x86_64-linux`` for FMI 3."""
-    import fmpy
-
     return fmpy.platform if fmi_version < 3 else fmpy.platform_tuple
 
 
@@ -92,12 +93,11 @@ def cache_dir() -> Path:
 
 
 def _model_spec(model: str):
-    from models import BUILTIN_MODELS
-
-    spec = BUILTIN_MODELS.get(model)
+    known = models.BUILTIN_MODELS
+    spec = known.get(model)
     if spec is None:
-        raise ScenarioError(f"unknown model {model!r}{did_you_mean(model, BUILTIN_MODELS)}; "
-                            f"built-in models: {', '.join(BUILTIN_MODELS)} (or give an .fmu path)")
+        raise ScenarioError(f"unknown model {model!r}{did_you_mean(model, known)}; "
+                            f"built-in models: {', '.join(known)} (or give an .fmu path)")
     if not spec.has_fmu:
         raise ScenarioError(f"model {model!r} is Python-only: it has no FMU sources to build")
     return spec
@@ -114,14 +114,12 @@ def _source_files(spec, fmi_version: int) -> dict[str, Path]:
     """The files of ``sources/`` in the FMU (name -> file): the sources the model description
     lists, every header, and for FMI 3 the buildDescription.xml. A listed source or a header
     is the model's own file if it has one, else the shared FMI layer's."""
-    from models import FMI_COMMON_DIR
-
     src = spec.source_dir
     md_file = src / f"modelDescription.fmi{fmi_version}.xml"
     inputs = _build_inputs_from_xml(md_file, src / "buildDescription.xml", str(md_file))
-    files = {name: src / name if (src / name).is_file() else FMI_COMMON_DIR / name
+    files = {name: src / name if (src / name).is_file() else models.FMI_COMMON_DIR / name
              for name in inputs.sources}
-    files.update({p.name: p for p in sorted(FMI_COMMON_DIR.glob("*.h"))})
+    files.update({p.name: p for p in sorted(models.FMI_COMMON_DIR.glob("*.h"))})
     files.update({p.name: p for p in sorted(src.glob("*.h"))})
     if fmi_version >= 3:
         files["buildDescription.xml"] = src / "buildDescription.xml"
@@ -135,8 +133,6 @@ def source_hash(model: str = "kinematic-bicycle", fmi_version: int = 3) -> str:
     """Hash of everything a build depends on: sources, model description, flags, platform."""
     spec = _model_spec(model)
     fmi_version = _check_version(spec, fmi_version)
-    import fmpy
-
     digest = hashlib.sha256()
     md_file = spec.source_dir / f"modelDescription.fmi{fmi_version}.xml"
     parts = [("modelDescription.xml", md_file), *sorted(_source_files(spec, fmi_version).items())]
@@ -211,8 +207,6 @@ def _build_builtin(spec, fmi_version: int, target: Path) -> None:
 
 def compile_source_fmu(fmu: Path, target: Path | None = None) -> Path:
     """Add this platform's binary to a source FMU; write it to ``target`` (default: in place)."""
-    from testbench.fmi.cs_plant import read_fmu
-
     fmu = Path(fmu)
     target = Path(target) if target is not None else fmu
     read_fmu(fmu)  # the same file checks (zip, modelDescription.xml, FMI version) as loading
@@ -252,8 +246,6 @@ def _build_inputs_from_xml(md_file: Path, build_description: Path, where: str) -
     FMI 2 lists sources in ``<CoSimulation><SourceFiles>``; FMI 3 in
     ``sources/buildDescription.xml``. fmpy reads both into ``buildConfigurations``.
     """
-    from fmpy.model_description import read_build_description, read_model_description
-
     try:
         md = read_model_description(str(md_file), validate=False)
     except Exception as error:  # fmpy raises plain Exception for unreadable XML
@@ -297,8 +289,6 @@ def _build_inputs_from_xml(md_file: Path, build_description: Path, where: str) -
 
 def _compile(root: Path, inputs: BuildInputs, cc: str, origin: str, label: str) -> Path:
     """Compile ``root/sources`` into ``root/binaries/<platform>/<id>.<ext>``."""
-    import fmpy
-
     sources_dir = root / "sources"
     for name in inputs.sources:
         if not (sources_dir / name).is_file():
