@@ -14,7 +14,7 @@ from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.fmi.build import NoCompilerError, cached_fmu
-from testbench.fmi.options import FmuOptions
+from testbench.fmi.options import FILE_INPUTS, FILE_OUTPUTS, FmuOptions
 from testbench.fmi.pool import PlantPool
 
 FMU_POOL = PlantPool()
@@ -77,7 +77,7 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
         if prefer == "python":
             raise ScenarioError(f"{model}: a Python twin exists only for built-in models "
                                 f"({', '.join(BUILTIN_MODELS)}); use implementation 'fmu'")
-        return FMU_POOL.open(path, _with_signals(options, ("delta",), ("x", "y", "theta")))
+        return FMU_POOL.open(path, options.with_default_signals(FILE_INPUTS, FILE_OUTPUTS))
 
     # Keys such as l (the controllers' model length, the car outline) that this model does
     # not take: leave them to the rest of the run instead of refusing them.
@@ -90,18 +90,10 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
             print(f"testbench: {error}; using the Python twin of {spec.name} instead of its FMU",
                   file=sys.stderr)
         else:
-            options = replace(_with_signals(options, spec.inputs, spec.outputs),
+            options = replace(options.with_default_signals(spec.inputs, spec.outputs),
                               label=f"{spec.name} (FMI {fmi_version} FMU)")
             return FMU_POOL.open(fmu, options)
     return _twin(spec, options)
-
-
-def _with_signals(options: FmuOptions, inputs: Sequence[str],
-                  outputs: Sequence[str]) -> FmuOptions:
-    """``options`` with the signals not given set to these defaults."""
-    return replace(options,
-                   inputs=tuple(inputs if options.inputs is None else options.inputs),
-                   outputs=tuple(outputs if options.outputs is None else options.outputs))
 
 
 def release_plant(plant: Plant, healthy: bool = True) -> None:

@@ -18,18 +18,11 @@ from fmpy.fmi2 import fmi2EventInfo
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
-WORST_GOOD_STATUS = 1
-"""fmi2OK / fmi3OK (0) and warning (1) let the caller go on; discard, error, fatal do not."""
-
 
 def status_name(status: int) -> str:
-    """The FMI word for a status (``ok``, ``warning``, ``discard``, ``error``, ...)."""
+    """The FMI word for a status (``ok``, ``warning``, ``discard``, ``error``, ...); a
+    status above 1 (warning) is a failed call."""
     return _STATUS[status] if 0 <= status < len(_STATUS) else f"status {status}"
-
-
-def failed(status: int) -> bool:
-    """The one status check: whether an FMI call's status means it did not succeed."""
-    return status > WORST_GOOD_STATUS
 
 
 _P, _D, _N = ctypes.c_void_p, ctypes.c_double, ctypes.c_size_t

@@ -17,7 +17,7 @@ from testbench.core.suggest import did_you_mean
 from testbench.fmi.cs_plant import FmuPlant
 from testbench.fmi.description import FmuFile, read_fmu
 from testbench.fmi.me_plant import FmuMePlant
-from testbench.fmi.options import INTERFACES, FmuOptions
+from testbench.fmi.options import FILE_INPUTS, FILE_OUTPUTS, INTERFACES, FmuOptions
 
 _OFFERED = {"cs": "Co-Simulation", "me": "Model Exchange"}
 
@@ -48,12 +48,8 @@ def open_fmu_plant(path: str | Path, options: FmuOptions | None = None,
     for Model Exchange; giving one while Co-Simulation is used is a ScenarioError rather
     than silently ignored.
     """
-    options = replace(options or FmuOptions(), **fields)
-    if options.inputs is None or options.outputs is None:
-        options = replace(options, inputs=("delta",) if options.inputs is None else options.inputs,
-                          outputs=("x", "y", "theta") if options.outputs is None
-                          else options.outputs)
-    options = replace(options, inputs=tuple(options.inputs), outputs=tuple(options.outputs))
+    options = replace(options or FmuOptions(), **fields).with_default_signals(FILE_INPUTS,
+                                                                              FILE_OUTPUTS)
     where = options.label or str(path)
     interface = options.interface
     if interface not in INTERFACES:

@@ -8,12 +8,14 @@ arguments; the plants take it whole (``FmuPlant.open`` / ``FmuMePlant.open``).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from testbench.fmi.me_settings import MeSolverSettings
 
 INTERFACES = ("auto", "cs", "me")
+FILE_INPUTS, FILE_OUTPUTS = ("delta",), ("x", "y", "theta")
+"""The signals of an .fmu file when none are given: the kinematic bicycle's."""
 
 
 @dataclass(frozen=True)
@@ -25,9 +27,9 @@ class FmuOptions:
     map: Mapping[str, str] = field(default_factory=dict)
     """Testbench signal -> FMU variable (identity for signals not named)."""
     inputs: tuple[str, ...] | None = None
-    """Testbench input signals; None: the model's own (an .fmu file: ``delta``)."""
+    """Testbench input signals; None: the model's own (an .fmu file: ``FILE_INPUTS``)."""
     outputs: tuple[str, ...] | None = None
-    """Testbench output signals; None: the model's own (an .fmu file: ``x, y, theta``)."""
+    """Testbench output signals; None: the model's own (an .fmu file: ``FILE_OUTPUTS``)."""
     period: float = 0.01
     name: str = "plant"
     label: str | None = None
@@ -42,6 +44,13 @@ class FmuOptions:
     atol: float | None = None
     settings: MeSolverSettings | None = None
     """Model Exchange: all solver settings at once; ``solver`` .. ``atol`` override them."""
+
+    def with_default_signals(self, inputs: tuple[str, ...],
+                             outputs: tuple[str, ...]) -> FmuOptions:
+        """These options with the signals not given set to ``inputs`` / ``outputs``."""
+        return replace(self,
+                       inputs=tuple(inputs if self.inputs is None else self.inputs),
+                       outputs=tuple(outputs if self.outputs is None else self.outputs))
 
     def given_solver_options(self) -> list[str]:
         """Names of the Model Exchange solver options that are set."""
