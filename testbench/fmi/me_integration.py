@@ -79,6 +79,9 @@ class SegmentIntegration:
         self._state["cvode"] = CVode(self.nx, self.nz, rhs, roots, settings, self._time,
                                      self._x, self._nominals)
 
+    # RK4's innermost loop checks the statuses inline, as ``_check`` does: a call of
+    # ``_check`` per FMI call costs about a tenth of an RK4 step.
+
     def _rk4_segment(self, t_a: float, t_b: float, length: float) -> float:
         """Classic RK4 over [t_a, t_b] in n = ceil(length / h - 1e-9) equal substeps: the
         bicycle's doStep, operation by operation, so the two agree to rounding."""
@@ -88,9 +91,8 @@ class SegmentIntegration:
             raise self._too_many(t_a, "RK4 substeps", self.settings.max_steps)
         hs = length / n
         sixth = hs / 6.0
-        check, c, n_x, tm = self._check, self._c, self._n_x, self._time_arg
-        set_time, set_x, get_dx = self._fmi.set_time, self._fmi.set_x, self._fmi.get_dx
-        x = self._kx[0]
+        c, n_x, tm, set_time, set_x, get_dx = self._rk4_calls
+        stages, advance, x = self._stages, self._advance, self._kx[0]
         p_x, p_k1 = self._p_x, self._p_k1
         has_states, has_z = self.nx > 0, self.nz > 0
         for i in range(n):
@@ -98,15 +100,17 @@ class SegmentIntegration:
             t1 = t_b if i == n - 1 else t_a + (i + 1) * hs
             if has_states:
                 # The FMU is at (t0, x): k1 there, then the three other stages.
-                check(get_dx(c, p_k1, n_x), "get_dx", t0)
-                self._stages(x, t0, hs)
+                if (st := get_dx(c, p_k1, n_x)) > 1:
+                    raise self._fail("get_dx", st, t0)
+                stages(x, t0, hs)
                 if has_z:
                     self._x0[:] = self._x
-                self._advance(x, x, sixth)
+                advance(x, x, sixth)
             tm.value = t1
-            check(set_time(c, tm), "set_time", t1)
-            if has_states:
-                check(set_x(c, p_x, n_x), "set_x", t1)
+            if (st := set_time(c, tm)) > 1:
+                raise self._fail("set_time", st, t1)
+            if has_states and (st := set_x(c, p_x, n_x)) > 1:
+                raise self._fail("set_x", st, t1)
             if has_z and self._state_event_in(t1):
                 te = self._locate_rk4(t0, t1 - t0)
                 self._completed_step(te)
@@ -120,26 +124,31 @@ class SegmentIntegration:
     def _stages(self, base: Any, t0: float, h: float) -> None:
         """k2, k3, k4 of the RK4 step of length h from (t0, ``base``) with k1 given; the FMU
         is left at t0 + h with the last stage's states."""
-        check, c, n_x, tm = self._check, self._c, self._n_x, self._time_arg
-        set_time, set_x, get_dx = self._fmi.set_time, self._fmi.set_x, self._fmi.get_dx
-        stage, p_xs = self._stage, self._p_xs
-        _, _, k1, k2, k3, _ = self._kx
+        c, n_x, tm, set_time, set_x, get_dx = self._rk4_calls
+        stage, p_xs, p_k2, p_k3, p_k4, k1, k2, k3 = self._rk4_stage_operands
         half = 0.5 * h
-        t_half = t0 + half
-        stage(base, k1, half)
+        t_half, t_full = t0 + half, t0 + h
+        stage(base, k1, half)  # k2 at (t0 + h/2, base + h/2 k1)
         tm.value = t_half
-        check(set_time(c, tm), "set_time", t_half)
-        check(set_x(c, p_xs, n_x), "set_x", t_half)
-        check(get_dx(c, self._p_k2, n_x), "get_dx", t_half)
-        stage(base, k2, half)
-        check(set_x(c, p_xs, n_x), "set_x", t_half)
-        check(get_dx(c, self._p_k3, n_x), "get_dx", t_half)
-        stage(base, k3, h)
-        t_full = t0 + h
+        if (st := set_time(c, tm)) > 1:
+            raise self._fail("set_time", st, t_half)
+        if (st := set_x(c, p_xs, n_x)) > 1:
+            raise self._fail("set_x", st, t_half)
+        if (st := get_dx(c, p_k2, n_x)) > 1:
+            raise self._fail("get_dx", st, t_half)
+        stage(base, k2, half)  # k3 at (t0 + h/2, base + h/2 k2)
+        if (st := set_x(c, p_xs, n_x)) > 1:
+            raise self._fail("set_x", st, t_half)
+        if (st := get_dx(c, p_k3, n_x)) > 1:
+            raise self._fail("get_dx", st, t_half)
+        stage(base, k3, h)  # k4 at (t0 + h, base + h k3)
         tm.value = t_full
-        check(set_time(c, tm), "set_time", t_full)
-        check(set_x(c, p_xs, n_x), "set_x", t_full)
-        check(get_dx(c, self._p_k4, n_x), "get_dx", t_full)
+        if (st := set_time(c, tm)) > 1:
+            raise self._fail("set_time", st, t_full)
+        if (st := set_x(c, p_xs, n_x)) > 1:
+            raise self._fail("set_x", st, t_full)
+        if (st := get_dx(c, p_k4, n_x)) > 1:
+            raise self._fail("get_dx", st, t_full)
 
     def _state_event_in(self, t: float) -> bool:
         """Whether an event indicator changed its domain ((z > 0) against the last accepted

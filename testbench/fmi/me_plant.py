@@ -160,12 +160,17 @@ class FmuMePlant(SegmentIntegration, FmuInstance):
                                    for f in self._step_flags)
         self._update_args, self._read_update = discrete_update_arguments(self._v3)
         self._cvode_failure: dict[str, tuple[str, int, float]] = {}
+        self._rk4_stage_operands = (self._stage, self._p_xs, self._p_k2, self._p_k3,
+                                    self._p_k4, *self._kx[2:5])
 
     def _fmu_class(self) -> type:
         return FMU3Model if self._v3 else FMU2Model
 
     def _bind(self, fmi: FmiBinding) -> None:
-        """FMI 3: the binary's sizes must be the description's."""
+        """What RK4's inner loop calls, one tuple away; FMI 3: the binary's sizes must be the
+        description's."""
+        self._rk4_calls = (fmi.c, self._n_x, self._time_arg, fmi.set_time, fmi.set_x,
+                           fmi.get_dx)
         if self._v3:
             model = self._state["slave"]
             nx, nz = model.getNumberOfContinuousStates(), model.getNumberOfEventIndicators()
