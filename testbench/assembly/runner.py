@@ -23,7 +23,7 @@ from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault, make_ma
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
-from testbench.fmi.instance import fmu_info
+from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
 from testbench.assembly.registry import make_blocks
 from testbench.config.scenario import Scenario, load_scenario

@@ -58,7 +58,7 @@ from typing import Any
 from testbench.core.blocks import DiscreteBlock, Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
-from testbench.fmi.instance import fmu_info
+from testbench.fmi.protocol import fmu_info
 
 RESERVED = ("plant", "controller")
 _COMPONENT_KEYS = ("name", "model", "period", "parameters", "fmi_version", "implementation",

@@ -1,5 +1,5 @@
 """The life cycle of one FMU instance, which the Co-Simulation and the Model Exchange plants
-share: ``FmuInstance``, and ``fmu_info``, the one way to ask whether a plant runs an FMU.
+share: ``FmuInstance`` (it satisfies ``testbench.fmi.protocol.RunsFmu``).
 
 ``FmuInstance`` reads and checks the file, resolves the signals and parameters to variables,
 extracts to a temporary folder (deleted by a weakref finalizer, also when the plant is
@@ -19,7 +19,7 @@ import tempfile
 import weakref
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, ClassVar, Protocol, Self, runtime_checkable
+from typing import Any, ClassVar, Self
 
 import numpy as np
 from fmpy import extract
@@ -37,20 +37,6 @@ from testbench.fmi.description import (
     read_fmu,
 )
 from testbench.fmi.options import FmuOptions
-
-
-@runtime_checkable
-class RunsFmu(Protocol):
-    """A plant that runs an FMU: an FMU plant (``FmuInstance``), or a wrapper that passes on
-    the FMU of the plant it wraps (the steering actuator). ``info`` is the FMU file; a
-    wrapper of a Python plant has None."""
-
-    info: FmuFile | None
-
-
-def fmu_info(plant: object) -> FmuFile | None:
-    """The FMU a plant runs (see ``RunsFmu``), None for a Python plant."""
-    return plant.info if isinstance(plant, RunsFmu) else None
 
 
 def double_buffer(n: int) -> tuple[Any, np.ndarray, ctypes.c_void_p]:
