@@ -205,19 +205,22 @@ class CVode:
         N_Vector a callback gets is turned into the address of its data (once per vector)."""
         sun, checked = self.sun, self._checked
         data = sun["N_VGetArrayPointer"]
-        pointers: dict[int, int] = {}
-
-        def address(vector: int) -> int:
-            found = pointers.get(vector)
-            if found is None:
-                found = pointers[vector] = data(vector)
-            return found
+        pointers: dict[int, int] = {}  # the lookups inline: these run ~20 times a step
 
         def on_rhs(t: float, y: int, ydot: int, user_data: Any) -> int:
-            return rhs(t, address(y), address(ydot))
+            py = pointers.get(y)
+            if py is None:
+                py = pointers[y] = data(y)
+            pd = pointers.get(ydot)
+            if pd is None:
+                pd = pointers[ydot] = data(ydot)
+            return rhs(t, py, pd)
 
         def on_roots(t: float, y: int, gout: int, user_data: Any) -> int:
-            return roots(t, address(y), gout)
+            py = pointers.get(y)
+            if py is None:
+                py = pointers[y] = data(y)
+            return roots(t, py, gout)
 
         self._rhs_cb = _RHS_FN(on_rhs)
         checked(sun["CVodeInit"](self.mem, ctypes.cast(self._rhs_cb, ctypes.c_void_p), self._t0,
