@@ -280,13 +280,16 @@ class FmuMePlant(SegmentIntegration, FmuInstance):
                            f"t = {t:.6g} s failed ({status_name(status)}){self._last_message()}")
         self._applied[:] = self._pending
 
+    # setTime and setContinuousStates run after every CVODE call: their checks inline.
+
     def _set_time(self, t: float) -> None:
         self._time_arg.value = t
-        self._check(self._fmi.set_time(self._c, self._time_arg), "set_time", t)
+        if (status := self._fmi.set_time(self._c, self._time_arg)) > 1:
+            raise self._fail("set_time", status, t)
 
     def _set_states(self, pointer: ctypes.c_void_p, t: float) -> None:
-        if self.nx:
-            self._check(self._fmi.set_x(self._c, pointer, self._n_x), "set_x", t)
+        if self.nx and (status := self._fmi.set_x(self._c, pointer, self._n_x)) > 1:
+            raise self._fail("set_x", status, t)
 
     def _completed_step(self, t: float) -> bool:
         """completedIntegratorStep when the FMU needs it; True if it asks for event mode."""
