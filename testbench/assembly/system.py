@@ -64,7 +64,9 @@ from testbench.core.blocks import DiscreteBlock, Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.assembly.plants import load_plant
-from testbench.fmi.cs_plant import FmuPlant, read_fmu
+from testbench.fmi.cs_plant import FmuPlant
+from testbench.fmi.description import read_fmu
+from testbench.fmi.protocol import fmu_info
 from testbench.master.connections import NO_WIRING, PlantConnection, Wiring
 from testbench.master.feedthrough import feedthrough_order
 
@@ -290,7 +292,7 @@ def _declared_feedthrough(plants: Sequence[Plant]) -> dict[str, dict[str, tuple[
     own ``feedthrough`` attribute, where it has one, is left to say it)."""
     declared = {}
     for p in plants:
-        if getattr(p, "info", None) is not None and not hasattr(p, "feedthrough"):
+        if fmu_info(p) is not None and not hasattr(p, "feedthrough"):
             declared[p.name] = fmu_feedthrough(p)
     return declared
 
@@ -301,7 +303,7 @@ def fmu_feedthrough(plant: Plant) -> dict[str, tuple[str, ...]]:
     An output whose dependency list is absent depends on every input (the FMI default);
     an empty list on none. Only dependencies on inputs count (states act through a step).
     """
-    info = getattr(plant, "info", None)
+    info = fmu_info(plant)
     if info is None:
         return {}
     variable_of = {signal: getattr(plant, "mapping", {}).get(signal, signal)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from testbench.fmi.build import build_fmu
-from testbench.fmi.cs_plant import describe_fmu
+from testbench.fmi.description import describe_fmu
 
 
 def inspect_command(args: argparse.Namespace) -> int:

@@ -38,7 +38,7 @@ from models import BUILTIN_MODELS
 from testbench.config.system import LEAD_MODELS, Component, Connection, SystemSpec, lead_defaults
 from testbench.core.errors import ModelError, ScenarioError
 from testbench.fmi.build import cached_fmu
-from testbench.fmi.cs_plant import read_fmu
+from testbench.fmi.description import read_fmu
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
