@@ -4,8 +4,9 @@ Loading and instantiating an FMU costs milliseconds; a reset costs microseconds,
 and studies run the same FMU many times in one process. ``PlantPool.open`` gives an idle
 plant opened the same way before (same file, unchanged on disk, same options but the
 parameters, which it sets; the run resets it), else a new one; ``release`` takes it back
-after a run, or closes it when the run failed (its FMU may be in an error state) or when
-its signals were re-pointed (a system rewired it).
+after a run, or closes it when the run failed (its FMU may be in an error state). Plants
+are never rewired (a system's connections are the master's wiring, not plant attributes),
+so a plant comes back with the signals it was opened with.
 """
 
 from __future__ import annotations
@@ -71,12 +72,10 @@ class PlantPool:
         return plant
 
     def release(self, plant: Plant, healthy: bool = True) -> None:
-        """A run is done with ``plant``: keep it if it came from here, is ``healthy`` and
-        still has the signals it was opened with; close it otherwise."""
+        """A run is done with ``plant``: keep it if it came from here and is ``healthy``;
+        close it otherwise."""
         key = self._lent.pop(plant, None)
-        rewired = key is not None and (tuple(plant.inputs), tuple(plant.outputs)) != (
-            key.inputs, key.outputs)
-        if key is None or not healthy or rewired:  # rewired: a system re-pointed its signals
+        if key is None or not healthy:
             plant.close()
             return
         self._idle.setdefault(key, []).append(plant)
