@@ -30,6 +30,12 @@ def add_run_arguments(run: argparse.ArgumentParser) -> None:
                      help="override a scenario field, e.g. --set plant.v=25 --set mpc.N=20")
     run.add_argument("--map", action="append", default=[], metavar="SIGNAL=VARIABLE",
                      help="map a testbench signal to an FMU variable, e.g. --map delta=steer")
+    run.add_argument("--ctrl-map", action="append", default=[], metavar="SIGNAL=VARIABLE",
+                     help="controller FMU: the FMU variable of a signal, e.g. --ctrl-map y=meas")
+    run.add_argument("--ctrl-period", type=float, metavar="S",
+                     help="controller FMU: call period (default: its DefaultExperiment stepSize)")
+    run.add_argument("--ctrl-param", action="append", default=[], metavar="NAME=VALUE",
+                     help="controller FMU: set a parameter, e.g. --ctrl-param kc=0.2")
     run.add_argument("--latency", help="'zero' (default), 'measured' or a delay in seconds")
     run.add_argument("--interface", choices=["auto", "cs", "me"],
                      help="FMU interface: co-simulation, model exchange, or auto (default: CS if present)")

@@ -12,6 +12,8 @@ from controllers.safety import greibe_distance
 from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
 from testbench.config.scenario import Scenario, check_mpc_inherited
+from testbench.fmi.controller_block import (ControllerFmuOptions, is_controller_fmu,
+                                            open_controller_fmu)
 
 CONTROLLERS: dict[str, str] = {
     "pid": "PID on y (paper Table I); with a lead car it follows a lane-switching reference",
@@ -33,8 +35,18 @@ def check_controller_name(name: str) -> None:
         )
 
 
-def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
-    """The discrete blocks of a run with controller ``name``; the controller comes last."""
+def make_blocks(name: str, scenario: Scenario,
+                fmu_options: ControllerFmuOptions | None = None) -> list[DiscreteBlock]:
+    """The discrete blocks of a run with controller ``name``; the controller comes last.
+    ``fmu_options`` (map, period, parameters) are for a controller FMU (``name`` an .fmu)."""
+    if is_controller_fmu(name):  # the PID's reference block when it reads y_ref
+        block = open_controller_fmu(name, fmu_options or ControllerFmuOptions(),
+                                    scenario.base_step)
+        return [_pid_reference(scenario, block.period), block] if "y_ref" in block.inputs \
+            else [block]
+    if fmu_options is not None and fmu_options.given:
+        raise ScenarioError(f"--ctrl-map, --ctrl-period and --ctrl-param are for a controller "
+                            f"FMU (--ctrl path/to/controller.fmu), not for '{name}'")
     check_controller_name(name)
     if name == "none":
         return [OpenLoop(scenario.open_loop)]
@@ -53,8 +65,8 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
         raise ScenarioError(f"{scenario.source}: {error}") from None
 
 
-def _pid_reference(scenario: Scenario) -> DiscreteBlock:
-    period = scenario.pid.call_period
+def _pid_reference(scenario: Scenario, period: float | None = None) -> DiscreteBlock:
+    period = scenario.pid.call_period if period is None else period
     if not scenario.lead.enabled:
         return LaneReference(scenario.reference.y, period)
     x_s = greibe_distance(scenario.ego_speed, scenario.road.friction)

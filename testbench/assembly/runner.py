@@ -25,6 +25,7 @@ from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
 from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
+from testbench.fmi.controller_block import ControllerFmuOptions, is_controller_fmu
 from testbench.assembly.registry import make_blocks
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
@@ -147,6 +148,9 @@ def run(
     record: bool = True,
     view: bool = False,
     observers: Iterable[Observer] = (),
+    controller_map: Mapping[str, str] | None = None,
+    controller_period: float | None = None,
+    controller_parameters: Mapping[str, float] | None = None,
 ) -> RunResult:
     """Run one closed loop and return its arrays and summary.
 
@@ -154,20 +158,24 @@ def run(
     .ssp file whose system (its plant, the other FMUs, their connections) replaces it;
     ``controller`` a name from ``testbench list`` (default: the scenario's); ``overrides``
     are ``key=value`` strings as for ``--set``; ``mapping`` maps testbench signals to FMU
-    variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
+    variables. A controller FMU (``controller`` an .fmu path) takes ``controller_map``
+    (signal -> its variable), ``controller_period`` (s) and ``controller_parameters``.
+    With ``record`` the run goes to ``out`` (default: a new file under runs/)
     with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
     """
     spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency)
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
-    blocks = make_blocks(name, spec)
+    blocks = make_blocks(name, spec, ControllerFmuOptions(
+        dict(controller_map or {}), controller_period, dict(controller_parameters or {})))
     plants, wiring = build_system(spec, build_plants(spec), blocks, spec.system)
     label = plant_label(spec, plants[0])
     geometry = scene_geometry(spec)
 
     diagnostics = DiagnosticsLog()
     all_observers: list[Observer] = [diagnostics, *observers]
-    recording = _recording_path(record, view, out, spec.name, name)
+    recording = _recording_path(record, view, out, spec.name,
+                                 Path(name).stem if is_controller_fmu(name) else name)
     if recording is not None:
         from testbench.recording import RerunRecorder  # rerun loads only when recording
 

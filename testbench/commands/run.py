@@ -22,6 +22,29 @@ def mapping_pairs(items: Sequence[str], option: str) -> dict[str, str]:
     return result
 
 
+def controller_options(args: argparse.Namespace) -> dict:
+    """``--ctrl-map``, ``--ctrl-period`` and ``--ctrl-param`` as keyword arguments of ``run``;
+    a signal or parameter given twice is refused."""
+    found: dict[str, dict] = {"--ctrl-map": {}, "--ctrl-param": {}}
+    for option, items in (("--ctrl-map", args.ctrl_map), ("--ctrl-param", args.ctrl_param)):
+        for item in items:
+            pair = mapping_pairs([item], option)
+            key, value = next(iter(pair.items()))
+            if key in found[option]:
+                raise ScenarioError(f"{option} {key}= is given twice ({key}="
+                                    f"{found[option][key]}, {key}={value}): give it once")
+            found[option][key] = value
+    parameters = {}
+    for key, value in found["--ctrl-param"].items():
+        try:
+            parameters[key] = float(value)
+        except ValueError:
+            raise ScenarioError(f"--ctrl-param {key}={value}: the value must be a number, "
+                                f"e.g. --ctrl-param {key}=0.1") from None
+    return {"controller_map": found["--ctrl-map"], "controller_period": args.ctrl_period,
+            "controller_parameters": parameters}
+
+
 def run_command(args: argparse.Namespace) -> int:
     overrides = list(args.set)
     if args.interface:
@@ -29,7 +52,7 @@ def run_command(args: argparse.Namespace) -> int:
     result = run(
         args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=overrides,
         mapping=mapping_pairs(args.map, "--map"), latency=args.latency,
-        out=args.out, record=not args.no_record, view=args.view,
+        out=args.out, record=not args.no_record, view=args.view, **controller_options(args),
     )
     print(result.summary.table())
     if result.recording is not None:
