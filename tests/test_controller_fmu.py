@@ -256,3 +256,30 @@ def test_a_failing_step_is_counted_and_the_output_held(fmus, builtin_pid, tmp_pa
     assert statuses[:30] == ["ok"] * 30 and statuses[30:] == ["error"] * 90
     again = testbench.run(controller=str(failing), record=False, duration=2.0)
     assert again.summary.controller_errors == 0  # reset: the next run starts afresh
+
+
+# --- a [system] component used as a controller: stepped as a plant, one period later ------------
+
+def test_fmu_as_a_system_component_acts_one_period_later(fmus, tmp_path):
+    """The example scenario: the plant gets the component's delta, which is the PID sample of
+    the bus one period earlier (checked against the Python PID, controllers/pid.py)."""
+    from controllers.pid import Pid, PidSettings
+
+    scenario = ROOT / "examples" / "pid_controller_fmu" / "overtake-component.toml"
+    for fmu in fmus.values():
+        (tmp_path / fmu.name).write_bytes(fmu.read_bytes())
+    out = tmp_path / "component.rrd"
+    done = _cli("run", "--scenario", str(scenario), "--out", str(out), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    series = read_recording(out)
+    t, delta = series["signals/delta"]
+    y, y_ref = series["signals/y"][1], series["signals/y_ref"][1]
+    samples = np.arange(0, 1200, 10)  # ticks of the calls at 0, 0.1, ..., 11.9 s
+    pid = Pid(PidSettings())
+    expected = np.array([pid.step(t[k], np.array([y[k], y_ref[k]]))[0] for k in samples])
+    assert np.all(delta[:10] == 0.0)  # the FMU's start value until its first step is read
+    for i, k in enumerate(samples[1:]):
+        np.testing.assert_array_equal(delta[k:k + 10], expected[i], err_msg=f"t = {t[k]}")
+    summary = json.loads(out.with_name("component.summary.json").read_text())
+    assert summary["controller"] == "reference" and summary["completed"]
+    assert summary["collision"]  # the paper's gains do not survive the extra 0.1 s delay

@@ -17,6 +17,7 @@ from testbench.fmi.controller_block import (ControllerFmuOptions, is_controller_
 
 CONTROLLERS: dict[str, str] = {
     "pid": "PID on y (paper Table I); with a lead car it follows a lane-switching reference",
+    "reference": "only the PID's reference block (y_ref): for a controller in a [system] component",
     "none": "open loop: plays back the [open_loop] input signal (for testing plants)",
     "mpc": "lane-change MPC, linearised model eq. (10), cost eq. (15) (paper Figs. 8, 9)",
     "mpc-elliptical": "overtaking MPC with an elliptical keep-out constraint eq. (17), an NLP",
@@ -50,8 +51,8 @@ def make_blocks(name: str, scenario: Scenario,
     check_controller_name(name)
     if name == "none":
         return [OpenLoop(scenario.open_loop)]
-    if name == "pid":
-        return [_pid_reference(scenario), Pid(scenario.pid)]
+    if name in ("pid", "reference"):
+        return [_pid_reference(scenario), Pid(scenario.pid)][:2 if name == "pid" else 1]
     check_mpc_inherited(scenario)
     settings = scenario.mpc_settings
     if name != "mpc" and not scenario.lead.enabled:
