@@ -42,12 +42,11 @@ def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
     """The example PID FMU, FMI 2 and 3, built by the README's command."""
     out = tmp_path_factory.mktemp("pid-fmu")
-    done = subprocess.run([sys.executable, str(BUILD_SCRIPT), "--out", str(out)],
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run([sys.executable, str(BUILD_SCRIPT)], capture_output=True, text=True,
+                          timeout=300, cwd=out)
     assert done.returncode == 0, done.stderr
-    paths = {v: out / f"pid_controller-fmi{v}.fmu" for v in (2, 3)}
-    assert done.stdout.split() == [str(paths[2]), str(paths[3])]
-    return paths
+    assert done.stdout.split() == ["pid_controller-fmi2.fmu", "pid_controller-fmi3.fmu"]
+    return {v: out / f"pid_controller-fmi{v}.fmu" for v in (2, 3)}
 
 
 @pytest.fixture(scope="module")
@@ -134,11 +133,17 @@ def test_fmu_pid_equals_the_builtin_pid_through_testbench_run(fmus, builtin_pid,
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_fmu_pid_with_foreign_names_from_the_command_line(fmus, builtin_pid, tmp_path, version):
-    foreign = _renamed(fmus[version], tmp_path / f"their_pid{version}.fmu")
+@pytest.mark.parametrize("foreign_names", [False, True])
+def test_fmu_pid_equals_the_builtin_pid_from_the_command_line(fmus, builtin_pid, tmp_path,
+                                                              version, foreign_names):
+    """The README's commands: the example FMU as it is, and exported with other names."""
+    fmu, options = fmus[version], []
+    if foreign_names:
+        fmu = _renamed(fmu, tmp_path / f"their_pid{version}.fmu")
+        options = ["--ctrl-map", "y=meas", "--ctrl-map", "y_ref=ref", "--ctrl-map", "delta=u",
+                   "--ctrl-period", "0.1", "--ctrl-param", "kc=0.13"]
     out = tmp_path / "run.rrd"
-    done = _cli("run", "--ctrl", str(foreign), "--ctrl-map", "y=meas", "--ctrl-map",
-                "y_ref=ref", "--ctrl-map", "delta=u", "--out", str(out))
+    done = _cli("run", "--ctrl", fmu.name, *options, "--out", str(out), cwd=fmu.parent)
     assert done.returncode == 0, done.stderr
     assert "controller calls      120" in done.stdout
     series = read_recording(out)
@@ -146,7 +151,7 @@ def test_fmu_pid_with_foreign_names_from_the_command_line(fmus, builtin_pid, tmp
         times, values = series[f"signals/{signal}"]
         np.testing.assert_array_equal(times, builtin_pid.times)
         np.testing.assert_array_equal(values, builtin_pid.signals[signal], err_msg=signal)
-    name = f"their_pid{version}"
+    name = fmu.stem
     wall_times = series[f"controllers/{name}/wall_time"][1]
     assert len(wall_times) == 120 and np.all(wall_times > 0)
     np.testing.assert_array_equal(series[f"controllers/{name}/integral"][1],
@@ -283,3 +288,18 @@ def test_fmu_as_a_system_component_acts_one_period_later(fmus, tmp_path):
     summary = json.loads(out.with_name("component.summary.json").read_text())
     assert summary["controller"] == "reference" and summary["completed"]
     assert summary["collision"]  # the paper's gains do not survive the extra 0.1 s delay
+
+
+def test_foreign_names_through_testbench_run(fmus, builtin_pid, tmp_path):
+    """The README's Python form: controller_map, controller_period, controller_parameters."""
+    foreign = _renamed(fmus[2], tmp_path / "their_pid.fmu")
+    result = testbench.run("kinematic-bicycle", str(foreign), "overtake", record=False,
+                           controller_map={"y": "meas", "y_ref": "ref", "delta": "u"},
+                           controller_period=0.1, controller_parameters={"kc": 0.13})
+    np.testing.assert_array_equal(result.signals["delta"], builtin_pid.signals["delta"])
+    np.testing.assert_array_equal(result.signals["y"], builtin_pid.signals["y"])
+    slower = testbench.run("kinematic-bicycle", str(foreign), "overtake", record=False,
+                           controller_map={"y": "meas", "y_ref": "ref", "delta": "u"},
+                           controller_period=0.2)
+    assert len(slower.blocks["their_pid"].times) == 60  # 0, 0.2, ..., 11.8 s
+    assert not np.array_equal(slower.signals["y"], builtin_pid.signals["y"])
