@@ -15,5 +15,7 @@ Modules, from the bottom up (each imports only those above it, ``testbench.core`
   integration; the plant itself does the event iteration.
 - ``chooser``: ``open_fmu_plant``, Co-Simulation or Model Exchange.
 - ``pool``: ``PlantPool``, plants kept open between runs of one process.
+- ``controller_block``: ``FmuBlock``, a Co-Simulation FMU as a discrete block (a controller
+  FMU, ``--ctrl file.fmu``); it steps an ``FmuPlant``.
 - ``build``: compiling FMU C sources (built-in models, source FMUs).
 """
