@@ -1,4 +1,10 @@
-"""Names a user can type: the built-in controllers and how each becomes blocks of a run."""
+"""Names a user can type: the built-in controllers, your own, and how each becomes blocks.
+
+``--ctrl`` names a built-in controller (``CONTROLLERS``), a class of your own as
+``path/to/file.py:ClassName`` or ``package.module:ClassName``, or the name of an entry point
+of the group ``testbench.controllers`` of an installed package. ``make_blocks`` is the one
+dispatch from a name to the blocks of a run; ``user_blocks.py`` builds your own.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +15,9 @@ from controllers.open_loop import OpenLoop
 from controllers.pid import Pid
 from controllers.reference import LaneReference, OvertakeReference
 from controllers.safety import greibe_distance
+from testbench.assembly.user_blocks import (controller_class, controller_tables, installed,
+                                            user_blocks)
+from testbench.assembly.user_code import is_class_spec
 from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
 from testbench.config.scenario import Scenario, check_mpc_inherited
@@ -25,21 +34,45 @@ CONTROLLERS: dict[str, str] = {
 
 
 def check_controller_name(name: str) -> None:
-    if name not in CONTROLLERS:
-        hint = difflib.get_close_matches(name, CONTROLLERS, n=1)
-        suggestion = f"did you mean '{hint[0]}'? " if hint else ""
-        raise ScenarioError(
-            f"unknown controller '{name}': {suggestion}(controllers: {', '.join(CONTROLLERS)})"
-        )
+    """Raise the one-line error for a name no controller has (your own class is loaded)."""
+    if name in CONTROLLERS:
+        return
+    if is_class_spec(name) or name in installed():
+        controller_class(name)
+        return
+    names = [*CONTROLLERS, *installed()]
+    hint = difflib.get_close_matches(name, names, n=1)
+    suggestion = f"did you mean '{hint[0]}'? " if hint else ""
+    raise ScenarioError(
+        f"unknown controller '{name}': {suggestion}(controllers: {', '.join(names)}; or your "
+        "own as path/to/file.py:ClassName or package.module:ClassName)"
+    )
+
+
+def own_tables(name: str) -> dict[str, type]:
+    """The scenario tables of controller ``name`` beside the scenario's own (see
+    ``testbench.config.scenario.OwnTables``): a user controller's settings table."""
+    if name in CONTROLLERS or not (is_class_spec(name) or name in installed()):
+        return {}
+    return controller_tables(name)
 
 
 def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
-    """The discrete blocks of a run with controller ``name``; the controller comes last."""
+    """The discrete blocks of a run with controller ``name``; the controller comes last.
+
+    The one dispatch from a controller name to its blocks: built-in, then your own.
+    """
+    if name in CONTROLLERS:
+        return _builtin_blocks(name, scenario)
     check_controller_name(name)
+    return user_blocks(name, scenario, lambda period: reference_block(scenario, period))
+
+
+def _builtin_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
     if name == "none":
         return [OpenLoop(scenario.open_loop)]
     if name == "pid":
-        return [_pid_reference(scenario), Pid(scenario.pid)]
+        return [reference_block(scenario, scenario.pid.call_period), Pid(scenario.pid)]
     check_mpc_inherited(scenario)
     settings = scenario.mpc_settings
     if name != "mpc" and not scenario.lead.enabled:
@@ -53,8 +86,10 @@ def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
         raise ScenarioError(f"{scenario.source}: {error}") from None
 
 
-def _pid_reference(scenario: Scenario) -> DiscreteBlock:
-    period = scenario.pid.call_period
+def reference_block(scenario: Scenario, period: float) -> DiscreteBlock:
+    """The block that writes ``y_ref`` for a controller that reads it (the PID, your own):
+    the lane ``reference.y``, or with a lead car the overtake reference (``passing_y`` while
+    the gap is below x_s)."""
     if not scenario.lead.enabled:
         return LaneReference(scenario.reference.y, period)
     x_s = greibe_distance(scenario.ego_speed, scenario.road.friction)

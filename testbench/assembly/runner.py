@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +26,7 @@ from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
 from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
-from testbench.assembly.registry import make_blocks
+from testbench.assembly.registry import make_blocks, own_tables
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
 from testbench.master.algorithm import simulate
@@ -71,6 +72,7 @@ class RunResult:
 def default_output(scenario: str, controller: str, directory: Path = Path("runs")) -> Path:
     """A new file under ``runs/`` named after scenario, controller and the time."""
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    controller = re.sub(r"[^\w.-]+", "_", controller)  # your own: examples/x.py:Class
     path = directory / f"{scenario}-{controller}-{stamp}.rrd"
     n = 1
     while path.exists():
@@ -157,7 +159,8 @@ def run(
     variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
     with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
     """
-    spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency)
+    spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency,
+                                  controller)
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec)
@@ -206,9 +209,11 @@ def _is_ssp(plant: str | Path | None) -> bool:
 def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
                      duration: float | None, overrides: Iterable[str],
                      mapping: Mapping[str, str] | None,
-                     latency: str | float | None) -> tuple[Scenario, SspSystem | None]:
+                     latency: str | float | None, controller: str | None = None
+                     ) -> tuple[Scenario, SspSystem | None]:
     """The checked scenario of a run, with the arguments of ``run`` applied, and the SSP
-    system it takes from an .ssp ``plant`` (None without; keep it: it holds the FMUs)."""
+    system it takes from an .ssp ``plant`` (None without; keep it: it holds the FMUs);
+    with the tables of the run's ``controller`` (your own's settings table)."""
     if isinstance(scenario, Scenario):
         if list(overrides) or duration is not None:
             raise ScenarioError("overrides and duration apply to a scenario name or file")
@@ -221,7 +226,8 @@ def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
             values[f"plant.map.{signal}"] = variable
         if latency is not None:
             values["latency"] = latency
-        spec = load_scenario(scenario, overrides, duration, values=values)
+        spec = load_scenario(scenario, overrides, duration, values=values,
+                             controller=controller, own_tables=own_tables)
     if not _is_ssp(plant):
         return spec, None
     spec, ssp = ssp_scenario(spec, plant)

@@ -18,7 +18,7 @@ import json
 import math
 import tomllib
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -148,6 +148,9 @@ class Scenario:
     """The ego car's geometry: wheelbase and outline length follow ``plant.l`` when set."""
     mpc_settings: MpcSettings = field(default_factory=MpcSettings)
     """The ``[mpc]`` table typed, what it leaves out taken from the scenario."""
+    controller_settings: dict[str, Any] = field(default_factory=dict)
+    """A user controller's own tables, typed (table name -> its settings dataclass); only
+    the tables of the controller the scenario was loaded for (``own_tables``)."""
 
     def plant_parameter(self, name: str, default: float) -> float:
         return float(self.plant.parameters.get(name, default))
@@ -159,7 +162,12 @@ MAX_TICKS = 10_000_000
 
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
-_RESOLVED = ("ego_speed", "vehicle", "mpc_settings")
+_RESOLVED = ("ego_speed", "vehicle", "mpc_settings", "controller_settings")
+
+OwnTables = Callable[[str], Mapping[str, type]]
+"""For a controller name, the settings tables of its own: table name -> settings dataclass
+(a user controller's; ``{}`` for the built-ins). The scenario accepts those tables, and only
+those, beside its own."""
 
 
 def builtin_scenarios() -> list[str]:
@@ -173,12 +181,16 @@ def load_scenario(
     duration: float | None = None,
     *,
     values: Mapping[str, Any] | None = None,
+    controller: str | None = None,
+    own_tables: OwnTables | None = None,
 ) -> Scenario:
     """Read a built-in scenario or a TOML file, apply ``key=value`` overrides, check it.
 
     ``overrides`` are the user's ``--set`` texts; ``values`` maps dotted keys to values a
     program already has typed (``{"plant.model": path, "latency": 0.02}``), applied after
-    them, as is ``duration``.
+    them, as is ``duration``. ``own_tables`` gives the tables of the run's controller
+    (``controller``, else the scenario's ``controller`` key), accepted and typed into
+    ``controller_settings``.
     """
     path = Path(name_or_path)
     if not path.suffix and (SCENARIO_DIR / f"{path.name}.toml").exists():
@@ -201,7 +213,7 @@ def load_scenario(
         set_value(data, key, value)
     if duration is not None:
         data["duration"] = duration
-    return scenario_from_dict(data, source)
+    return scenario_from_dict(data, source, controller=controller, own_tables=own_tables)
 
 
 def set_value(data: dict[str, Any], key: str, value: Any) -> None:
@@ -218,9 +230,13 @@ def set_value(data: dict[str, Any], key: str, value: Any) -> None:
     target[leaf] = value
 
 
-def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
-    """Check raw tables and turn them into a ``Scenario``."""
+def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
+                       controller: str | None = None,
+                       own_tables: OwnTables | None = None) -> Scenario:
+    """Check raw tables and turn them into a ``Scenario`` (``own_tables``: see
+    ``load_scenario``)."""
     data = dict(data)
+    controller_settings = _controller_tables(data, source, controller, own_tables)
     tables: dict[str, Any] = {}
     for table in _TABLES:
         raw = data.pop(table, {})
@@ -253,10 +269,26 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     scenario.mpc = tables["mpc"]
     scenario.source = source
     scenario.system = parse_system(raw_system, source)
+    scenario.controller_settings = controller_settings
     _check(scenario)
     scenario = resolve_defaults(scenario)
     _check_mpc_periods(scenario)
     return scenario
+
+
+def _controller_tables(data: dict[str, Any], source: str, controller: str | None,
+                       own_tables: OwnTables | None) -> dict[str, Any]:
+    """Take the run's controller's own tables out of ``data``, typed (defaults if absent)."""
+    name = controller if controller is not None else data.get("controller", Scenario.controller)
+    if own_tables is None or not isinstance(name, str):
+        return {}
+    typed = {}
+    for table, settings_type in own_tables(name).items():
+        raw = data.pop(table, {})
+        if not isinstance(raw, dict):
+            raise ScenarioError(f"{source}: '{table}' must be a table ([{table}]), not a value")
+        typed[table] = fill_dataclass(settings_type, raw, source, f"{table}.")
+    return typed
 
 
 def resolve_defaults(s: Scenario) -> Scenario:
@@ -318,6 +350,9 @@ def _check(s: Scenario) -> None:
         raise ScenarioError(f"{where}: road.friction = {s.road.friction!r}: must be > 0")
     for name in ("duration", "plant.period", "pid.period", "open_loop.period"):
         check_period(s, name)
+    for table, settings in s.controller_settings.items():
+        if isinstance(getattr(settings, "period", None), (int, float)):
+            _check_own_period(s, table, settings.period)
     ticks = TimeBase.from_seconds(s.base_step).ticks(s.duration, "duration")
     if ticks > MAX_TICKS:
         raise ScenarioError(
@@ -345,6 +380,17 @@ def _check_latency(s: Scenario) -> None:
         raise ScenarioError(f"{s.source}: latency = {s.latency!r}: a delay of "
                             f"{latency.seconds:g} s is longer than the run (duration "
                             f"{s.duration:g} s): use a delay below the duration")
+
+
+def _check_own_period(s: Scenario, table: str, value: float) -> None:
+    """A user controller's ``period``: as ``check_period``, for a table Scenario lacks."""
+    if not 0 < value <= 1e9:
+        raise ScenarioError(f"{s.source}: {table}.period = {value!r} s: must be a positive "
+                            "number of seconds, at most 1e9 s")
+    try:
+        TimeBase.from_seconds(s.base_step).ticks(value, f"{table}.period")
+    except ScenarioError as error:
+        raise ScenarioError(f"{s.source}: {error}") from None
 
 
 def check_period(s: Scenario, name: str) -> None:
