@@ -14,6 +14,7 @@ car's outline) is resolved in one place, ``resolve_defaults``, from the study's 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
 import math
 import tomllib
@@ -163,6 +164,7 @@ MAX_TICKS = 10_000_000
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
 _RESOLVED = ("ego_speed", "vehicle", "mpc_settings", "controller_settings")
+_SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)} | {"faults", "system"}
 
 OwnTables = Callable[[str], Mapping[str, type]]
 """For a controller name, the settings tables of its own: table name -> settings dataclass
@@ -288,6 +290,10 @@ def _controller_tables(data: dict[str, Any], source: str, controller: str | None
         if not isinstance(raw, dict):
             raise ScenarioError(f"{source}: '{table}' must be a table ([{table}]), not a value")
         typed[table] = fill_dataclass(settings_type, raw, source, f"{table}.")
+    for key in data:  # a typo of the controller's own table: name it, not the scenario's keys
+        close = difflib.get_close_matches(key, typed, n=1)
+        if close and key not in _SCENARIO_KEYS:
+            raise ScenarioError(f"{source}: unknown key '{key}': did you mean '{close[0]}'?")
     return typed
 
 

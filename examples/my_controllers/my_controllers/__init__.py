@@ -1,0 +1,1 @@
+"""Example controllers for the testbench, installed as a package (see pyproject.toml)."""
