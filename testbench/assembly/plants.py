@@ -10,6 +10,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from models import BUILTIN_MODELS
+from testbench.assembly.user_code import is_class_spec
+from testbench.assembly.user_plant import user_plant
 from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
@@ -34,7 +36,8 @@ def load_plant(
     outputs: Sequence[str] | None = None,
     options: FmuOptions | None = None,
 ) -> Plant:
-    """The plant for a built-in model name or an .fmu path.
+    """The plant for a built-in model name, an .fmu path or your own class (``file.py:Class``
+    or ``module:Class``, built by ``testbench.assembly.user_plant``).
 
     A built-in name gives its cached FMU (FMI ``fmi_version``), or its Python twin when
     ``prefer="python"``, when the model has no FMU, or when there is no C compiler (then a
@@ -67,6 +70,8 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
     if prefer == "python" and options.interface != "auto":
         raise ScenarioError(f"plant.interface = {options.interface!r} is for FMUs; "
                             "the Python twin has none: use implementation 'fmu'")
+    if _is_user_class(model):
+        return user_plant(model, options)
     spec = BUILTIN_MODELS.get(model)
     if spec is None:
         path = Path(model)
@@ -94,6 +99,12 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
                               label=f"{spec.name} (FMI {fmi_version} FMU)")
             return FMU_POOL.open(fmu, options)
     return _twin(spec, options)
+
+
+def _is_user_class(model: str) -> bool:
+    """``file.py:Class`` or ``module:Class`` (your own plant class), not a built-in or FMU."""
+    return (model not in BUILTIN_MODELS and is_class_spec(model)
+            and not model.lower().endswith((".fmu", ".ssp")))
 
 
 def release_plant(plant: Plant, healthy: bool = True) -> None:

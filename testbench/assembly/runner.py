@@ -27,6 +27,7 @@ from testbench.assembly.plants import load_plant, release_plant
 from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
 from testbench.assembly.registry import make_blocks, own_tables
+from testbench.assembly.user_code import is_class_spec
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
 from testbench.master.algorithm import simulate
@@ -129,7 +130,8 @@ def scene_geometry(scenario: Scenario) -> Geometry:
 def plant_label(scenario: Scenario, plant: Plant) -> str:
     """What ran as the plant, for the summary: model and implementation."""
     info = fmu_info(plant)  # the FMU an FMU plant (or an actuator around one) runs
-    kind = f"FMU, FMI {info.description.fmiVersion}" if info else "Python twin"
+    kind = f"FMU, FMI {info.description.fmiVersion}" if info else (
+        "Python class" if is_class_spec(scenario.plant.model) else "Python twin")
     solver = getattr(getattr(plant, "settings", None), "solver", None)
     if info and solver:  # integrated by the master (Model Exchange)
         kind += f", model exchange, {solver}"
