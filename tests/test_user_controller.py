@@ -6,6 +6,7 @@ from its .rrd (Rerun's own reader): trajectory, wall times, diagnostics, status.
 
 import json
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -243,3 +244,45 @@ def test_an_installed_entry_point_is_listed_and_runs(tmp_path):
                    "did you mean 'pure_pursuit.lookahead'?")
     one_line_error(run_cli("run", "--ctrl", "pure-pursit", "--no-record", pythonpath=path),
                    "did you mean 'pure-pursuit'?")
+
+
+def readme_section() -> str:
+    text = (ROOT / "README.md").read_text()
+    start = text.index("## Your own plant and controller")
+    return text[start:text.index("\n## ", start + 1)]
+
+
+def test_every_command_of_the_readme_section_works(tmp_path):
+    """The section's commands, as shown (the package made discoverable as pip would)."""
+    section = readme_section()
+    commands = [line.strip().split()[1:] for line in section.splitlines()
+                if line.startswith("    testbench ")]
+    assert len(commands) == 5
+    path = (installed_without_pip(tmp_path), MY_CONTROLLERS)
+    for args in commands:
+        extra = ["--no-record"] if args[0] == "run" else []
+        result = run_cli(*args, *extra, pythonpath=path)
+        assert result.returncode == 0, (args, result.stderr)
+        if args[0] == "run":
+            assert "collision             no" in result.stdout, args
+            final_y = re.search(r"final y +([-\d.]+) m", result.stdout)
+            assert abs(float(final_y[1]) - 2.5) < 0.25, (args, result.stdout)  # back right
+        else:
+            assert "pure-pursuit" in result.stdout
+    # The [stanley] table it shows is accepted under Stanley, refused under the PID.
+    toml = section.split("```toml\n")[1].split("```")[0]
+    scenario = tmp_path / "with_table.toml"
+    scenario.write_text((ROOT / "testbench/scenarios/overtake.toml").read_text() + "\n" + toml)
+    assert run_cli("run", "--ctrl", STANLEY, "--scenario", str(scenario), "--duration", "1",
+                   "--no-record").returncode == 0
+    one_line_error(run_cli("run", "--scenario", str(scenario), "--no-record"),
+                   "unknown key 'stanley'")
+    # The error messages it quotes are the ones a user gets.
+    for quoted, args in [
+        ("unknown key 'stanley.kk': did you mean 'stanley.k'?", ["--set", "stanley.kk=1"]),
+        ("controller 'examples/stanley.py:Stanly': examples/stanley.py has no class 'Stanly' "
+         "(did you mean 'Stanley'?)", ["--ctrl", "examples/stanley.py:Stanly"]),
+    ]:
+        assert quoted in " ".join(section.split())
+        ctrl = [] if "--ctrl" in args else ["--ctrl", STANLEY]
+        assert quoted in run_cli("run", *ctrl, *args, "--no-record").stderr

@@ -1,10 +1,15 @@
-"""The small protocols every block of a run satisfies.
+"""The small protocols every block of a run satisfies: the public API of your own parts.
 
 Signals are named floats on one bus (``x``, ``y``, ``theta``, ``delta``, ``y_ref``,
 ``lead_x``, ``lead_y``, ``lead_v``, ...). A block declares the names it reads and writes;
 the scheduler resolves them to bus indices once and hands each block a float array of its
 inputs in the declared order. Neither the scheduler nor these protocols know about Rerun or
 about any one controller.
+
+Your own controller is a class satisfying ``DiscreteBlock`` (``--ctrl file.py:Class``,
+``--ctrl package.module:Class`` or an entry point of the group ``testbench.controllers``;
+``testbench.core.controller.Controller`` is an optional base); your own plant a class
+satisfying ``Plant`` (``testbench run file.py:Class``). Neither needs to subclass anything.
 """
 
 from __future__ import annotations
@@ -17,7 +22,16 @@ import numpy as np
 
 @runtime_checkable
 class Plant(Protocol):
-    """A continuous model the master steps from t to t + dt (an FMU or a Python twin)."""
+    """A continuous model the master steps from t to t + dt (an FMU, a twin, your class).
+
+    Each tick the master reads ``get_outputs()`` at t, hands the plant its inputs with
+    ``set_inputs`` and calls ``do_step(t, period)``; ``reset()`` comes once before the run.
+    Your own class as ``PLANT`` gets the ``[plant]`` parameters (``v``, ``l``, ``y0``, ...)
+    through ``from_parameters(parameters, period, name)`` if it has that classmethod, else
+    as keyword arguments of its constructor (with ``period`` and ``name`` if it takes
+    them); ``close`` is optional there. A plant whose outputs depend on its inputs within
+    the step declares ``feedthrough`` (see README, *Several FMUs*).
+    """
 
     name: str
     period: float
@@ -62,19 +76,37 @@ class DiscreteBlock(Protocol):
     ``step`` gets the block's inputs at time ``t`` and returns its outputs, which the
     scheduler holds (zero-order hold) until the block's next call. ``diagnostics`` is the
     report of the last call, or ``None`` for blocks with nothing to report.
+
+    As your own controller: ``inputs`` and ``outputs`` are bus signals (a lateral
+    controller writes ``delta``; one that reads ``y_ref`` gets the reference block the PID
+    gets: the lane, or the overtake reference with a lead car). Settings come from a
+    scenario table of its own: declare ``settings_type`` (a dataclass subclassing
+    ``testbench.core.settings.PeriodicSettings``) and ``settings_table`` (default: the
+    class name in lower case); the class is then built as ``Class(settings)``, else as
+    ``Class()``, and ``--set TABLE.key=value`` reaches the table. ``period`` defaults to
+    ``settings.call_period``, ``name`` (its path in the recording, ``controllers/NAME/``)
+    to the table, ``diagnostics`` to ``None``. Each call's wall time, its
+    ``diagnostics.scalars`` and ``status`` are recorded; a call that raises is counted,
+    its outputs stay held and its status is ``error``.
     """
 
     name: str
+    """Unique among the run's blocks; the recording's ``controllers/<name>/``."""
     period: float
+    """Seconds between calls, a whole multiple of the base step."""
     inputs: tuple[str, ...]
+    """Bus signals ``step`` reads, in this order."""
     outputs: tuple[str, ...]
+    """Bus signals ``step`` writes, in this order (no other block or plant may write them)."""
     diagnostics: Diagnostics | None
+    """The last call's report (optional: ``None`` or absent for nothing to report)."""
 
     def reset(self) -> None:
         """Forget all state from an earlier run."""
 
     def step(self, t: float, inputs: np.ndarray) -> np.ndarray:
-        """Compute the outputs for time ``t`` from the inputs (ordered as ``inputs``)."""
+        """Compute the outputs for time ``t`` from the inputs (ordered as ``inputs``): one
+        float per name of ``outputs`` (a sequence or a numpy array)."""
 
 
 @runtime_checkable
