@@ -33,39 +33,45 @@ CONTROLLERS: dict[str, str] = {
 }
 
 
+def controller_kind(name: str) -> str | None:
+    """What ``name`` names: ``"builtin"``, ``"user"`` (a class of yours: a file, a module
+    or an installed entry point), or ``None`` (nothing). The one dispatch on a controller
+    name: ``make_blocks``, ``own_tables`` and ``check_controller_name`` follow it."""
+    if name in CONTROLLERS:
+        return "builtin"
+    if is_class_spec(name) or name in installed():
+        return "user"
+    return None
+
+
 def check_controller_name(name: str) -> None:
     """Raise the one-line error for a name no controller has (your own class is loaded)."""
-    if name in CONTROLLERS:
-        return
-    if is_class_spec(name) or name in installed():
+    kind = controller_kind(name)
+    if kind == "user":
         controller_class(name)
-        return
-    names = [*CONTROLLERS, *installed()]
-    hint = difflib.get_close_matches(name, names, n=1)
-    suggestion = f"did you mean '{hint[0]}'? " if hint else ""
-    raise ScenarioError(
-        f"unknown controller '{name}': {suggestion}(controllers: {', '.join(names)}; or your "
-        "own as path/to/file.py:ClassName or package.module:ClassName)"
-    )
+    elif kind is None:
+        names = [*CONTROLLERS, *installed()]
+        hint = difflib.get_close_matches(name, names, n=1)
+        suggestion = f"did you mean '{hint[0]}'? " if hint else ""
+        raise ScenarioError(
+            f"unknown controller '{name}': {suggestion}(controllers: {', '.join(names)}; or "
+            "your own as path/to/file.py:ClassName or package.module:ClassName)"
+        )
 
 
 def own_tables(name: str) -> dict[str, type]:
     """The scenario tables of controller ``name`` beside the scenario's own (see
     ``testbench.config.scenario.OwnTables``): a user controller's settings table."""
-    if name in CONTROLLERS or not (is_class_spec(name) or name in installed()):
-        return {}
-    return controller_tables(name)
+    return controller_tables(name) if controller_kind(name) == "user" else {}
 
 
 def make_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
-    """The discrete blocks of a run with controller ``name``; the controller comes last.
-
-    The one dispatch from a controller name to its blocks: built-in, then your own.
-    """
-    if name in CONTROLLERS:
-        return _builtin_blocks(name, scenario)
-    check_controller_name(name)
-    return user_blocks(name, scenario, lambda period: reference_block(scenario, period))
+    """The discrete blocks of a run with controller ``name``; the controller comes last."""
+    kind = controller_kind(name)
+    if kind == "user":
+        return user_blocks(name, scenario, lambda period: reference_block(scenario, period))
+    check_controller_name(name)  # a name that names nothing: its one-line error
+    return _builtin_blocks(name, scenario)
 
 
 def _builtin_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
