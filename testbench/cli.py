@@ -21,8 +21,10 @@ from testbench.studies.tuning.cli import SUBCOMMANDS as TUNING
 
 
 def add_run_arguments(run: argparse.ArgumentParser) -> None:
-    run.add_argument("plant", nargs="?", help="built-in model name or .fmu file (default: the scenario's)")
-    run.add_argument("--ctrl", help="controller name (see 'testbench list'; default: the scenario's)")
+    run.add_argument("plant", nargs="?", help="built-in model name, .fmu or .ssp file, or your "
+                     "own class as file.py:ClassName (default: the scenario's)")
+    run.add_argument("--ctrl", help="controller name (see 'testbench list'), or your own as "
+                     "file.py:ClassName or module:ClassName (default: the scenario's)")
     run.add_argument("--scenario", default="overtake", help="built-in scenario name or TOML file")
     run.add_argument("--out", help="recording path (default: a new file under runs/)")
     run.add_argument("--duration", type=float, help="simulated time in s (overrides the scenario)")

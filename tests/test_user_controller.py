@@ -99,6 +99,13 @@ def test_set_reaches_the_settings_table_and_defaults_without_it(tmp_path):
     scenario.write_text(base + "\n[stanley]\nk = 0.5\nperiod = 0.1\n")
     from_file = testbench.run(None, STANLEY, scenario, duration=4, record=False)
     assert np.array_equal(from_file.signals["y"], soft.signals["y"])
+    # ... and with the controller named by the scenario's own controller key.
+    scenario.write_text(base.replace('controller = "pid"', f'controller = "{STANLEY}"')
+                        + "\n[stanley]\nk = 0.5\nperiod = 0.1\n")
+    by_key = testbench.run(None, None, scenario, duration=4, record=False)
+    assert by_key.controller == STANLEY
+    assert np.array_equal(by_key.signals["y"], soft.signals["y"])
+    scenario.write_text(base + "\n[stanley]\nk = 0.5\nperiod = 0.1\n")
     # The table is only accepted when that controller runs.
     line = one_line_error(run_cli("run", "--ctrl", "pid", "--scenario", str(scenario),
                                   "--no-record"), "unknown key 'stanley'")
@@ -123,6 +130,7 @@ def test_bad_settings_are_one_line(args, words):
                                     "did you mean 'Stanley'?", "classes in it: Stanley"]),
     ("no_such_package.mod:Thing", ["no module 'no_such_package'", "PYTHONPATH"]),
     ("pdi", ["unknown controller 'pdi'", "did you mean 'pid'?", "file.py:ClassName"]),
+    ("examples/stanley.py", ["name the class in it too", "examples/stanley.py:ClassName"]),
 ])
 def test_names_that_load_nothing_are_one_line(ctrl, words):
     one_line_error(run_cli("run", "--ctrl", ctrl, "--no-record"), *words)

@@ -49,6 +49,9 @@ def check_controller_name(name: str) -> None:
     kind = controller_kind(name)
     if kind == "user":
         controller_class(name)
+    elif name.endswith(".py"):
+        raise ScenarioError(f"controller {name!r}: name the class in it too, as "
+                            f"{name}:ClassName")
     elif kind is None:
         names = [*CONTROLLERS, *installed()]
         hint = difflib.get_close_matches(name, names, n=1)

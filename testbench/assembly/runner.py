@@ -156,7 +156,8 @@ def run(
 
     ``plant`` is a built-in model name or an .fmu path (default: the scenario's), or an
     .ssp file whose system (its plant, the other FMUs, their connections) replaces it;
-    ``controller`` a name from ``testbench list`` (default: the scenario's); ``overrides``
+    ``controller`` a name from ``testbench list`` or your own class (``file.py:Class``,
+    ``module:Class``; default: the scenario's); ``overrides``
     are ``key=value`` strings as for ``--set``; ``mapping`` maps testbench signals to FMU
     variables. With ``record`` the run goes to ``out`` (default: a new file under runs/)
     with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
