@@ -294,3 +294,18 @@ def test_every_command_of_the_readme_section_works(tmp_path):
         assert quoted in " ".join(section.split())
         ctrl = [] if "--ctrl" in args else ["--ctrl", STANLEY]
         assert quoted in run_cli("run", *ctrl, *args, "--no-record").stderr
+
+
+def test_a_broken_entry_point_is_listed_as_such_and_refused_in_one_line(tmp_path):
+    info = tmp_path / "site" / "broken_pkg-1.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-pkg\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(
+        "[testbench.controllers]\nbroken = no_such_module_here:Thing\n")
+    listing = run_cli("list", pythonpath=[info.parent])
+    assert listing.returncode == 0, listing.stderr
+    line = next(l for l in listing.stdout.splitlines() if l.strip().startswith("broken"))
+    assert "package broken-pkg: cannot be loaded" in line and "no_such_module_here" in line
+    one_line_error(run_cli("run", "--ctrl", "broken", "--no-record", pythonpath=[info.parent]),
+                   "no module 'no_such_module_here'", "entry point 'broken'",
+                   "package broken-pkg")
