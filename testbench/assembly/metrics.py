@@ -129,6 +129,11 @@ class Summary:
     failed_solves: int = 0
     """Controller calls whose status marks a failure: an MPC fallback (the solve failed or
     was infeasible) or a call that raised."""
+    roles: dict[str, dict] = field(default_factory=dict)
+    """Per vehicle role (v, l, x0, y0, theta0): the value the plant got (``plant``), the
+    plant's variable that holds it and how (``plant_variable``, ``plant_how``), and the
+    value the controller's own model uses and its setting (``controller``,
+    ``controller_setting``; None where it has none): a model mismatch shows as two values."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -178,8 +183,25 @@ class Summary:
         if self.controller_errors:
             rows += [("controller errors", fmt(self.controller_errors)),
                      ("last error", self.last_controller_error)]
+        rows += [(f"role {role}", role_row(entry)) for role, entry in self.roles.items()]
         width = max(len(name) for name, _ in rows)
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+def role_row(entry: Mapping[str, object]) -> str:
+    """``plant 30 (speed, parameter) | controller 30 (mpc.v)``, marked where they differ."""
+    def number(value: object) -> str:
+        return "-" if value is None else f"{value:.6g}"
+
+    plant = entry["plant"]
+    where = ", ".join(str(x) for x in (entry["plant_variable"], entry["plant_how"]) if x)
+    text = f"plant {number(plant)} ({where})"
+    controller = entry["controller"]
+    if entry["controller_setting"] is not None:
+        text += f" | controller {number(controller)} ({entry['controller_setting']})"
+        if plant is not None and controller is not None and plant != controller:
+            text += "  MISMATCH"
+    return text
 
 
 class DiagnosticsLog:

@@ -22,6 +22,8 @@ from testbench.core.errors import ScenarioError
 from testbench.config.faults import make_manipulators
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.core.observers import Geometry, Observer
+from testbench.assembly.plant_roles import (PlantBinding, bind_roles, controller_roles,
+                                            role_summary)
 from testbench.assembly.plants import load_plant, release_plant
 from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
@@ -84,10 +86,12 @@ def summary_path_for(recording: Path) -> Path:
     return recording.with_name(recording.stem + ".summary.json")
 
 
-def build_plants(scenario: Scenario) -> list[Plant]:
-    """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle."""
+def build_plants(scenario: Scenario, binding: PlantBinding | None = None) -> list[Plant]:
+    """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle; the
+    vehicle's roles go to the plant as ``binding`` (default: ``bind_roles``) says."""
     p = scenario.plant
-    options = FmuOptions(parameters=p.parameters, map=p.map, period=p.period,
+    binding = binding or bind_roles(scenario)
+    options = FmuOptions(parameters=binding.parameters, map=binding.signal_map, period=p.period,
                          interface=p.interface, solver=p.solver, solver_step=p.solver_step,
                          rtol=p.rtol)
     plants = [load_plant(p.model, prefer=p.implementation, fmi_version=p.fmi_version,
@@ -161,7 +165,8 @@ def run(
     name = controller or spec.controller
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec)
-    plants, wiring = build_system(spec, build_plants(spec), blocks, spec.system)
+    binding = bind_roles(spec)
+    plants, wiring = build_system(spec, build_plants(spec, binding), blocks, spec.system)
     label = plant_label(spec, plants[0])
     geometry = scene_geometry(spec)
 
@@ -186,6 +191,7 @@ def run(
     signals = _signals(trace)
     records = _block_records(trace, blocks, diagnostics)
     summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name)
+    summary.roles = role_summary(binding, controller_roles(name, spec))
     summary_file = None
     if recording is not None:
         summary_file = summary_path_for(recording)

@@ -28,6 +28,7 @@ from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
 from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_faults
+from testbench.config.roles import check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
 from testbench.core.tables import apply_override, fill_dataclass
@@ -65,9 +66,11 @@ class PlantSettings:
     period: float = 0.01
     """Communication step of the plant (s)."""
     map: dict[str, str] = field(default_factory=dict)
-    """Testbench signal -> FMU variable, for FMUs whose names differ (delta = "steer")."""
+    """Signal or vehicle role -> FMU variable, for FMUs whose names differ (delta = "steer",
+    v = "speed", l = "none" for a role the plant does not have; ``testbench.config.roles``)."""
     parameters: dict[str, float] = field(default_factory=dict)
-    """Model parameters and start values (v, l, y0, ...), checked against the model."""
+    """The vehicle's roles (v, l, x0, y0, theta0) and any other model parameter or start
+    value by the model's name, checked against the model."""
     interface: str = "auto"
     """FMU interface: 'auto' (Co-Simulation when the FMU has it), 'cs' or 'me'."""
     solver: str | None = None
@@ -310,6 +313,7 @@ def _check(s: Scenario) -> None:
         )
     if s.plant.fmi_version not in (2, 3):
         raise ScenarioError(f"{where}: plant.fmi_version = {s.plant.fmi_version!r}: use 2 or 3")
+    check_map(s.plant.map, where)
     if s.road.lanes < 1 or not s.road.lane_width > 0:
         raise ScenarioError(f"{where}: road: need at least one lane of positive width")
     if s.road.lanes > MAX_LANES:  # the recording draws every lane: 10^6 of them take GBs

@@ -195,14 +195,15 @@ class FmuVariables:
         return variable
 
     def parameter(self, name: str, value: float) -> Any:
-        """The variable of parameter ``name``, checked to take ``value``."""
+        """The variable of parameter ``name`` (or of a start value that may be set, see
+        ``settable_start``), checked to take ``value``."""
         variable = self.by_name.get(name)
         if variable is None:
             known = [v.name for v in self.by_name.values() if v.causality == "parameter"]
             raise ScenarioError(
                 f"{self.label}: unknown parameter {name!r}{did_you_mean(name, known)}; "
                 f"parameters of this FMU: {', '.join(known) or 'none'}")
-        if variable.causality != "parameter":
+        if not settable_start(variable):
             raise ScenarioError(
                 f"{self.label}: {name!r} is not a parameter (causality {variable.causality!r}); "
                 f"only variables with causality 'parameter' can be set"
@@ -214,6 +215,16 @@ class FmuVariables:
             raise ScenarioError(f"{self.label}: parameter {name!r} is {variable.type}; "
                                 f"{value!r} is not a whole number")
         return variable
+
+
+def settable_start(variable: Any) -> bool:
+    """A parameter, or a variable whose start value may be set before initialization (FMI 2
+    and 3: ``initial`` "exact" or "approx", not an input, not a constant): what a plant's
+    parameters may name, e.g. the start of a state output ``pos_y``."""
+    if variable.causality == "parameter":
+        return True
+    return (variable.causality in ("output", "local") and variable.variability != "constant"
+            and variable.initial in ("exact", "approx"))
 
 
 # --- `testbench inspect` ---------------------------------------------------------------------
