@@ -63,7 +63,7 @@ def bind_roles(scenario: Scenario) -> PlantBinding:
     signals, roles = split_map(plant.map)
     spec = BUILTIN_MODELS.get(plant.model)
     if spec is not None:
-        return _bind_builtin(plant, signals, roles, spec)
+        return _bind_builtin(plant, signals, roles, spec, scenario.source)
     path = Path(plant.model)
     if path.suffix.lower() != ".fmu":
         return PlantBinding(dict(plant.parameters), signals)  # load_plant says what is wrong
@@ -75,7 +75,7 @@ def bind_roles(scenario: Scenario) -> PlantBinding:
 
 
 def _bind_builtin(plant: PlantSettings, signals: dict[str, str], roles: dict[str, str],
-                  spec: Any) -> PlantBinding:
+                  spec: Any, source: str) -> PlantBinding:
     """A built-in model takes the roles by their own names; a map renames or drops one (the
     model judges the new name)."""
     parameters = dict(plant.parameters)
@@ -86,6 +86,11 @@ def _bind_builtin(plant: PlantSettings, signals: dict[str, str], roles: dict[str
         if target == NOT_APPLICABLE:
             report[role] = RoleValue(None, None, "not applicable")
             continue
+        if target != role and target not in spec.parameters:
+            raise ScenarioError(f"{source}: {spec.name}: role {role!r} ({VEHICLE_ROLES[role]}) "
+                                f"is mapped to {target!r}, which is not a parameter of the "
+                                f"model; its parameters: {', '.join(spec.parameters)}; write "
+                                f"--map {role}=<parameter> or --map {role}=none")
         if value is not None:
             parameters[target] = value
         if role in spec.ignored_parameters and target == role:
@@ -142,9 +147,9 @@ def _mapped(role: str, target: str, by_name: dict[str, Any], info: FmuFile,
     variable = by_name.get(target)
     if variable is not None and settable_start(variable):
         return target
+    initial = f", initial {variable.initial!r}" if variable is not None and variable.initial else ""
     what = ("does not exist" if variable is None else
-            f"cannot be set before the run (causality {variable.causality!r}, initial "
-            f"{variable.initial!r})")
+            f"cannot be set before the run (causality {variable.causality!r}{initial})")
     raise ScenarioError(f"{source}: {info.path}: role {role!r} ({VEHICLE_ROLES[role]}) is "
                         f"mapped to FMU variable {target!r}, which {what}; "
                         f"{_candidates(by_name)}; write --map {role}={_guess(role, by_name)} "

@@ -12,13 +12,17 @@ from testbench.studies.subcommand import one_line
 
 
 def mapping_pairs(items: Sequence[str], option: str) -> dict[str, str]:
-    """``--map signal=variable`` items as a dict."""
+    """``--map signal=variable`` items as a dict; a name given twice is refused."""
     result = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip() or not value.strip():
             raise ScenarioError(f"{option} {item!r}: write it as signal=variable, e.g. {option} delta=steer")
-        result[key.strip()] = value.strip()
+        key, value = key.strip(), value.strip()
+        if key in result:
+            raise ScenarioError(f"{option} {key}={value}: {key!r} is already mapped ({option} "
+                                f"{key}={result[key]}); give each signal or role once")
+        result[key] = value
     return result
 
 
