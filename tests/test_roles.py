@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -260,3 +261,44 @@ def test_the_built_in_plant_reports_its_roles():
     result = testbench.run("dynamic-single-track", "pid", "overtake", duration=0.5,
                            record=False)
     assert result.summary.roles["l"]["plant_how"] == "not taken by dynamic-single-track"
+
+
+def test_the_example_scenario_of_the_readme(fmus, golden, tmp_path, monkeypatch):
+    """examples/their_car.toml, run where their_car.fmu is (as the README says)."""
+    shutil.copyfile(fmus["c-fmi2"], tmp_path / "their_car.fmu")
+    shutil.copyfile(ROOT / "examples" / "their_car.toml", tmp_path / "their_car.toml")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-m", "testbench", "run", "--scenario",
+                           "their_car.toml", "--ctrl", "mpc-elliptical", "--no-record"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert re.search(r"^role l +plant 4\.7 \(wheelbase, parameter\)", done.stdout, re.M)
+    monkeypatch.chdir(tmp_path)
+    result = testbench.run(scenario="their_car.toml", controller="pid", record=False)
+    for signal in ("x", "y", "theta"):
+        assert_built_in_trajectory(golden, "pid", signal, result.signals[signal])
+
+
+def test_the_readme_shows_what_the_commands_print(fmus, tmp_path):
+    """The commands and outputs of README "A vehicle FMU from another tool", run in the folder
+    of their_car.fmu: the refusal line and the role rows, word for word."""
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("### A vehicle FMU from another tool")[1].split("\n## ")[0]
+    shown = [line[4:] for line in section.splitlines() if line.startswith("    ")]
+    command = next(line for line in shown if line.startswith("testbench run their_car.fmu"))
+    refusal = next(line for line in shown if line.startswith("testbench: error:"))
+    rows = [line for line in shown if line.startswith("role ")]
+    shutil.copyfile(fmus["c-fmi2"], tmp_path / "their_car.fmu")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+    def run(args: list[str]) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", *args, "--no-record", "--duration", "1"],
+                              cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+
+    assert run(command.split()).returncode == 0
+    cut = command.split(" --map v=speed")[0].split()
+    done = run(cut)
+    assert done.returncode == 2 and done.stderr.strip() == refusal
+    done = run(["testbench", "run", "--ctrl", "mpc-sloped", "--set", "plant.v=25", "--set",
+                "mpc.v=30"])
+    assert done.returncode == 0 and rows and all(row in done.stdout.splitlines() for row in rows)
