@@ -100,15 +100,17 @@ def build_plants(scenario: Scenario, binding: PlantBinding | None = None) -> lis
         plants[0] = wrap_with_actuator(plants[0], p.actuator,
                                        where=f"{scenario.source}: plant.actuator")
     if scenario.lead.enabled:
-        plants.append(lead_car(scenario))
+        start = binding.roles.get("x0")
+        plants.append(lead_car(scenario, None if start is None else start.value))
     elif scenario.lead.manoeuvres.any:
         raise ScenarioError(f"{scenario.source}: a lead-car fault needs a lead car: "
                             "set lead.enabled = true")
     return plants
 
 
-def lead_car(scenario: Scenario) -> LeadVehicle:
-    """The built-in lead car: ``lead.gap`` ahead of the ego car, with its manoeuvres."""
+def lead_car(scenario: Scenario, ego_x0: float | None = None) -> LeadVehicle:
+    """The built-in lead car: ``lead.gap`` ahead of the ego car (``ego_x0``, the x0 its
+    plant got: ``plant.x0``, else the plant's own start), with its manoeuvres."""
     lead = scenario.lead
     manoeuvres: dict[str, float] = {}
     if lead.manoeuvres.brake is not None:
@@ -118,7 +120,7 @@ def lead_car(scenario: Scenario) -> LeadVehicle:
         change = lead.manoeuvres.lane_change
         manoeuvres.update(lane_change_at=change.at, lane_change_y=change.y,
                           lane_change_duration=change.duration)
-    x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
+    x0 = (scenario.plant_parameter("x0", 0.0) if ego_x0 is None else ego_x0) + lead.gap
     return LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=scenario.plant.period, **manoeuvres)
 
 
