@@ -302,3 +302,12 @@ def test_the_readme_shows_what_the_commands_print(fmus, tmp_path):
     done = run(["testbench", "run", "--ctrl", "mpc-sloped", "--set", "plant.v=25", "--set",
                 "mpc.v=30"])
     assert done.returncode == 0 and rows and all(row in done.stdout.splitlines() for row in rows)
+
+
+def test_a_variable_set_twice_is_refused(fmus, capsys):
+    """plant.v goes to speed, and plant.speed would too: one of them must go."""
+    path = fmus["c-fmi2"]
+    line = refused(capsys, str(path), *map_options({**SIGNALS, **ROLES}), "--set",
+                   "plant.speed=25")
+    assert line == (f"testbench: error: overtake: {path}: plant.v and plant.speed both set FMU "
+                    f"variable 'speed'; set it once")
