@@ -311,3 +311,9 @@ def test_a_variable_set_twice_is_refused(fmus, capsys):
                    "plant.speed=25")
     assert line == (f"testbench: error: overtake: {path}: plant.v and plant.speed both set FMU "
                     f"variable 'speed'; set it once")
+
+
+def test_a_built_in_parameter_set_twice_is_refused(capsys):
+    line = refused(capsys, "--map", "v=l")
+    assert line.endswith("overtake: kinematic-bicycle: plant.v and plant.l both set parameter "
+                         "'l'; set it once")

@@ -78,11 +78,12 @@ def _bind_builtin(plant: PlantSettings, signals: dict[str, str], roles: dict[str
                   spec: Any, source: str) -> PlantBinding:
     """A built-in model takes the roles by their own names; a map renames or drops one (the
     model judges the new name)."""
-    parameters = dict(plant.parameters)
+    parameters = {k: v for k, v in plant.parameters.items() if k not in VEHICLE_ROLES}
+    origin = {k: f"plant.{k}" for k in parameters}  # parameter -> the setting that set it
     report: dict[str, RoleValue] = {}
     for role in VEHICLE_ROLES:
         target = roles.get(role, role)
-        value = parameters.pop(role, None)
+        value = plant.parameters.get(role)
         if target == NOT_APPLICABLE:
             report[role] = RoleValue(None, None, "not applicable")
             continue
@@ -92,7 +93,10 @@ def _bind_builtin(plant: PlantSettings, signals: dict[str, str], roles: dict[str
                                 f"model; its parameters: {', '.join(spec.parameters)}; write "
                                 f"--map {role}=<parameter> or --map {role}=none")
         if value is not None:
-            parameters[target] = value
+            if target in parameters:
+                raise ScenarioError(f"{source}: {spec.name}: {origin[target]} and plant.{role} "
+                                    f"both set parameter {target!r}; set it once")
+            parameters[target], origin[target] = value, f"plant.{role}"
         if role in spec.ignored_parameters and target == role:
             report[role] = RoleValue(None, None, f"not taken by {spec.name}")
         elif value is not None:
