@@ -23,6 +23,8 @@ from testbench.core.errors import ScenarioError
 from testbench.config.faults import make_manipulators
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.core.observers import Geometry, Observer
+from testbench.assembly.plant_roles import (PlantBinding, bind_roles, controller_roles,
+                                            role_summary)
 from testbench.assembly.plants import load_plant, release_plant
 from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
@@ -88,10 +90,12 @@ def summary_path_for(recording: Path) -> Path:
     return recording.with_name(recording.stem + ".summary.json")
 
 
-def build_plants(scenario: Scenario) -> list[Plant]:
-    """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle."""
+def build_plants(scenario: Scenario, binding: PlantBinding | None = None) -> list[Plant]:
+    """The ego plant (FMU or twin) and, if the scenario has one, the lead vehicle; the
+    vehicle's roles go to the plant as ``binding`` (default: ``bind_roles``) says."""
     p = scenario.plant
-    options = FmuOptions(parameters=p.parameters, map=p.map, period=p.period,
+    binding = binding or bind_roles(scenario)
+    options = FmuOptions(parameters=binding.parameters, map=binding.signal_map, period=p.period,
                          interface=p.interface, solver=p.solver, solver_step=p.solver_step,
                          rtol=p.rtol)
     plants = [load_plant(p.model, prefer=p.implementation, fmi_version=p.fmi_version,
@@ -100,15 +104,17 @@ def build_plants(scenario: Scenario) -> list[Plant]:
         plants[0] = wrap_with_actuator(plants[0], p.actuator,
                                        where=f"{scenario.source}: plant.actuator")
     if scenario.lead.enabled:
-        plants.append(lead_car(scenario))
+        start = binding.roles.get("x0")
+        plants.append(lead_car(scenario, None if start is None else start.value))
     elif scenario.lead.manoeuvres.any:
         raise ScenarioError(f"{scenario.source}: a lead-car fault needs a lead car: "
                             "set lead.enabled = true")
     return plants
 
 
-def lead_car(scenario: Scenario) -> LeadVehicle:
-    """The built-in lead car: ``lead.gap`` ahead of the ego car, with its manoeuvres."""
+def lead_car(scenario: Scenario, ego_x0: float | None = None) -> LeadVehicle:
+    """The built-in lead car: ``lead.gap`` ahead of the ego car (``ego_x0``, the x0 its
+    plant got: ``plant.x0``, else the plant's own start), with its manoeuvres."""
     lead = scenario.lead
     manoeuvres: dict[str, float] = {}
     if lead.manoeuvres.brake is not None:
@@ -118,7 +124,7 @@ def lead_car(scenario: Scenario) -> LeadVehicle:
         change = lead.manoeuvres.lane_change
         manoeuvres.update(lane_change_at=change.at, lane_change_y=change.y,
                           lane_change_duration=change.duration)
-    x0 = scenario.plant_parameter("x0", 0.0) + lead.gap
+    x0 = (scenario.plant_parameter("x0", 0.0) if ego_x0 is None else ego_x0) + lead.gap
     return LeadVehicle(x0=x0, y0=lead.y, v=lead.v, period=scenario.plant.period, **manoeuvres)
 
 
@@ -174,7 +180,8 @@ def run(
     latency_setting = Latency.parse(spec.latency)
     blocks = make_blocks(name, spec, ControllerFmuOptions(
         dict(controller_map or {}), controller_period, dict(controller_parameters or {})))
-    plants, wiring = build_system(spec, build_plants(spec), blocks, spec.system)
+    binding = bind_roles(spec)
+    plants, wiring = build_system(spec, build_plants(spec, binding), blocks, spec.system)
     label = plant_label(spec, plants[0])
     geometry = scene_geometry(spec)
 
@@ -200,6 +207,7 @@ def run(
     signals = _signals(trace)
     records = _block_records(trace, blocks, diagnostics)
     summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name)
+    summary.roles = role_summary(binding, controller_roles(name, spec))
     summary_file = None
     if recording is not None:
         summary_file = summary_path_for(recording)
