@@ -293,7 +293,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     ENTER("fmi2DoStep", PHASE_BIT(PHASE_STEP));
     (void)noSetFMUStatePriorToCurrentPoint;
-    return status(model_step(&inst->model, currentCommunicationPoint, communicationStepSize));
+    if (model_step(&inst->model, currentCommunicationPoint, communicationStepSize) != MODEL_OK)
+        return fmi2Error;
+    /* The standard's way to end the simulation: discard, then fmi2Terminated is true. */
+    return inst->model.terminate_requested ? fmi2Discard : fmi2OK;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
@@ -325,7 +328,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     ENTER("fmi2GetBooleanStatus", ANY_PHASE);
     if (s != fmi2Terminated || value == NULL) return fmi2Discard;
-    *value = fmi2False;
+    *value = inst->model.terminate_requested ? fmi2True : fmi2False;
     return fmi2OK;
 }
 
@@ -361,12 +364,16 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
     ME_ENTER("fmi2NewDiscreteStates", PHASE_BIT(PHASE_EVENT));
     if (eventInfo == NULL) return fmi2Error;
+#ifdef MODEL_HAS_EVENTS
+    model_event_update(&inst->model);
+#endif
     eventInfo->newDiscreteStatesNeeded = fmi2False;
-    eventInfo->terminateSimulation = fmi2False;
+    eventInfo->terminateSimulation = inst->model.terminate_requested ? fmi2True : fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     eventInfo->valuesOfContinuousStatesChanged = fmi2False;
-    eventInfo->nextEventTimeDefined = fmi2False;
-    eventInfo->nextEventTime = 0.0;
+    eventInfo->nextEventTimeDefined = inst->model.next_event_time >= 0.0 ? fmi2True : fmi2False;
+    eventInfo->nextEventTime = inst->model.next_event_time >= 0.0 ? inst->model.next_event_time
+                                                                   : 0.0;
     return fmi2OK;
 }
 

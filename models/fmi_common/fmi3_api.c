@@ -512,14 +512,21 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    /* Models have nothing discrete: the event iteration converges at once, no time event. */
+    /* The event iteration converges at once; time events and the request to end the
+     * simulation only for models with MODEL_HAS_EVENTS. */
     ME_ENTER("fmi3UpdateDiscreteStates", PHASE_BIT(PHASE_EVENT));
+#ifdef MODEL_HAS_EVENTS
+    model_event_update(&inst->model);
+#endif
     if (discreteStatesNeedUpdate != NULL) *discreteStatesNeedUpdate = fmi3False;
-    if (terminateSimulation != NULL) *terminateSimulation = fmi3False;
+    if (terminateSimulation != NULL)
+        *terminateSimulation = inst->model.terminate_requested ? fmi3True : fmi3False;
     if (nominalsOfContinuousStatesChanged != NULL) *nominalsOfContinuousStatesChanged = fmi3False;
     if (valuesOfContinuousStatesChanged != NULL) *valuesOfContinuousStatesChanged = fmi3False;
-    if (nextEventTimeDefined != NULL) *nextEventTimeDefined = fmi3False;
-    if (nextEventTime != NULL) *nextEventTime = 0.0;
+    if (nextEventTimeDefined != NULL)
+        *nextEventTimeDefined = inst->model.next_event_time >= 0.0 ? fmi3True : fmi3False;
+    if (nextEventTime != NULL)
+        *nextEventTime = inst->model.next_event_time >= 0.0 ? inst->model.next_event_time : 0.0;
     return fmi3OK;
 }
 
@@ -692,7 +699,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     result = status(model_step(&inst->model, currentCommunicationPoint,
                                communicationStepSize));
     if (eventHandlingNeeded != NULL) *eventHandlingNeeded = fmi3False;
-    if (terminateSimulation != NULL) *terminateSimulation = fmi3False;
+    if (terminateSimulation != NULL)
+        *terminateSimulation = inst->model.terminate_requested ? fmi3True : fmi3False;
     if (earlyReturn != NULL) *earlyReturn = fmi3False;
     if (lastSuccessfulTime != NULL) {
         *lastSuccessfulTime = result == fmi3OK ? inst->model.values[VR_TIME]

@@ -59,6 +59,8 @@ void model_init(Model *m, const char *instance_name, ModelLogHook hook) {
 void model_reset(Model *m) {
     int i;
     for (i = 0; i < VR_COUNT; i++) m->values[i] = model_variables[i].start;
+    m->terminate_requested = 0;
+    m->next_event_time = -1.0;
     model_apply_start(m);
     m->phase = PHASE_INSTANTIATED;
 }

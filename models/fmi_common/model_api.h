@@ -56,6 +56,15 @@ typedef struct Model {
     int log_calls;        /* category "logCalls" enabled */
     ModelLogHook log_hook;
     char instance_name[128];
+    /* The model asks to end the simulation (a stop condition of its own, as the Reference
+     * FMU Stair): set by model_do_step (with values[VR_TIME] where it stopped) or by
+     * model_event_update. FMI 2 Co-Simulation: doStep returns fmi2Discard and
+     * fmi2GetBooleanStatus(fmi2Terminated) is true; FMI 3: fmi3DoStep's terminateSimulation;
+     * Model Exchange: terminateSimulation of the event update. The built-in models never
+     * set it. */
+    int terminate_requested;
+    /* Model Exchange with MODEL_HAS_EVENTS: the next time event (< 0: none). */
+    double next_event_time;
 } Model;
 
 /* --- Provided by the model (model.c) ------------------------------------------------------ */
@@ -85,6 +94,11 @@ ModelStatus model_get_states(Model *model, double x[], size_t n);
 ModelStatus model_get_nominals(Model *model, double nominals[], size_t n);
 ModelStatus model_get_derivatives(Model *model, double dx[], size_t n);
 ModelStatus model_get_event_indicators(Model *model, double z[], size_t n);
+#ifdef MODEL_HAS_EVENTS
+/* Model Exchange: an event at values[VR_TIME] (time events at next_event_time): update the
+ * discrete state, next_event_time and terminate_requested. */
+void model_event_update(Model *model);
+#endif
 #endif
 
 /* --- Provided by the shared layer (model_api.c) -------------------------------------------- */
