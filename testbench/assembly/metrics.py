@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from testbench.core.blocks import DiscreteBlock
+from testbench.core.blocks import DiscreteBlock, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
 
 
@@ -129,6 +129,12 @@ class Summary:
     failed_solves: int = 0
     """Controller calls whose status marks a failure: an MPC fallback (the solve failed or
     was infeasible) or a call that raised."""
+    ended_by: str | None = None
+    """Who ended the run before its duration, and why (a plant whose model asked to end
+    the simulation, e.g. "plant.fmu: the FMU asked to end the simulation"); None otherwise.
+    The run is completed, up to ``simulated_time``."""
+    ended_at: float | None = None
+    """When the model stopped (s): ``simulated_time``, or between it and the next tick."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -151,6 +157,8 @@ class Summary:
         ]
         if self.failure:
             rows.append(("failure", self.failure))
+        if self.ended_by:
+            rows.append(("ended by", f"{self.ended_by} at t = {self.ended_at:.6g} s"))
         rows += [
             ("simulated time", fmt(self.simulated_time, " s")),
             ("lane-change time", fmt(self.lane_change_time, " s")),
@@ -232,6 +240,7 @@ def summarize(
     statuses: list[str],
     fallbacks: int,
     failure: str | None,
+    ended: SimulationEnded | None = None,
     errors: int = 0,
     last_error: str | None = None,
     scalars: Mapping[str, np.ndarray] | None = None,
@@ -239,8 +248,13 @@ def summarize(
     """Compute the summary of a (possibly partial) run from its signal arrays.
 
     ``scalars`` are the controller's per-call diagnostics (``BlockRecord.scalars``); they
-    give ``max_slack`` when the controller reports one.
+    give ``max_slack`` when the controller reports one. ``ended`` is the plant's
+    ``SimulationEnded`` that ended the run early, if one did. A plant without the vehicle's
+    signals (x, y, theta: an FMU run open loop as it is) has no vehicle figures (None).
     """
+    if not all(k in signals for k in ("x", "y", "theta")):
+        return _without_vehicle(signals, scenario, controller, plant, failure, ended,
+                                wall_times, overruns, statuses, fallbacks, errors, last_error)
     t, y = signals["time"], signals["y"]
     reached = np.flatnonzero(np.abs(y - passing_y) <= 0.05 * lane_width)
     min_clearance = None
@@ -285,7 +299,32 @@ def summarize(
         lateral_acceleration_source=lateral_source,
         max_slack=max_slack(scalars) if scalars is not None else None,
         failed_solves=failed_solves(statuses),
+        ended_by=None if ended is None else f"{ended.plant}: {ended.reason}",
+        ended_at=None if ended is None else float(ended.time),
     )
+
+
+def _without_vehicle(signals: dict[str, np.ndarray], scenario: str, controller: str,
+                     plant: str, failure: str | None, ended: SimulationEnded | None,
+                     wall_times: list[float], overruns: int, statuses: list[str], fallbacks: int, errors: int,
+                     last_error: str | None) -> Summary:
+    """The summary of a run whose plant is no vehicle: time, controller and end only."""
+    t = signals["time"]
+    delta = signals.get("delta")
+    summary = summarize(
+        {"time": t, "x": np.zeros_like(t), "y": np.zeros_like(t), "theta": np.zeros_like(t),
+         "delta": delta if delta is not None else np.zeros_like(t)},
+        scenario=scenario, controller=controller, plant=plant, passing_y=np.inf,
+        lane_width=1.0, geometry=Geometry(), wall_times=wall_times, overruns=overruns,
+        statuses=statuses, fallbacks=fallbacks, failure=failure, ended=ended, errors=errors,
+        last_error=last_error)
+    for name in ("lane_change_time", "overshoot", "max_abs_theta", "final_y",
+                 "time_in_left_lane", "max_lateral_acceleration"):
+        setattr(summary, name, None)
+    summary.lateral_acceleration_source = ""
+    if delta is None:
+        summary.max_abs_delta = None
+    return summary
 
 
 def time_beyond(t: np.ndarray, y: np.ndarray, boundary: float) -> float:

@@ -14,6 +14,7 @@ from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.fmi.build import NoCompilerError, cached_fmu
+from testbench.fmi.description import own_signals, read_fmu
 from testbench.fmi.options import FILE_INPUTS, FILE_OUTPUTS, FmuOptions
 from testbench.fmi.pool import PlantPool
 
@@ -77,7 +78,7 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
         if prefer == "python":
             raise ScenarioError(f"{model}: a Python twin exists only for built-in models "
                                 f"({', '.join(BUILTIN_MODELS)}); use implementation 'fmu'")
-        return FMU_POOL.open(path, options.with_default_signals(FILE_INPUTS, FILE_OUTPUTS))
+        return FMU_POOL.open(path, _file_options(path, options))
 
     # Keys such as l (the controllers' model length, the car outline) that this model does
     # not take: leave them to the rest of the run instead of refusing them.
@@ -94,6 +95,23 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
                               label=f"{spec.name} (FMI {fmi_version} FMU)")
             return FMU_POOL.open(fmu, options)
     return _twin(spec, options)
+
+
+VEHICLE_KEYS = ("v", "l", "x0", "y0", "theta0")
+"""The scenario's vehicle settings (speed, wheelbase, initial state), which a model with
+no inputs (not a vehicle the controllers steer) is not given unless it has such a parameter."""
+
+
+def _file_options(path: Path, options: FmuOptions) -> FmuOptions:
+    """The signals of an .fmu file not given: delta -> x, y, theta; for an FMU with no
+    inputs, none -> its own outputs, and the vehicle keys it has no parameter for left out."""
+    info = read_fmu(path) if options.inputs is None else None
+    own = own_signals(info) if info is not None else None
+    if own is None:
+        return options.with_default_signals(FILE_INPUTS, FILE_OUTPUTS)
+    names = {v.name for v in info.description.modelVariables if v.causality == "parameter"}
+    kept = {k: v for k, v in options.parameters.items() if k in names or k not in VEHICLE_KEYS}
+    return replace(options, parameters=kept).with_default_signals(*own)
 
 
 def release_plant(plant: Plant, healthy: bool = True) -> None:

@@ -23,6 +23,7 @@ from testbench.config.faults import make_manipulators
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plants import load_plant, release_plant
+from testbench.fmi.description import NO_INPUTS_HINT
 from testbench.fmi.protocol import fmu_info
 from testbench.fmi.options import FmuOptions
 from testbench.assembly.registry import make_blocks
@@ -173,6 +174,7 @@ def run(
 
         all_observers.append(RerunRecorder(recording, live=view))
     try:
+        _check_steered(plants[0], name)
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
                          latency_setting, spec.name, name, geometry,
                          make_manipulators(spec.faults, spec.base_step), wiring=wiring)
@@ -180,8 +182,8 @@ def run(
         for p in plants:
             p.close()
         raise
-    for p in plants:
-        release_plant(p, healthy=trace.failure is None)
+    for p in plants:  # a plant that ended the run is closed too (its FMU terminated)
+        release_plant(p, healthy=trace.failure is None and trace.ended is None)
 
     signals = _signals(trace)
     records = _block_records(trace, blocks, diagnostics)
@@ -197,6 +199,16 @@ def run(
         trace.error.result = result  # the CLI still shows what was kept
         raise trace.error
     return result
+
+
+def _check_steered(plant: Plant, controller: str) -> None:
+    """A plant with no inputs (an FMU such as VanDerPol) runs only open loop."""
+    if plant.inputs or controller == "none":
+        return
+    what = "the FMU" if fmu_info(plant) is not None else "the plant"
+    raise ScenarioError(f"{getattr(plant, 'label', plant.name)}: {what} has no inputs "
+                        f"(outputs: {', '.join(plant.outputs) or 'none'}), so controller "
+                        f"{controller!r} cannot steer it; {NO_INPUTS_HINT}")
 
 
 def _is_ssp(plant: str | Path | None) -> bool:
@@ -277,6 +289,7 @@ def _summary(trace, spec: Scenario, controller: str, label: str, geometry: Geome
         wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
         fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
         failure=trace.failure,
+        ended=trace.ended,
         errors=calls.errors,
         last_error=calls.last_error,
         scalars=main.scalars,

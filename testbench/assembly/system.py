@@ -67,7 +67,7 @@ from testbench.assembly.plants import load_plant
 from testbench.fmi.cs_plant import FmuPlant
 from testbench.fmi.description import read_fmu
 from testbench.fmi.protocol import fmu_info
-from testbench.master.connections import NO_WIRING, PlantConnection, Wiring
+from testbench.master.connections import PlantConnection, Wiring
 from testbench.master.feedthrough import feedthrough_order
 
 Input = tuple[str, str]
@@ -91,10 +91,11 @@ def build_system(scenario: Any, plants: list[Plant], blocks: Sequence[DiscreteBl
     any); ``blocks`` the run's blocks. The connections into ``plant.*`` and into the
     components come back as the master's ``Wiring``, the plants unchanged; a component
     publishing ``lead_x`` replaces the built-in lead car (closed here). Without a system,
-    ``plants`` come back as they are, with no wiring.
+    ``plants`` come back as they are, wired by name, with the FMUs' direct feedthrough
+    (the ego plant's ModelStructure holds with or without a ``[system]`` table).
     """
     if system is None or (not system.components and not system.connections):
-        return plants, NO_WIRING
+        return plants, Wiring((), _declared_feedthrough(plants))
     models = _component_models(system)
     plants = _replace_builtin_lead(scenario, plants, system, models)
     _check_names_free(system, plants, blocks)

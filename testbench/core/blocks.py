@@ -31,13 +31,38 @@ class Plant(Protocol):
         """Apply input values, in the order of ``inputs``, for the next step."""
 
     def do_step(self, t: float, dt: float) -> None:
-        """Advance the model from ``t`` to ``t + dt``; raise ``RunError`` if it cannot."""
+        """Advance the model from ``t`` to ``t + dt``; raise ``RunError`` if it cannot, and
+        ``SimulationEnded`` if the model asks to end the run (see there)."""
 
     def get_outputs(self) -> np.ndarray:
         """Current output values, in the order of ``outputs``."""
 
     def close(self) -> None:
         """Release the model (free the FMU instance, unload the library)."""
+
+
+class SimulationEnded(Exception):
+    """Raised by a plant's ``do_step`` when its model asks to end the simulation: not a
+    failure, the normal end of the run before its duration (an FMU's ``terminateSimulation``;
+    FMI 2 Co-Simulation: ``fmi2Discard`` then ``fmi2Terminated``).
+
+    ``time`` is where the model stopped: the step's end ``t + dt`` when it got there (its
+    outputs are then those of that time), else earlier. The master needs no word of FMI
+    for it: when ``time`` is the step's end it runs that tick as the last one (outputs read
+    and recorded, no block called, nothing stepped), else the tick it stepped from is
+    the last row;
+    then it re-raises this exception from ``step`` and ``run`` ends normally, the trace's
+    ``ended`` holding it (the summary says who ended the run and when). A plant that raised
+    it refuses further steps until it is reset.
+    """
+
+    def __init__(self, plant: str, time: float, reason: str) -> None:
+        super().__init__(f"{plant}: {reason} at t = {time:.6g} s")
+        self.plant = plant
+        """How messages name the plant (an FMU plant: its file)."""
+        self.time = time
+        self.reason = reason
+        """What the model did, e.g. "the FMU asked to end the simulation"."""
 
 
 @dataclass

@@ -11,14 +11,16 @@ The life cycle it shares with the Model Exchange plant is ``testbench.fmi.instan
 from __future__ import annotations
 
 import ctypes
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2LastSuccessfulTime, fmi2Terminated
 from fmpy.fmi3 import FMU3Slave
 
+from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import ModelError, RunError
 from testbench.fmi.binding import FmiBinding, status_name
 from testbench.fmi.description import FmuFile, check_binary
@@ -112,15 +114,49 @@ class FmuPlant(FmuInstance):
                                     self._p_terminate, self._p_early, self._p_last)
             if status <= 1 and not self._flags[1]:
                 return
-            if status <= 1:
-                raise RunError(f"{self.label}: the FMU asked to terminate the simulation at "
-                               f"t = {t:.6g} s{self._last_message()}")
+            if status <= 2 and self._flags[1]:  # terminateSimulation (OK, or with discard)
+                self._end(self._last_time.value, t, dt)
         else:
             status = self._fmi_step(self._c, self._t, self._dt, self._true)
             if status <= 1:
                 return
+            if status == 2 and self._fmi2_terminated():
+                self._end(self._fmi2_last_successful_time(t), t, dt)
         raise RunError(f"{self.label}: doStep from t = {t:.6g} s (step {dt:g} s) failed with "
                        f"status {status_name(status)}{self._last_message()}")
+
+    # -- the FMU asks to end the simulation (off the step path) --
+
+    def _fmi2_terminated(self) -> bool:
+        """FMI 2 after a doStep that returned discard: fmi2GetBooleanStatus(fmi2Terminated),
+        the standard's way to ask whether the slave wants to end the simulation."""
+        try:
+            return bool(self._state["slave"].getBooleanStatus(fmi2Terminated))
+        except Exception:  # noqa: BLE001 - an FMU without the status: a plain discard
+            return False
+
+    def _fmi2_last_successful_time(self, t: float) -> float:
+        """fmi2LastSuccessfulTime, where the slave stopped (``t`` if it cannot say)."""
+        try:
+            return float(self._state["slave"].getRealStatus(fmi2LastSuccessfulTime))
+        except Exception:  # noqa: BLE001 - not every FMU reports it
+            return t
+
+    def _end(self, stopped: float, t: float, dt: float) -> None:
+        """Raise SimulationEnded at where the FMU stopped (within [t, t + dt]); the plant
+        refuses further steps until it is reset."""
+        stopped = min(max(stopped, t), t + dt) if math.isfinite(stopped) else t
+        self.do_step = self._refuse_ended  # an instance attribute: reset restores the method
+        raise SimulationEnded(self.label, stopped, "the FMU asked to end the simulation")
+
+    def _refuse_ended(self, t: float, dt: float) -> None:
+        raise RunError(f"{self.label}: cannot step from t = {t:.6g} s: the FMU ended the "
+                       f"simulation; reset it to run again")
+
+    def reset(self) -> None:
+        if self.__dict__.get("do_step") == self._refuse_ended:
+            del self.do_step
+        super().reset()
 
     def __repr__(self) -> str:
         return (f"FmuPlant({str(self.path)!r}, FMI {self.info.description.fmiVersion}, "

@@ -142,6 +142,19 @@ def check_binary(info: FmuFile, part: str) -> None:
 
 # --- signals and parameters ------------------------------------------------------------------
 
+NO_INPUTS_HINT = "run it open loop with --ctrl none, which records its outputs"
+"""What to do with an FMU that has no inputs: no controller can steer it."""
+
+
+def own_signals(info: FmuFile) -> tuple[tuple[str, ...], tuple[str, ...]] | None:
+    """An FMU with no inputs (a free-running model, as VanDerPol of the Reference FMUs) runs
+    as it is: no inputs and its own scalar Real outputs. None for an FMU with inputs."""
+    variables = info.description.modelVariables
+    if any(v.causality == "input" for v in variables):
+        return None
+    return (), tuple(v.name for v in variables if v.causality == "output"
+                     and v.type in REAL_TYPES and not getattr(v, "dimensions", None))
+
 class FmuVariables:
     """An FMU's variables by name, and the checks that resolve a plant's signals (through
     its ``mapping``: signal -> variable) and parameters to them; ``label`` starts every
@@ -168,6 +181,9 @@ class FmuVariables:
         label, name = self.label, self.mapping.get(signal, signal)
         allowed = ("input",) if role == "input" else ("output", "local")
         variable = self.by_name.get(name)
+        if role == "input" and not any(v.causality == "input" for v in self.by_name.values()):
+            raise ScenarioError(f"{label}: the FMU has no inputs, so nothing can feed input "
+                                f"signal {signal!r}; {NO_INPUTS_HINT}")
         if variable is None:
             if signal in self.mapping:
                 raise ScenarioError(
@@ -245,6 +261,17 @@ def _variable_table(md: Any) -> list[str]:
     return lines
 
 
+def _default_experiment(de: Any) -> str:
+    """The DefaultExperiment attributes the FMU gives ("start 0, stop 10"), absent ones
+    left out; "" without any."""
+    if de is None:
+        return ""
+    given = [(word, getattr(de, attribute, None)) for word, attribute in
+             (("start", "startTime"), ("stop", "stopTime"), ("step", "stepSize"),
+              ("tolerance", "tolerance"))]
+    return ", ".join(f"{word} {value}" for word, value in given if value not in (None, ""))
+
+
 def describe_fmu(path: str | Path) -> str:
     """Human-readable summary: version, model, interfaces, binaries, sources, variables."""
     info = read_fmu(path)
@@ -268,8 +295,7 @@ def describe_fmu(path: str | Path) -> str:
         f"  binaries      {binaries} (this platform, {here}: {usable})",
         f"  sources       {sources}",
     ]
-    if md.defaultExperiment is not None:
-        de = md.defaultExperiment
-        lines.append(f"  default exp.  start {de.startTime}, stop {de.stopTime}, "
-                     f"step {de.stepSize}")
+    experiment = _default_experiment(md.defaultExperiment)
+    if experiment:
+        lines.append(f"  default exp.  {experiment}")
     return "\n".join(lines + _variable_table(md))

@@ -23,7 +23,8 @@ Events follow the FMI 2.0 / 3.0 Model Exchange calling sequence:
   when the FMU needs it) asking for event mode.
 
 An event iteration is: enterEventMode, (inputs,) newDiscreteStates / updateDiscreteStates
-until no new discrete states are needed (or the FMU asks to terminate: RunError), then
+until no new discrete states are needed (or the FMU asks to end the simulation:
+``SimulationEnded`` at that time, the run's normal end; also from completedIntegratorStep), then
 enterContinuousTimeMode, re-read the states and nominals, read the next event time, and
 restart the integrator. The integrators themselves (RK4 kernels, CVODE) are
 ``testbench.fmi.integrators``; ``testbench.fmi.chooser`` picks Co-Simulation or Model Exchange.
@@ -41,6 +42,7 @@ import numpy as np
 from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 
+from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import ModelError, RunError
 from testbench.fmi.binding import FmiBinding, discrete_update_arguments, status_name
 from testbench.fmi.description import FmuFile, check_binary
@@ -194,7 +196,7 @@ class FmuMePlant(SegmentIntegration, FmuInstance):
         try:
             # Right after initialization the FMU is in event mode (FMI 2 and 3 alike).
             self._event_iteration(self.start_time, in_event_mode=True)
-        except RunError as error:
+        except (RunError, SimulationEnded) as error:
             raise ModelError(f"{error}; the initial event iteration failed") from None
         if self._use_cvode:
             self._start_cvode()
@@ -221,10 +223,12 @@ class FmuMePlant(SegmentIntegration, FmuInstance):
         return RunError(f"{self.label}: {name} at t = {t:.6g} s failed with status "
                         f"{status_name(status)}{self._last_message()}")
 
-    def _terminated(self, t: float) -> RunError:
-        self._failed = f"the FMU asked to terminate at t = {t:.6g} s"
-        return RunError(f"{self.label}: the FMU asked to terminate the simulation at "
-                        f"t = {t:.6g} s{self._last_message()}")
+    def _terminated(self, t: float) -> SimulationEnded:
+        """The FMU asks to end the simulation at t: the run's normal end (the plant refuses
+        further steps until it is reset)."""
+        self._failed = f"the FMU ended the simulation at t = {t:.6g} s"
+        self._time = t
+        return SimulationEnded(self.label, t, "the FMU asked to end the simulation")
 
     def _read_indicators(self, t: float) -> None:
         if self.nz:

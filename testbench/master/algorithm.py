@@ -27,6 +27,11 @@ Order within tick k (time t_k = k * base_step), fixed for every run:
 The last tick (t = duration) is read and recorded (after the feedthrough pass of step 4),
 but no block is called and nothing is stepped, so a 12 s run at 0.01 s
 makes exactly 1200 plant steps and calls a 0.1 s controller 120 times (t = 0 ... 11.9).
+
+A plant whose model asks to end the simulation raises ``SimulationEnded`` from its step
+(``testbench.core.blocks``): the tick at the end of that step becomes the last one (or, if
+the model stopped short of it, the tick the step started from), ``step`` raises the
+exception once that row is complete, and ``run`` ends there normally (``Trace.ended``).
 A plant input reads the bus signal of its own name, or the one its ``PlantConnection`` names.
 The scheduler knows nothing of Rerun or of any one controller.
 """
@@ -40,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from testbench.core.blocks import Diagnostics, DiscreteBlock, Manipulator, Plant
+from testbench.core.blocks import Diagnostics, DiscreteBlock, Manipulator, Plant, SimulationEnded
 from testbench.core.errors import RunError, TestbenchError
 from testbench.core.latency import Latency
 from testbench.core.observers import Geometry, Observer, RunInfo
@@ -63,6 +68,8 @@ class _BlockPort:
 
 
 _isfinite = math.isfinite
+_N_TICKS = 11
+"""Where the last tick is in ``FixedStepAlgorithm._loop`` (see ``initialize``)."""
 
 
 def _indices(index: dict[str, int], names: Sequence[str]) -> np.ndarray:
@@ -136,6 +143,7 @@ class FixedStepAlgorithm:
         self.pending: list[tuple[int, np.ndarray, np.ndarray]] = []
         self.calls = {block.name: BlockCalls() for block in self.blocks}
         self.last_tick = -1
+        self.ended: SimulationEnded | None = None
         self._loop = (self._reads, self._block_ports, self._feeds, self._steps, self.observers,
                       self.times, self.values, self.bus, self.seen, self.applied, n_bus,
                       n_ticks, bool(self.faults.sensors), bool(self.faults.actuators))
@@ -185,12 +193,32 @@ class FixedStepAlgorithm:
         for observer in observers:
             observer.step_complete(tick)
         if last:
+            if self.ended is not None:  # a plant ended the run: this was its last row
+                raise self.ended
             return
         for plant, period_ticks, in_idx, set_here in steps:  # 5. inputs, step
             if tick % period_ticks == 0:
                 if set_here:  # feedthrough plants got theirs in step 4
                     plant.set_inputs(applied[in_idx])
-                plant.do_step(t, plant.period)
+                try:
+                    plant.do_step(t, plant.period)
+                except SimulationEnded as ended:
+                    self._end_at(tick, period_ticks, ended)
+
+    def _end_at(self, tick: int, period_ticks: int, ended: SimulationEnded) -> None:
+        """Step 5 when a plant asks to end the run: the tick at the end of its step becomes
+        the last one if the model got there, else this tick is (then it raises now)."""
+        n_ticks = self._loop[_N_TICKS]
+        final = min(tick + period_ticks, n_ticks)
+        t_final = self.times[final]
+        if ended.time < t_final - 1e-9 * max(1.0, abs(t_final)):
+            final = tick
+        if self.ended is None or final < n_ticks:
+            self.ended = ended
+        if final == tick:
+            raise ended
+        loop = self._loop  # from now on step takes ``final`` for the last tick
+        self._loop = (*loop[:_N_TICKS], final, *loop[_N_TICKS + 1:])
 
     def _deliver(self, tick: int) -> None:
         """Step 2: put the delayed outputs that are due on the bus."""
@@ -259,6 +287,8 @@ class FixedStepAlgorithm:
             step = self.step
             for tick in range(self.n_ticks + 1):
                 step(tick)
+        except SimulationEnded as caught:  # the normal end, before the duration
+            self.ended = caught
         except TestbenchError as caught:
             failure, error = str(caught), caught
         except KeyboardInterrupt as caught:
@@ -269,7 +299,7 @@ class FixedStepAlgorithm:
             for observer in self.observers:
                 observer.finish(self.last_tick, failure)
         return Trace(self.times, self.signal_names, self.values, self.calls, self.last_tick,
-                     failure, error)
+                     failure, error, self.ended)
 
 
 def simulate(
@@ -290,9 +320,10 @@ def simulate(
     A ``RunError`` (a plant step fails, a plant output is not finite) or Ctrl-C stops the
     run at that tick and is not raised: the trace comes back with the rows completed so
     far, ``failure`` saying why and ``error`` holding the exception, and every observer has
-    been finished with those rows. A block that raises does not stop the run: its outputs
-    stay as they were (held), the call is counted in ``BlockCalls.errors`` and its
-    diagnostics say so. Errors in the setup are raised. ``wiring`` connects plant inputs
+    been finished with those rows. A plant that ends the run (``SimulationEnded``) ends it
+    normally at that time: ``failure`` None, ``ended`` saying who and when. A block that
+    raises does not stop the run: its outputs stay as they were (held), the call is counted
+    in ``BlockCalls.errors`` and its diagnostics say so. Errors in the setup are raised. ``wiring`` connects plant inputs
     to other bus signals than their own names and declares feedthrough for plants.
     """
     algorithm = FixedStepAlgorithm(plants, blocks, base_step, wiring=wiring, latency=latency,

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from testbench.core.blocks import SimulationEnded
+
 
 @dataclass
 class BlockCalls:
@@ -31,6 +33,8 @@ class Trace:
     last_tick: int
     failure: str | None = None
     error: BaseException | None = None
+    ended: SimulationEnded | None = None
+    """The plant's request that ended the run before its duration (not a failure)."""
 
     def signal(self, name: str) -> np.ndarray:
         """One signal over the ticks that ran."""
