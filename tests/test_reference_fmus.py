@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -26,11 +27,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import testbench
+from controllers.open_loop import OpenLoop, OpenLoopSettings
 from reference_fmus import MODELS, build
 from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import RunError, ScenarioError
 from testbench.fmi.build import find_c_compiler
 from testbench.fmi.cs_plant import FmuPlant
+from testbench.master.algorithm import simulate
 from testbench.recording import read_recording
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
@@ -135,6 +138,20 @@ def test_an_fmu_that_ends_between_ticks_keeps_the_last_whole_tick(fmus, version)
     assert result.signals["counter"][-1] == 9.0  # the row of 8.59 s, before the last step
 
 
+def test_a_slower_plant_that_ends_the_run_ends_it_at_the_end_of_its_step(fmus):
+    # Stair at a 0.1 s period on a 0.01 s clock: its step from 8.9 s ends the run at 9.0 s,
+    # after the blocks ran for the ticks in between; the last tick calls no block.
+    plant = FmuPlant(fmus["stair", 3], inputs=(), outputs=("counter",), period=0.1)
+    block = OpenLoop(OpenLoopSettings())
+    with plant:
+        trace = simulate([plant], [block], 12.0, 0.01)
+    assert trace.failure is None and trace.ended is not None
+    assert trace.ended.time == pytest.approx(9.0) and trace.last_tick == 900
+    assert len(trace.calls[block.name].ticks) == 900  # ticks 0 .. 899
+    counter = trace.signal("counter")
+    assert counter[-1] == 10.0 and counter[-11] == 9.0
+
+
 @pytest.mark.parametrize("version", VERSIONS)
 def test_a_plant_that_ended_refuses_to_step_until_reset(fmus, version):
     plant = FmuPlant(fmus["stair", version], inputs=(), outputs=("counter",))
@@ -189,6 +206,27 @@ def test_an_fmu_with_no_inputs_runs_open_loop_with_its_outputs_recorded(fmus, tm
     assert np.ptp(x0) > 3.5  # it oscillates (between about -2 and 2)
     summary = json.loads((tmp_path / "vdp.summary.json").read_text())
     assert summary["completed"] is True and summary["final_y"] is None
+
+
+# --- the README's commands, as written -----------------------------------------------------
+
+def test_the_readme_commands_of_the_reference_cases(fmus, tmp_path):
+    shutil.copy(fmus["stair", 2], tmp_path / "Stair.fmu")
+    shutil.copy(fmus["vanderpol", 3], tmp_path / "VanDerPol.fmu")
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    commands = ("testbench run Stair.fmu --ctrl none",
+                "testbench run VanDerPol.fmu --ctrl none", "testbench inspect Stair.fmu")
+    for command in commands:
+        assert f"    {command}\n" in readme
+        done = run_cli(*command.split()[1:], cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+    stair = run_cli("run", "Stair.fmu", "--ctrl", "none", "--no-record", cwd=tmp_path).stdout
+    assert "ended by" in stair and ("Stair.fmu: the FMU asked to end the simulation at t = 9 s"
+                                    in stair)
+    assert "Stair.fmu: the FMU asked to end the simulation at t = 9 s" in readme.replace(
+        "\n", " ").replace("  ", " ")
+    assert "default exp.  stop 10.0" in run_cli("inspect", "Stair.fmu", cwd=tmp_path).stdout
+    assert len(list((tmp_path / "runs").glob("*.rrd"))) == 2
 
 
 # --- inspect -------------------------------------------------------------------------------

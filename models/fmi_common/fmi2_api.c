@@ -291,12 +291,13 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    fmi2Status result;
     ENTER("fmi2DoStep", PHASE_BIT(PHASE_STEP));
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (model_step(&inst->model, currentCommunicationPoint, communicationStepSize) != MODEL_OK)
-        return fmi2Error;
+    result = status(model_step(&inst->model, currentCommunicationPoint, communicationStepSize));
     /* The standard's way to end the simulation: discard, then fmi2Terminated is true. */
-    return inst->model.terminate_requested ? fmi2Discard : fmi2OK;
+    if (result == fmi2OK && inst->model.terminate_requested) return fmi2Discard;
+    return result;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {

@@ -306,8 +306,8 @@ def summarize(
 
 def _without_vehicle(signals: dict[str, np.ndarray], scenario: str, controller: str,
                      plant: str, failure: str | None, ended: SimulationEnded | None,
-                     wall_times: list[float], overruns: int, statuses: list[str], fallbacks: int, errors: int,
-                     last_error: str | None) -> Summary:
+                     wall_times: list[float], overruns: int, statuses: list[str],
+                     fallbacks: int, errors: int, last_error: str | None) -> Summary:
     """The summary of a run whose plant is no vehicle: time, controller and end only."""
     t = signals["time"]
     delta = signals.get("delta")

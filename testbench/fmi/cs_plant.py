@@ -6,6 +6,13 @@ calls the FMI functions of ``testbench.fmi.binding`` with every argument built o
 fmpy's ``setReal`` / ``getReal`` (which build new arrays and lists on every call): a step
 costs about 2-3 us instead of 5-8 us on this kind of machine (``benchmarks/fmu_step.py``).
 The life cycle it shares with the Model Exchange plant is ``testbench.fmi.instance``'s.
+
+An FMU that asks to end the simulation ends the run normally (``SimulationEnded``, see
+``testbench.core.blocks``): FMI 3 by ``terminateSimulation`` of fmi3DoStep (status OK,
+warning or discard; ``lastSuccessfulTime`` says where it stopped); FMI 2, as its standard
+says, by a doStep that returns discard and then ``fmi2GetBooleanStatus(fmi2Terminated)``
+true (``fmi2LastSuccessfulTime`` says where; fmi2Terminated is asked only after a
+discard, so an OK step costs nothing more).
 """
 
 from __future__ import annotations

@@ -23,8 +23,8 @@ Events follow the FMI 2.0 / 3.0 Model Exchange calling sequence:
   when the FMU needs it) asking for event mode.
 
 An event iteration is: enterEventMode, (inputs,) newDiscreteStates / updateDiscreteStates
-until no new discrete states are needed (or the FMU asks to end the simulation:
-``SimulationEnded`` at that time, the run's normal end; also from completedIntegratorStep), then
+until no new discrete states are needed (or the FMU asks to end the simulation, here or
+in completedIntegratorStep: ``SimulationEnded`` at that time, the run's normal end), then
 enterContinuousTimeMode, re-read the states and nominals, read the next event time, and
 restart the integrator. The integrators themselves (RK4 kernels, CVODE) are
 ``testbench.fmi.integrators``; ``testbench.fmi.chooser`` picks Co-Simulation or Model Exchange.

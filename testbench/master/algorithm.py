@@ -323,8 +323,9 @@ def simulate(
     been finished with those rows. A plant that ends the run (``SimulationEnded``) ends it
     normally at that time: ``failure`` None, ``ended`` saying who and when. A block that
     raises does not stop the run: its outputs stay as they were (held), the call is counted
-    in ``BlockCalls.errors`` and its diagnostics say so. Errors in the setup are raised. ``wiring`` connects plant inputs
-    to other bus signals than their own names and declares feedthrough for plants.
+    in ``BlockCalls.errors`` and its diagnostics say so. Errors in the setup are raised.
+    ``wiring`` connects plant inputs to other bus signals than their own names and declares
+    feedthrough for plants.
     """
     algorithm = FixedStepAlgorithm(plants, blocks, base_step, wiring=wiring, latency=latency,
                                    manipulators=manipulators, observers=observers)
