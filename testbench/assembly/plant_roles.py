@@ -21,7 +21,7 @@ from models import BUILTIN_MODELS
 from testbench.config.roles import INITIAL_STATE, NOT_APPLICABLE, VEHICLE_ROLES, split_map
 from testbench.config.scenario import PlantSettings, Scenario
 from testbench.core.errors import ScenarioError, TestbenchError
-from testbench.fmi.description import FmuFile, read_fmu, settable_start
+from testbench.fmi.description import FmuFile, own_signals, read_fmu, settable_start
 
 GUESSES: dict[str, tuple[str, ...]] = {
     "v": ("speed", "velocity", "vx", "v_x", "u", "vel", "v0"),
@@ -71,7 +71,16 @@ def bind_roles(scenario: Scenario) -> PlantBinding:
         info = read_fmu(path)
     except TestbenchError:  # loading the plant reports it, as for any FMU
         return PlantBinding(dict(plant.parameters), signals)
+    if own_signals(info) is not None and not signals and not roles:
+        return PlantBinding(_free_running(plant.parameters, info), signals)
     return _bind_fmu(plant.parameters, signals, roles, info, scenario.source)
+
+
+def _free_running(given: Mapping[str, float], info: FmuFile) -> dict[str, float]:
+    """An FMU with no inputs is no vehicle the controllers steer: the scenario's vehicle
+    roles go to it only where it has a parameter of that name."""
+    names = {v.name for v in info.description.modelVariables if v.causality == "parameter"}
+    return {k: v for k, v in given.items() if k in names or k not in VEHICLE_ROLES}
 
 
 def _bind_builtin(plant: PlantSettings, signals: dict[str, str], roles: dict[str, str],

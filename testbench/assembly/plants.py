@@ -16,6 +16,7 @@ from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.fmi.build import NoCompilerError, cached_fmu
+from testbench.fmi.description import own_signals, read_fmu
 from testbench.fmi.options import FILE_INPUTS, FILE_OUTPUTS, FmuOptions
 from testbench.fmi.pool import PlantPool
 
@@ -82,7 +83,7 @@ def _load(model: str, options: FmuOptions, prefer: str, fmi_version: int) -> Pla
         if prefer == "python":
             raise ScenarioError(f"{model}: a Python twin exists only for built-in models "
                                 f"({', '.join(BUILTIN_MODELS)}); use implementation 'fmu'")
-        return FMU_POOL.open(path, options.with_default_signals(FILE_INPUTS, FILE_OUTPUTS))
+        return FMU_POOL.open(path, _file_options(path, options))
 
     # Keys such as l (the controllers' model length, the car outline) that this model does
     # not take: leave them to the rest of the run instead of refusing them.
@@ -105,6 +106,15 @@ def _is_user_class(model: str) -> bool:
     """``file.py:Class`` or ``module:Class`` (your own plant class), not a built-in or FMU."""
     return (model not in BUILTIN_MODELS and is_class_spec(model)
             and not model.lower().endswith((".fmu", ".ssp")))
+
+
+def _file_options(path: Path, options: FmuOptions) -> FmuOptions:
+    """The signals of an .fmu file not given: delta -> x, y, theta; for an FMU with no
+    inputs (nothing to steer), none -> its own outputs."""
+    own = own_signals(read_fmu(path)) if options.inputs is None else None
+    if own is None:
+        return options.with_default_signals(FILE_INPUTS, FILE_OUTPUTS)
+    return options.with_default_signals(*own)
 
 
 def release_plant(plant: Plant, healthy: bool = True) -> None:
