@@ -303,3 +303,35 @@ def test_foreign_names_through_testbench_run(fmus, builtin_pid, tmp_path):
                            controller_period=0.2)
     assert len(slower.blocks["their_pid"].times) == 60  # 0, 0.2, ..., 11.8 s
     assert not np.array_equal(slower.signals["y"], builtin_pid.signals["y"])
+
+
+def test_a_scenario_table_sets_the_map_period_and_parameters(fmus, builtin_pid, tmp_path):
+    """[controller_fmu] in a scenario gives what the --ctrl-* options give; --set reaches it,
+    the command line wins over it, and its keys are checked like any table's."""
+    foreign = _renamed(fmus[3], tmp_path / "their_pid.fmu")
+    scenario = tmp_path / "overtake-their-pid.toml"
+    overtake = (ROOT / "testbench/scenarios/overtake.toml").read_text()
+    assert 'controller = "pid"' in overtake
+    readme = (ROOT / "README.md").read_text()
+    shown = next(block for block in readme.split("```toml\n")[1:]
+                 if block.startswith('controller = "their_pid.fmu"')).split("```")[0]
+    table = shown.split("\n", 1)[1]  # the README's [controller_fmu] table, as shown
+    scenario.write_text(overtake.replace('controller = "pid"', f"controller = {str(foreign)!r}")
+                        + "\n" + table)
+    result = testbench.run(scenario=scenario, record=False)
+    np.testing.assert_array_equal(result.signals["delta"], builtin_pid.signals["delta"])
+    np.testing.assert_array_equal(result.signals["y"], builtin_pid.signals["y"])
+    slower = testbench.run(scenario=scenario, overrides=["controller_fmu.period=0.2"],
+                           record=False)
+    assert len(slower.blocks["their_pid"].times) == 60
+    cli_wins = testbench.run(scenario=scenario, overrides=["controller_fmu.period=0.2"],
+                             controller_period=0.1, record=False)
+    np.testing.assert_array_equal(cli_wins.signals["y"], builtin_pid.signals["y"])
+    gains = testbench.run(scenario=scenario, overrides=["controller_fmu.parameters.kc=0.05"],
+                          record=False)
+    assert not np.array_equal(gains.signals["y"], builtin_pid.signals["y"])
+    _refused(_cli("run", "--scenario", str(scenario), "--set", "controller_fmu.perod=0.1",
+                  "--no-record"), "unknown key 'controller_fmu.perod'",
+             "did you mean 'controller_fmu.period'?")
+    _refused(_cli("run", "--scenario", str(scenario), "--ctrl", "pid", "--no-record"),
+             "unknown key 'controller_fmu'")

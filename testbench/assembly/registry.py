@@ -24,6 +24,9 @@ from testbench.config.scenario import Scenario, check_mpc_inherited
 from testbench.fmi.controller_block import (ControllerFmuOptions, is_controller_fmu,
                                             open_controller_fmu)
 
+CONTROLLER_FMU_TABLE = "controller_fmu"
+"""The scenario table of a controller FMU's map, period and parameters."""
+
 CONTROLLERS: dict[str, str] = {
     "pid": "PID on y (paper Table I); with a lead car it follows a lane-switching reference",
     "reference": "only the PID's reference block (y_ref): for a controller in a [system] component",
@@ -69,8 +72,12 @@ def check_controller_name(name: str) -> None:
 
 def own_tables(name: str) -> dict[str, type]:
     """The scenario tables of controller ``name`` beside the scenario's own (see
-    ``testbench.config.scenario.OwnTables``): a user controller's settings table."""
-    return controller_tables(name) if controller_kind(name) == "user" else {}
+    ``testbench.config.scenario.OwnTables``): a user controller's settings table, a
+    controller FMU's ``[controller_fmu]`` (map, period, parameters)."""
+    kind = controller_kind(name)
+    if kind == "fmu":
+        return {CONTROLLER_FMU_TABLE: ControllerFmuOptions}
+    return controller_tables(name) if kind == "user" else {}
 
 
 def make_blocks(name: str, scenario: Scenario,
@@ -82,7 +89,8 @@ def make_blocks(name: str, scenario: Scenario,
         raise ScenarioError(f"--ctrl-map, --ctrl-period and --ctrl-param are for a controller "
                             f"FMU (--ctrl path/to/controller.fmu), not for '{name}'")
     if kind == "fmu":  # with the PID's reference block when it reads y_ref
-        block = open_controller_fmu(name, fmu_options or ControllerFmuOptions(),
+        table = scenario.controller_settings.get(CONTROLLER_FMU_TABLE, ControllerFmuOptions())
+        block = open_controller_fmu(name, (fmu_options or ControllerFmuOptions()).over(table),
                                     scenario.base_step)
         if "y_ref" in block.inputs:
             return [reference_block(scenario, block.period), block]

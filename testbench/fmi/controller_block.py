@@ -40,19 +40,26 @@ from testbench.fmi.options import FmuOptions
 
 @dataclass(frozen=True)
 class ControllerFmuOptions:
-    """How to run a controller FMU: ``--ctrl-map``, ``--ctrl-period``, ``--ctrl-param``."""
+    """How to run a controller FMU: the scenario's ``[controller_fmu]`` table (``map``,
+    ``period``, ``parameters``), or ``--ctrl-map``, ``--ctrl-period``, ``--ctrl-param``."""
 
-    map: Mapping[str, str] = field(default_factory=dict)
+    map: dict[str, str] = field(default_factory=dict)
     """Testbench signal -> FMU variable (input or output); identity for the others."""
     period: float | None = None
     """Call period (s), a multiple of the base step; None: the FMU's DefaultExperiment
     stepSize."""
-    parameters: Mapping[str, float] = field(default_factory=dict)
+    parameters: dict[str, float] = field(default_factory=dict)
     """FMU parameters by variable name, set before every initialization."""
 
     @property
     def given(self) -> bool:
         return bool(self.map or self.parameters) or self.period is not None
+
+    def over(self, table: ControllerFmuOptions) -> ControllerFmuOptions:
+        """These options (the command line's) over the scenario's ``table``."""
+        return ControllerFmuOptions({**table.map, **self.map},
+                                    table.period if self.period is None else self.period,
+                                    {**table.parameters, **self.parameters})
 
 
 def is_controller_fmu(name: str) -> bool:
