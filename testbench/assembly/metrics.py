@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from testbench.assembly.off_road import left_road, lost_control
 from testbench.core.blocks import DiscreteBlock, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
 
@@ -105,7 +106,8 @@ class Summary:
     """How far y went beyond the passing lane centre (m, >= 0)."""
     min_clearance: float | None
     """Shortest distance between the two cars' rectangles (m); None without a lead car."""
-    collision: bool
+    collision: bool | None
+    """The rectangles overlapped at some tick; None without a lead car."""
     max_abs_delta: float
     max_abs_theta: float
     final_y: float
@@ -140,6 +142,24 @@ class Summary:
     The run is completed, up to ``simulated_time``."""
     ended_at: float | None = None
     """When the model stopped (s): ``simulated_time``, or between it and the next tick."""
+    left_road: bool | None = None
+    """The ego car's rectangle, turned by theta, reached beyond a road edge (y = 0 or
+    lanes * lane_width) at some tick (``testbench.assembly.off_road``); None for a plant
+    that is no vehicle."""
+    left_road_time: float | None = None
+    """The first time it did (s)."""
+    left_road_edge: str | None = None
+    """Which edge it crossed first: 'beyond y = 0' or 'beyond y = <lanes * lane_width>'."""
+    lost_control: bool | None = None
+    """|theta| went beyond pi/2, or the plant's slip angle beta beyond its tyre's peak slip
+    (``tyre_peak_slip``), at some tick; None for a plant that is no vehicle."""
+    lost_control_time: float | None = None
+    """The first time it did (s)."""
+    lost_control_reason: str | None = None
+    """Which limit it crossed first: '|theta| > pi/2' or '|beta| > tyre peak slip ...'."""
+    tyre_peak_slip: float | None = None
+    """The slip angle (rad) where the plant's Pacejka tyre force peaks, from its B, C, E;
+    None when the plant reports no beta or has no such tyre (then only theta counts)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -170,12 +190,18 @@ class Summary:
             ("overshoot", fmt(self.overshoot, " m")),
             ("min clearance", fmt(self.min_clearance, " m")),
             ("collision", fmt(self.collision)),
+            ("left the road", _when(self.left_road, self.left_road_time, self.left_road_edge)),
+            ("lost control", _when(self.lost_control, self.lost_control_time,
+                                   self.lost_control_reason)),
             ("max |delta|", fmt(self.max_abs_delta, " rad")),
             ("max |theta|", fmt(self.max_abs_theta, " rad")),
             ("final y", fmt(self.final_y, " m")),
             ("time in left lane", fmt(self.time_in_left_lane, " s")),
             ("max lateral accel", fmt(self.max_lateral_acceleration, " m/s^2")),
         ]
+        if self.tyre_peak_slip is not None:
+            rows.append(("tyre peak slip", f"{self.tyre_peak_slip:.4g} rad "
+                                           f"({np.degrees(self.tyre_peak_slip):.3g} deg)"))
         timing = self.controller_timing
         if timing is not None:
             rows += [
@@ -194,6 +220,13 @@ class Summary:
         rows += [(f"role {role}", role_row(entry)) for role, entry in self.roles.items()]
         width = max(len(name) for name, _ in rows)
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+def _when(happened: bool | None, time: float | None, why: str | None) -> str:
+    """``yes, at t = 3.2 s (|theta| > pi/2)``, ``no`` or ``-``."""
+    if happened is None:
+        return "-"
+    return f"yes, at t = {time:.4g} s ({why})" if happened else "no"
 
 
 def role_row(entry: Mapping[str, object]) -> str:
@@ -266,11 +299,14 @@ def summarize(
     errors: int = 0,
     last_error: str | None = None,
     scalars: Mapping[str, np.ndarray] | None = None,
+    peak_slip: float | None = None,
 ) -> Summary:
     """Compute the summary of a (possibly partial) run from its signal arrays.
 
     ``scalars`` are the controller's per-call diagnostics (``BlockRecord.scalars``); they
-    give ``max_slack`` when the controller reports one. ``ended`` is the plant's
+    give ``max_slack`` when the controller reports one. ``peak_slip`` is the plant's tyre
+    peak slip angle (``off_road.tyre_peak_slip``), used only if the plant reports ``beta``.
+    ``ended`` is the plant's
     ``SimulationEnded`` that ended the run early, if one did. A plant without the vehicle's
     signals (x, y, theta: an FMU run open loop as it is) has no vehicle figures (None).
     """
@@ -280,7 +316,7 @@ def summarize(
     t, y = signals["time"], signals["y"]
     reached = np.flatnonzero(np.abs(y - passing_y) <= 0.05 * lane_width)
     min_clearance = None
-    collision = False
+    collision = None
     if "lead_x" in signals and len(t):
         ego = rectangle_corners(signals["x"], y, signals["theta"],
                                 geometry.car_length, geometry.car_width)
@@ -294,6 +330,11 @@ def summarize(
         timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
                                   float(ms.max()), float(ms.sum()), overruns)
     lateral, lateral_source = max_lateral_acceleration(signals)
+    off = left_road(t, y, signals["theta"], geometry.n_lanes * geometry.lane_width,
+                    geometry.car_length, geometry.car_width)
+    beta = signals.get("beta")
+    peak_slip = peak_slip if beta is not None else None
+    loss = lost_control(t, signals["theta"], beta, peak_slip)
     counts: dict[str, int] = {}
     for status in statuses:
         counts[status] = counts.get(status, 0) + 1
@@ -323,6 +364,13 @@ def summarize(
         failed_solves=failed_solves(statuses),
         ended_by=None if ended is None else f"{ended.plant}: {ended.reason}",
         ended_at=None if ended is None else float(ended.time),
+        left_road=off.happened,
+        left_road_time=off.time,
+        left_road_edge=off.reason,
+        lost_control=loss.happened,
+        lost_control_time=loss.time,
+        lost_control_reason=loss.reason,
+        tyre_peak_slip=peak_slip,
     )
 
 
@@ -341,7 +389,9 @@ def _without_vehicle(signals: dict[str, np.ndarray], scenario: str, controller: 
         statuses=statuses, fallbacks=fallbacks, failure=failure, ended=ended, errors=errors,
         last_error=last_error)
     for name in ("lane_change_time", "overshoot", "max_abs_theta", "final_y",
-                 "time_in_left_lane", "max_lateral_acceleration"):
+                 "time_in_left_lane", "max_lateral_acceleration", "left_road",
+                 "left_road_time", "left_road_edge", "lost_control", "lost_control_time",
+                 "lost_control_reason"):
         setattr(summary, name, None)
     summary.lateral_acceleration_source = ""
     if delta is None:

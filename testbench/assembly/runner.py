@@ -22,6 +22,7 @@ from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
 from testbench.config.faults import make_manipulators
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
+from testbench.assembly.off_road import tyre_peak_slip
 from testbench.core.observers import Geometry, Observer
 from testbench.assembly.plant_roles import (PlantBinding, bind_roles, controller_roles,
                                             role_summary)
@@ -208,7 +209,8 @@ def run(
 
     signals = _signals(trace)
     records = _block_records(trace, blocks, diagnostics)
-    summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name)
+    summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name,
+                       tyre_peak_slip(plants[0], binding.parameters))
     summary.roles = role_summary(binding, controller_roles(name, spec))
     summary_file = None
     if recording is not None:
@@ -302,8 +304,9 @@ def _block_records(trace, blocks: list, diagnostics: DiagnosticsLog) -> dict[str
 
 def _summary(trace, spec: Scenario, controller: str, label: str, geometry: Geometry,
              signals: dict[str, np.ndarray], records: dict[str, BlockRecord],
-             main_block: str) -> Summary:
-    """The run's summary, from the signals and the controller's (the last block's) record."""
+             main_block: str, peak_slip: float | None = None) -> Summary:
+    """The run's summary, from the signals and the controller's (the last block's) record;
+    ``peak_slip``: the ego plant's tyre peak slip angle (None without a Pacejka tyre)."""
     main = records[main_block]
     fallbacks = main.scalars.get("fallbacks")
     calls = trace.calls[main_block]
@@ -318,6 +321,7 @@ def _summary(trace, spec: Scenario, controller: str, label: str, geometry: Geome
         errors=calls.errors,
         last_error=calls.last_error,
         scalars=main.scalars,
+        peak_slip=peak_slip,
     )
 
 

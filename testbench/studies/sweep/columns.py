@@ -23,6 +23,10 @@ exception, or the worker process died)."""
 
 METRIC_COLUMNS: dict[str, str] = {
     "collision": "bool",
+    "left_road": "bool",
+    "left_road_time": "float",
+    "lost_control": "bool",
+    "lost_control_time": "float",
     "min_clearance": "float",
     "time_in_left_lane": "float",
     "max_lateral_acceleration": "float",
@@ -41,7 +45,9 @@ METRIC_COLUMNS: dict[str, str] = {
     "final_y": "float",
     "simulated_time": "float",
 }
-"""Per-run metrics (testbench.assembly.metrics.Summary), in the order the report lists them."""
+"""Per-run metrics (testbench.assembly.metrics.Summary), in the order the report lists them.
+``collision`` is null without a lead car; ``left_road`` / ``lost_control`` (and their first
+times, null when they did not happen) are null for a plant that is no vehicle."""
 
 INFO_COLUMNS: dict[str, str] = {
     "lateral_acceleration_source": "string",

@@ -5,8 +5,10 @@ is a parameter, and a parameter with more than one value was swept. For each swe
 one figure of metric-vs-field panels (a line per controller: the mean over the other
 swept fields, shaded between their min and max); for each pair of swept fields a figure
 of heat maps (a row per controller); and ``report.md`` with per-controller aggregates.
-Collision is drawn as a rate (the share of runs that collided). Only completed runs count:
-a failed run's metrics cover only the part before it failed; failures are listed.
+Collision, leaving the road and losing control are drawn as rates (the share of runs
+that did; collision over the runs with a lead car), and the runs that left the road or
+lost control are listed with when. Only completed runs count: a failed run's metrics
+cover only the part before it failed; failures are listed.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ from testbench.studies.sweep.columns import METRIC_COLUMNS, RESULT_COLUMNS
 
 LABELS: dict[str, str] = {
     "collision": "collision rate",
+    "left_road": "left-the-road rate",
+    "lost_control": "lost-control rate",
     "min_clearance": "min clearance (m)",
     "time_in_left_lane": "time in left lane (s)",
     "max_lateral_acceleration": "max |lateral acc.| (m/s²)",
@@ -41,11 +45,18 @@ LABELS: dict[str, str] = {
 }
 """Metrics plotted by default, in order, with their axis labels."""
 
-HEAT_METRICS = ("min_clearance", "collision")
+HEAT_METRICS = ("min_clearance", "collision", "left_road")
 """Metrics of the heat maps by default."""
+
+RATES = ("collision", "left_road", "lost_control")
+"""Yes/no metrics: drawn as the share of runs (0 to 1), without a min-max band."""
 
 AGGREGATES: tuple[tuple[str, str, str], ...] = (
     ("collision", "mean", "collision rate"),
+    ("left_road", "mean", "left the road, rate"),
+    ("left_road_time", "min", "left the road, first (s)"),
+    ("lost_control", "mean", "lost control, rate"),
+    ("lost_control_time", "min", "lost control, first (s)"),
     ("min_clearance", "min", "min clearance, min (m)"),
     ("min_clearance", "median", "min clearance, median (m)"),
     ("time_in_left_lane", "mean", "time in left lane, mean (s)"),
@@ -159,7 +170,7 @@ def _line_figure(rows: list[dict[str, Any]], name: str, controllers: list[Any],
             if not keep.any():
                 continue
             ax.plot(positions[keep], mean[keep], marker="o", ms=3, label=str(controller))
-            if any(len(v) > 1 for v in stats) and metric != "collision":
+            if any(len(v) > 1 for v in stats) and metric not in RATES:
                 low = np.array([_aggregate(v, "min") for v in stats])
                 high = np.array([_aggregate(v, "max") for v in stats])
                 ax.fill_between(positions[keep], low[keep], high[keep], alpha=0.15)
@@ -192,7 +203,7 @@ def _heat_figure(rows: list[dict[str, Any]], a: str, b: str, controllers: list[A
         mine = [r for r in rows if r.get("controller") == controller]
         for j, metric in enumerate(metrics):
             ax = axes[i][j]
-            limits = {"vmin": 0.0, "vmax": 1.0} if metric == "collision" else {}
+            limits = {"vmin": 0.0, "vmax": 1.0} if metric in RATES else {}
             if scatter:
                 points = [(r[a], r[b], float(r[metric])) for r in mine
                           if r.get(metric) is not None and r.get(a) is not None
@@ -234,6 +245,28 @@ def _cell(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.4g}"
 
 
+def _excursions(rows: list[dict[str, Any]], shown: list[str], limit: int = 20) -> list[str]:
+    """The section listing the runs that left the road or lost control, and when."""
+    off = [r for r in rows if r.get("left_road") or r.get("lost_control")]
+    if not off:
+        return []
+    lines = ["## Left the road or lost control", "",
+             f"{len(off)} of {len(rows)} completed runs (left the road: the car's rectangle "
+             "beyond y = 0 or lanes x lane width; lost control: |theta| > pi/2 or the slip "
+             "angle beta beyond the tyre's peak slip).", ""]
+    for r in off[:limit]:
+        values = ", ".join(f"{name} = {_tick(r.get(name))}" for name in shown
+                           if r.get(name) is not None)
+        events = [f"{what} at t = {r[key + '_time']:.4g} s"
+                  for key, what in (("left_road", "left the road"),
+                                    ("lost_control", "lost control"))
+                  if r.get(key) and r.get(key + "_time") is not None]
+        lines.append(f"- `{r.get('point_id')}` ({values}): " + "; ".join(events))
+    if len(off) > limit:
+        lines.append(f"- ... and {len(off) - limit} more")
+    return [*lines, ""]
+
+
 def _markdown(path: Path, rows: list[dict[str, Any]], completed: list[dict[str, Any]],
               parameters: list[str], swept: list[str], controllers: list[Any],
               figures: list[Path], out_dir: Path) -> str:
@@ -264,6 +297,7 @@ def _markdown(path: Path, rows: list[dict[str, Any]], completed: list[dict[str, 
         lines.append(f"| {controller} | {len(mine)} | {failures} | " + " | ".join(cells) + " |")
     lines += ["", "Rates, aggregates and figures are over the completed runs; the failed "
               "ones are listed below.", ""]
+    lines += _excursions(completed, ["controller", *swept])
     if figures:
         lines += ["## Figures", ""]
         for figure in figures:
