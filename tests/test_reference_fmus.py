@@ -206,6 +206,9 @@ def test_an_fmu_with_no_inputs_runs_open_loop_with_its_outputs_recorded(fmus, tm
     assert np.ptp(x0) > 3.5  # it oscillates (between about -2 and 2)
     summary = json.loads((tmp_path / "vdp.summary.json").read_text())
     assert summary["completed"] is True and summary["final_y"] is None
+    # no lead car, no vehicle: no collision, road or control to judge (the table's "-")
+    assert summary["collision"] is None and summary["min_clearance"] is None
+    assert summary["left_road"] is None and summary["lost_control"] is None
 
 
 # --- the README's commands, as written -----------------------------------------------------
