@@ -2,7 +2,8 @@
 
 Cars are rectangles (length x width) centred on their (x, y) and turned by their heading;
 the ego car by theta, the lead car drives straight. Clearance is the shortest distance
-between the two rectangles, zero when they overlap (a collision).
+between the two rectangles, zero when they overlap (a collision). Whether the ego car left
+the road or lost control is ``testbench.assembly.off_road``'s.
 """
 
 from __future__ import annotations
@@ -306,8 +307,7 @@ def summarize(
     ``scalars`` are the controller's per-call diagnostics (``BlockRecord.scalars``); they
     give ``max_slack`` when the controller reports one. ``peak_slip`` is the plant's tyre
     peak slip angle (``off_road.tyre_peak_slip``), used only if the plant reports ``beta``.
-    ``ended`` is the plant's
-    ``SimulationEnded`` that ended the run early, if one did. A plant without the vehicle's
+    ``ended`` is the plant's ``SimulationEnded`` that ended the run early, if one did. A plant without the vehicle's
     signals (x, y, theta: an FMU run open loop as it is) has no vehicle figures (None).
     """
     if not all(k in signals for k in ("x", "y", "theta")):

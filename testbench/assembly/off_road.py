@@ -57,8 +57,8 @@ def left_road(t: np.ndarray, y: np.ndarray, theta: np.ndarray, road_width: float
               length: float, width: float) -> Excursion:
     """The first row at which the turned rectangle reaches below y = 0 or above
     y = ``road_width`` (lanes * lane_width)."""
-    reach = lateral_reach(theta, length, width)
-    with np.errstate(invalid="ignore"):  # NaN rows (a failed plant) are not counted
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN rows (a failed plant) do not count
+        reach = lateral_reach(theta, length, width)
         below, above = y - reach < 0.0, y + reach > road_width
     first_below, first_above = _first(t, below), _first(t, above)
     if first_below is None and first_above is None:
