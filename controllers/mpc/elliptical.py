@@ -111,7 +111,7 @@ class EllipticalMpc(KeepOutMpc):
         th = th0 + m.Gth @ u
         slacks = self.box_slacks(y, th)
         slacks.append(np.maximum(1.0 - dx2 - ((y - yL) / ys) ** 2, 0.0))
-        cost, max_slack = self.paper_cost(y, slacks)
+        cost, max_slack = self.paper_cost(y, slacks, u)
         status = ("ok" if max_slack <= SLACK_REPORT else "slack") if converged else "ok-not-converged"
         profile = np.column_stack((xk, np.where(spans, yL + side * h, np.nan)))
         return Plan(u, status, True, cost=cost, max_slack=max_slack, solve_time=total_time,

@@ -276,11 +276,15 @@ class QpMpcBlock(MpcBlock):
             out.append(soft_violation(th, -s.theta_max, s.theta_max))
         return out
 
-    def paper_cost(self, y: np.ndarray, slacks: list[np.ndarray]) -> tuple[float, float]:
-        """Eq. (15) at the solution (without the r_last regulariser) and the largest slack."""
+    def paper_cost(self, y: np.ndarray, slacks: list[np.ndarray],
+                   u: np.ndarray | None = None) -> tuple[float, float]:
+        """Eq. (15) at the solution (without the r_last regulariser, with eq. (11)'s R ||u||^2
+        when R > 0) and the largest slack."""
         s = self.settings
         sl = np.concatenate(slacks) if slacks else np.zeros(1)
         cost = s.q * float(np.dot(y - s.y_ref, y - s.y_ref)) + self.qp.W * float(np.dot(sl, sl))
+        if s.R != 0.0 and u is not None:
+            cost += s.R * float(np.dot(u, u))
         return cost, float(sl.max())
 
     def _plan(self, t: float, x0: float, y0: float, th0: float, u_prev: float,
@@ -310,7 +314,7 @@ class QpMpcBlock(MpcBlock):
         slacks = self.box_slacks(y, th)
         for lo in keep_out.bounds:
             slacks.append(np.maximum(lo - y, 0.0))
-        cost, max_slack = self.paper_cost(y, slacks)
+        cost, max_slack = self.paper_cost(y, slacks, u)
         status = "ok" if max_slack <= SLACK_REPORT else "slack"
         arrays = self.keep_out_arrays(t, xk, lead, keep_out) if lead is not None else {}
         return Plan(u, status, True, cost=cost, max_slack=max_slack, solve_time=res.solve_time,

@@ -76,6 +76,8 @@ class HorizonQP:
         with np.errstate(over="ignore", invalid="ignore"):
             H = 2.0 * s.q * (Gy2.T @ Gy2)
             H[N - 1, N - 1] += 2.0 * s.r_last
+            if s.R != 0.0:  # eq. (11)'s input term; nothing added at R = 0 (eq. (12))
+                H += 2.0 * s.R * np.eye(N)
             # f = F @ (y_free(2..N) - y_ref)
             self.F = 2.0 * s.q * Gy2.T
         if not (np.isfinite(H).all() and np.isfinite(model.Gth).all() and math.isfinite(self.rho)):

@@ -55,6 +55,9 @@ class OcpSettings(PeriodicSettings):
     """Sample time of the prediction model, s (Fig. 10: 0.3; Fig. 8: 0.1)."""
     q: float = 1.0
     """Weight on (y - y_ref)^2, the element q22 of Q in eq. (13)."""
+    R: float = 0.0
+    """Weight on every input u(k..k+N-1)^2: the ||u||^2_R of eq. (11), which eq. (12) as
+    printed drops. 0 = eq. (12) as printed (q then only scales the cost, see Fig. 8)."""
     slack_weight: float = 1e5
     """W of eq. (15)-(16): weight on every squared slack."""
     v: float = STUDY_SPEED
@@ -108,6 +111,9 @@ class OcpSettings(PeriodicSettings):
                 _bad(self, name, "must be a finite number" + ("" if name == "y_ref" else " or None"))
         if self.y_min is not None and self.y_max is not None and self.y_min > self.y_max:
             _bad(self, "y_min", f"is above y_max = {self.y_max}: lower the lower bound or raise y_max")
+        if not (isinstance(self.R, (int, float, np.floating)) and math.isfinite(self.R)
+                and self.R >= 0.0):
+            _bad(self, "R", "must be a finite number >= 0 (0 = eq. (12) as printed)")
         if not (self.r_last > 0.0 and math.isfinite(self.r_last)):
             _bad(self, "r_last", "must be a small number > 0 (keeps the QP strictly convex)")
         if int(self.qp_iter_limit) < 1:

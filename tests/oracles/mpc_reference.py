@@ -182,6 +182,8 @@ def build(formulation: str, s: MpcSettings, prob: Problem):
             raise ValueError(f"unknown formulation {formulation}")
     track = s.q * ca.sumsqr(yk - s.y_ref)
     pen = sum((W * ca.sumsqr(sv) for sv in slacks), ca.SX(0))
+    if s.R != 0.0:  # eq. (11)'s input term
+        track = track + s.R * ca.sumsqr(U)
     J = track + pen + s.r_last * U[N - 1] ** 2
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g)}
     bounds = {"lbx": np.concatenate(lbw), "ubx": np.concatenate(ubw),
