@@ -11,12 +11,15 @@ lists them in the report's order, ``BY_TARGET`` by target.
 from __future__ import annotations
 
 from testbench.studies.reproduce import claims_fig8, claims_fig9, claims_fig10, claims_table2
-from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, VERDICTS, Claim,
-                                                  ClaimResult, Evidence, Metrics, Missing, Outcome)
+from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, NOT_SHOWN,
+                                                  PAPER_INCONSISTENT, VERDICTS, WINDOW_ARTEFACT,
+                                                  Claim, ClaimResult, Evidence, Metrics, Missing,
+                                                  Outcome)
 from testbench.studies.reproduce.targets import TARGETS
 
-__all__ = ["BY_TARGET", "CLAIMS", "DIFFERS", "HOLDS", "NOT_CHECKED", "VERDICTS", "Claim", "ClaimResult",
-           "Evidence", "Metrics", "Missing", "Outcome", "evaluate"]
+__all__ = ["BY_TARGET", "CLAIMS", "DIFFERS", "HOLDS", "NOT_CHECKED", "NOT_SHOWN", "PAPER_INCONSISTENT",
+           "READ_UNDER_R", "VERDICTS", "WINDOW_ARTEFACT", "Claim", "ClaimResult", "Evidence",
+           "Metrics", "Missing", "Outcome", "evaluate", "evaluate_targets"]
 
 BY_TARGET: dict[str, list[Claim]] = {"fig8": claims_fig8.CLAIMS, "fig9": claims_fig9.CLAIMS,
                                      "fig10": claims_fig10.CLAIMS, "table2": claims_table2.CLAIMS}
@@ -25,7 +28,12 @@ MPC, Table II the paper's conclusion)."""
 CLAIMS: list[Claim] = [c for target in TARGETS for c in BY_TARGET[target]]
 
 
-def evaluate(evidence: Evidence, claims: list[Claim] | None = None) -> list[ClaimResult]:
+READ_UNDER_R = ("fig8", "fig9")
+"""The targets whose claims are judged under each reading of the cost (``settings.readings``)."""
+
+
+def evaluate(evidence: Evidence, claims: list[Claim] | None = None,
+             reading: float | None = None) -> list[ClaimResult]:
     """Every claim's outcome; a missing run makes it "not checked", never an error."""
     results = []
     for c in claims if claims is not None else CLAIMS:
@@ -33,5 +41,17 @@ def evaluate(evidence: Evidence, claims: list[Claim] | None = None) -> list[Clai
             outcome = c.check(evidence)
         except Missing as missing:
             outcome = Outcome("-", NOT_CHECKED, str(missing))
-        results.append(ClaimResult(c, outcome))
+        results.append(ClaimResult(c, outcome, reading))
+    return results
+
+
+def evaluate_targets(runs: dict, settings, timing: list, targets: tuple[str, ...]) -> list[ClaimResult]:
+    """The claims of the targets, those of Figs. 8/9 once per reading (R of eq. (11))."""
+    results = []
+    for target in targets:
+        if target in READ_UNDER_R:
+            for R in settings.readings:
+                results += evaluate(Evidence(runs, settings, timing, R), BY_TARGET[target], R)
+        else:
+            results += evaluate(Evidence(runs, settings, timing), BY_TARGET[target])
     return results

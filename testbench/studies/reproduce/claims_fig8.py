@@ -1,4 +1,7 @@
-"""Claims of Fig. 8 (the q sweep of the lane change) and the PID against the MPC (sec. VI-A)."""
+"""Claims of Fig. 8 (the q sweep of the lane change) and the PID against the MPC (sec. VI-A).
+
+Every claim is judged under each reading of the cost (``Evidence.R``); a comparison that is a
+tie because q has no effect (R = 0) is "not shown", never "holds"."""
 
 from __future__ import annotations
 
@@ -6,29 +9,42 @@ import math
 
 import numpy as np
 
-from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, SAME_CURVE, STUDY, Evidence,
-                                                  Missing, Outcome, claim_list, fmt, verdict)
-from testbench.studies.reproduce.studies import lane_change_mpc, lane_change_pid
+from testbench.studies.reproduce import measures as m
+from testbench.studies.reproduce.evidence import (DIFFERS, IDENTICAL, SAME_CURVE, STUDY, Evidence,
+                                                  Missing, Outcome, claim_list, fmt, tie, verdict)
+from testbench.studies.reproduce.studies import lane_change_pid
 
 CLAIMS, claim = claim_list()
 
 
 Q_INVARIANCE = (
-    "With only the hard steering limit (Figs. 8/9) no slack is ever active, so the cost of "
-    "eq. (15) is q * sum (y - y_ref)^2 plus a 1e-6 weight on the last input: q scales the "
-    "cost and leaves its minimiser unchanged, and every q gives the same plan (our curves differ "
-    "by at most {spread:.2g} m). The paper's curves differ, so its problem had a term it does "
-    "not state (an input weight R, an active soft constraint whose weight W does not scale "
-    "with q), or its solver stopped on absolute tolerances that a small-q cost reaches early."
+    "With only the hard steering limit (Figs. 8/9) no slack is ever active, so under eq. (12) as "
+    "printed (R = 0) the cost of eq. (15) is q * sum (y - y_ref)^2 plus a {r_last:g} weight on the "
+    "last input (mpc.r_last): q scales the cost and leaves its minimiser unchanged, and every q "
+    "gives the same plan (our curves differ by at most {spread:.2g} m). The paper's curves differ, "
+    "so its problem had a term eq. (12) does not state: eq. (11)'s input weight ||u||^2_R (see the "
+    "R = 1 reading), an active soft constraint, or a solver that stopped early at small q."
 )
+
+NO_IMPACT_FACTOR = 1.5
+"""t95 within this factor counts as "no major impact" (the rule of PID-similar-speed)."""
 
 
 def _q_spread(ev: Evidence) -> float:
+    """Largest curve distance between the q values run: 0 when q has no effect."""
     qs = ev.qs()
     if len(qs) < 2:
         raise Missing("fewer than two q values are run")
-    base = lane_change_mpc(10, 0.1, qs[0][0])
-    return max(ev.curve_distance(base, lane_change_mpc(10, 0.1, q)) for q, _ in qs[1:])
+    base = ev.lane_spec(10, 0.1, qs[0][0])
+    return max(ev.curve_distance(base, ev.lane_spec(10, 0.1, q)) for q, _ in qs[1:])
+
+
+def _q_has_no_effect(ev: Evidence) -> str:
+    """The reason of a "not shown" when every q gives the same curve, else ""."""
+    spread = _q_spread(ev)
+    if spread > IDENTICAL:
+        return ""
+    return Q_INVARIANCE.format(r_last=STUDY.r_last, spread=spread)
 
 
 # --- Fig. 8 ------------------------------------------------------------------------------------
@@ -45,30 +61,37 @@ def _f8_lane(ev: Evidence) -> Outcome:
 
 
 @claim("F8-100-10000", "Fig. 8 caption", "The results for Q = 100 and Q = 10000 are almost identical",
-       f"curve distance between q = 100 and q = 10000 <= {SAME_CURVE} m")
+       f"curve distance between q = 100 and q = 10000 <= {SAME_CURVE} m, while q changes the response "
+       f"(the q curves are not all identical: else not shown)")
 def _f8_identical(ev: Evidence) -> Outcome:
     ev.q(100.0), ev.q(10000.0)
-    d = ev.curve_distance(lane_change_mpc(10, 0.1, 100.0), lane_change_mpc(10, 0.1, 10000.0))
-    return Outcome(f"max |dy| = {d:.2g} m", *verdict(d <= SAME_CURVE, "the curves differ"))
+    d = ev.curve_distance(ev.lane_spec(10, 0.1, 100.0), ev.lane_spec(10, 0.1, 10000.0))
+    measured = f"max |dy| = {d:.2g} m"
+    if no_effect := _q_has_no_effect(ev):
+        return tie(measured, "identical by construction: " + no_effect)
+    return Outcome(measured, *verdict(d <= SAME_CURVE, "the curves differ"))
 
 
 @claim("F8-q1-behind", "Fig. 8 caption", "while the line for Q = 1 can be seen right behind",
-       "q = 1 is slower than q = 100 (t95 later) but close (curve distance <= 0.5 m)")
+       "q = 1 behind q = 100 (y of q = 100 ahead on average over q = 1's rise [0, t95]) but close "
+       "(curve distance <= 0.5 m); identical curves are not shown")
 def _f8_behind(ev: Evidence) -> Outcome:
     a, b = ev.q(1.0), ev.q(100.0)
-    d = ev.curve_distance(lane_change_mpc(10, 0.1, 1.0), lane_change_mpc(10, 0.1, 100.0))
-    behind = a.t95 is not None and b.t95 is not None and a.t95 > b.t95
-    measured = f"t95 q=1 {fmt(a.t95)}, q=100 {fmt(b.t95)}; max |dy| = {d:.2g} m"
-    if behind and d <= 0.5:
-        return Outcome(measured, HOLDS)
-    why = ("q = 1 is not behind: the curves coincide. " + Q_INVARIANCE.format(spread=_q_spread(ev))
-           if d <= SAME_CURVE else "q = 1 is not just behind q = 100")
-    return Outcome(measured, DIFFERS, why)
+    y1, y100 = ev.run(ev.lane_spec(10, 0.1, 1.0)).y, ev.run(ev.lane_spec(10, 0.1, 100.0)).y
+    d = m.curve_distance(y1, y100)
+    end = int(round((a.t95 or STUDY.lane_duration) / STUDY.base_step)) + 1
+    lag = float(np.mean(y100[:end] - y1[:end]))
+    measured = f"q = 100 ahead of q = 1 by {lag:+.2g} m on average; max |dy| = {d:.2g} m"
+    if d <= IDENTICAL:
+        return tie(measured, "the curves coincide. " + Q_INVARIANCE.format(r_last=STUDY.r_last, spread=d))
+    return Outcome(measured, *verdict(lag > 0 and d <= 0.5, "q = 1 is not just behind q = 100"))
 
 
 @claim("F8-no-impact", "sec. VI-A", "the value of the elements in the diagonal matrix Q does not have "
        "a major impact on the performance on the controller",
-       "over the q values run: spread (max - min) of t95 <= 0.1 s and of overshoot <= 0.05 m")
+       f"while q changes the response (else not shown): every q reaches the lane, t95 of all q within a "
+       f"factor of {NO_IMPACT_FACTOR} (the rule of PID-similar-speed), overshoot spread <= 0.1 m "
+       f"(2 % of the change)")
 def _f8_no_impact(ev: Evidence) -> Outcome:
     qs = ev.qs()
     if len(qs) < 2:
@@ -76,28 +99,34 @@ def _f8_no_impact(ev: Evidence) -> Outcome:
     times = [x.t95 for _, x in qs]
     if any(t is None for t in times):
         return Outcome("some q never reach the lane", DIFFERS, "a q value misses the lane in 1.5 s")
-    dt = max(times) - min(times)
+    ratio = max(times) / min(times)
     do = max(x.overshoot for _, x in qs) - min(x.overshoot for _, x in qs)
-    return Outcome(f"t95 spread {dt:.2g} s, overshoot spread {do:.2g} m over q = "
-                   f"{', '.join(f'{q:g}' for q, _ in qs)}",
-                   *verdict(dt <= 0.1 and do <= 0.05, "q changes the response noticeably"))
+    measured = (f"t95 ratio {ratio:.3g}, overshoot spread {do:.2g} m over q = "
+                f"{', '.join(f'{q:g}' for q, _ in qs)}")
+    if no_effect := _q_has_no_effect(ev):
+        return tie(measured, "no impact by construction: " + no_effect)
+    return Outcome(measured, *verdict(ratio <= NO_IMPACT_FACTOR and do <= 0.1,
+                                      "q changes the response noticeably"))
 
 
 @claim("F8-small-slower", "sec. VI-A", "Smaller values makes the lane change slower",
-       "t95 of the smallest q later than at q = 1, and t95 non-increasing in q")
+       "t95 of the smallest q later than at q = 1, and t95 non-increasing in q; equal times are not shown")
 def _f8_small_slower(ev: Evidence) -> Outcome:
     qs = ev.qs()
     if len(qs) < 2 or qs[0][0] >= 1.0:
         raise Missing("no q below 1 is run")
     times = [x.t95 if x.t95 is not None else math.inf for _, x in qs]
-    slower = times[0] > ev.q(1.0).t95 if ev.q(1.0).t95 is not None else False
-    monotone = all(a >= b for a, b in zip(times, times[1:]))
+    one = ev.q(1.0).t95
     measured = "t95 " + ", ".join(f"q={q:g}: {fmt(x.t95)}" for q, x in qs)
-    return Outcome(measured, *verdict(slower and monotone, Q_INVARIANCE.format(spread=_q_spread(ev))))
+    if no_effect := _q_has_no_effect(ev):
+        return tie(measured, no_effect)
+    slower = one is not None and times[0] > one
+    monotone = all(a >= b for a, b in zip(times, times[1:]))
+    return Outcome(measured, *verdict(slower and monotone, "a smaller q is not slower"))
 
 
 @claim("F8-large-oscillatory", "sec. VI-A", "very high values makes it behave quite oscillatory",
-       "excess variation of the largest q exceeds that of q = 1 by more than 0.05 m")
+       "excess variation of the largest q exceeds that of q = 1 by more than 0.05 m; equal is not shown")
 def _f8_large_osc(ev: Evidence) -> Outcome:
     qs = ev.qs()
     top_q, top = qs[-1] if qs else (None, None)
@@ -105,27 +134,27 @@ def _f8_large_osc(ev: Evidence) -> Outcome:
         raise Missing("no q above 1 is run")
     one = ev.q(1.0)
     measured = f"excess variation q={top_q:g}: {top.excess:.3g} m, q=1: {one.excess:.3g} m"
-    return Outcome(measured, *verdict(top.excess > one.excess + 0.05,
-                                       Q_INVARIANCE.format(spread=_q_spread(ev))))
+    if no_effect := _q_has_no_effect(ev):
+        return tie(measured, no_effect)
+    return Outcome(measured, *verdict(top.excess > one.excess + 0.05, "the largest q is not oscillatory"))
 
 
 @claim("F8-q1-optimal", "sec. VI-A", "With value 1 the controller seems to be optimal",
-       "q = 1 has the smallest integral of |y - 7.5| over 0-1.5 s among the q values (ties hold)")
+       "q = 1 has the smallest integral of |y - 7.5| over 0-1.5 s among the q values (1e-6 m s "
+       "tolerance); all equal is not shown")
 def _f8_q1_optimal(ev: Evidence) -> Outcome:
     qs = ev.qs()
     if len(qs) < 2:
         raise Missing("fewer than two q values are run")
     iae = {}
     for q, _ in qs:
-        run = ev.run(lane_change_mpc(10, 0.1, q))
+        run = ev.run(ev.lane_spec(10, 0.1, q))
         iae[q] = float(np.sum(np.abs(run.y - STUDY.left_lane)[:-1] * np.diff(run.times)))
     best = min(iae.values())
-    tie = max(iae.values()) - best <= 1e-6
     measured = "IAE " + ", ".join(f"q={q:g}: {v:.4g} m s" for q, v in iae.items())
-    if tie:
-        return Outcome(measured + " (all equal)", HOLDS,
-                       "trivially: every q gives the same response (see F8-q1-behind)")
-    return Outcome(measured, *verdict(iae[1.0] <= best + 1e-9, "another q tracks better"))
+    if max(iae.values()) - best <= 1e-6:
+        return tie(measured + " (all equal)", "every q gives the same response (see F8-q1-behind)")
+    return Outcome(measured, *verdict(iae[1.0] <= best + 1e-6, "another q tracks better"))
 
 
 # --- PID against MPC (Figs. 8 and 9) -------------------------------------------------------------
@@ -147,7 +176,7 @@ def _pid_similar(ev: Evidence) -> Outcome:
        "and t95(PID) < t95(MPC)", structural=True)
 def _pid_faster(ev: Evidence) -> Outcome:
     p, q = ev.pid(), ev.mpc()
-    yp, yq = ev.run(lane_change_pid()).y, ev.run(lane_change_mpc(10, 0.1, 1.0)).y
+    yp, yq = ev.run(lane_change_pid()).y, ev.run(ev.lane_spec(10, 0.1, 1.0)).y
     end = int(round((q.t95 or STUDY.lane_duration) / STUDY.base_step)) + 1
     lead = float(np.mean(yp[:end] - yq[:end]))
     measured = (f"t50 PID {fmt(p.t50)} vs MPC {fmt(q.t50)}; t95 {fmt(p.t95)} vs {fmt(q.t95)}; "

@@ -1,13 +1,16 @@
-"""Claims of Fig. 9: the (N, T) sweep of the lane change (sec. VI-A)."""
+"""Claims of Fig. 9: the (N, T) sweep of the lane change (sec. VI-A), under each reading of
+the cost (``Evidence.R``). What the paper's own window or settings decide is reported as such
+("artefact of the window", "paper inconsistent"), not as a reproduction failure."""
 
 from __future__ import annotations
 
 import math
 
 from testbench.core.vehicle import STUDY_SPEED
-from testbench.studies.reproduce.evidence import (STUDY, Evidence, Missing, Outcome, claim_list,
-                                                  fmt, verdict)
-from testbench.studies.reproduce.studies import lane_change_mpc
+from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, PAPER_INCONSISTENT, STUDY,
+                                                  WINDOW_ARTEFACT, Evidence, Missing, Outcome,
+                                                  claim_list, fmt, verdict)
+from testbench.studies.reproduce.studies import LONG_LANE_CHANGE
 
 CLAIMS, claim = claim_list()
 
@@ -21,17 +24,32 @@ EULER = ("Our cause: the prediction model eq. (9)/(10) is forward Euler; over on
 
 
 @claim("F9-lane", "Fig. 9, sec. V-B", "The controller objective of the simulations is to make the car "
-       "change lane", "every Fig. 9 run reaches the left lane (t95 <= 1.5 s)")
+       "change lane", "every Fig. 9 run reaches the left lane (t95 <= 1.5 s); a run that reaches it "
+       f"only after the paper's 1.5 s window (t95 in a {LONG_LANE_CHANGE:g} s run) is an artefact of "
+       "the window")
 def _f9_lane(ev: Evidence) -> Outcome:
     rows = [(f"(N={N}, T={T:g})", x) for N, T, x in ev.horizons()] + [("PID", ev.pid())]
     if len(rows) < 2:
         raise Missing("no (N, T) pair is run")
-    late = [name for name, x in rows if x.t95 is None]
+    late = [(N, T) for N, T, x in ev.horizons() if x.t95 is None]
     text = ", ".join(f"{name}: {fmt(x.t95)}" for name, x in rows)
-    largest = max(ev.horizons(), key=lambda r: r[1])
-    return Outcome(f"t95 {text}", *verdict(
-        not late, f"{', '.join(late)} not in the lane by 1.5 s (y = {largest[2].y_end:.2f} m at the end, "
-        f"oscillating; see F9-large-T)"))
+    if not late and ev.pid().t95 is not None:
+        return Outcome(f"t95 {text}", HOLDS)
+    longer = []
+    for N, T in late:
+        try:
+            longer.append((N, T, ev.lane(ev.lane_spec(N, T, 1.0, LONG_LANE_CHANGE))))
+        except Missing:
+            pass
+    names = ", ".join(f"(N={N}, T={T:g})" for N, T in late)
+    if ev.pid().t95 is not None and len(longer) == len(late) and all(x.t95 is not None for *_, x in longer):
+        beyond = ", ".join(f"(N={N}, T={T:g}) t95 = {fmt(x.t95)} in a {LONG_LANE_CHANGE:g} s run"
+                           for N, T, x in longer)
+        return Outcome(f"t95 {text}; {beyond}", WINDOW_ARTEFACT,
+                       f"{names} reach the lane just after the paper's 1.5 s plot window ({beyond}, "
+                       f"oscillating; see F9-large-T): the window, not the controller, ends them early")
+    return Outcome(f"t95 {text}", DIFFERS, f"{names} do not reach the lane, even in a "
+                   f"{LONG_LANE_CHANGE:g} s run")
 
 
 @claim("F9-faster", "sec. VI-A", "MPC can be made faster [...] by having a shorter sampling time",
@@ -66,7 +84,7 @@ def _f9_cost(ev: Evidence) -> Outcome:
        structural=True)
 def _f9_large_t(ev: Evidence) -> Outcome:
     rows = ev.horizons()
-    ref = ev.lane(lane_change_mpc(10, 0.1, 1.0), "(N, T) = (10, 0.1)")
+    ref = ev.lane(ev.lane_spec(10, 0.1, 1.0), "(N, T) = (10, 0.1)")
     N, T, top = rows[-1]
     if T <= 0.1:
         raise Missing("no T above 0.1 s is run")
@@ -80,13 +98,15 @@ def _f9_large_t(ev: Evidence) -> Outcome:
 
 @claim("F9-same-distance", "sec. V-B", "The prediction horizon is set so that the actual distance "
        "that is simulated in every step is the same",
-       "N * T (the predicted time; times v the distance) equal for every Fig. 9 pair as printed")
+       "N * T (the predicted time; times v the distance) equal for every Fig. 9 pair as printed; "
+       "pairs the paper prints against its own sentence make it paper inconsistent")
 def _f9_distance(ev: Evidence) -> Outcome:
     pairs = sorted(ev.settings.horizons, key=lambda p: p[1])
     spans = [N * T for N, T in pairs]
     measured = ", ".join(f"{N} x {T:g} = {N * T:g} s" for N, T in pairs)
     odd = [f"({N}, {T:g})" for N, T in pairs if abs(N * T - 1.0) > 1e-9]
-    return Outcome(measured, *verdict(
-        max(spans) - min(spans) < 1e-9,
+    if max(spans) - min(spans) < 1e-9:
+        return Outcome(measured, HOLDS)
+    return Outcome(measured, PAPER_INCONSISTENT, (
         f"the paper's own pair {', '.join(odd)} predicts {max(spans):g} s ({STUDY_SPEED * max(spans):g} m), "
-        f"the others 1 s (30 m); we ran the pairs as printed"))
+        f"the others 1 s (30 m), against its own sentence; we ran the pairs as printed"))

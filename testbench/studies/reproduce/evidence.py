@@ -22,7 +22,18 @@ from testbench.studies.reproduce.studies import (FORMULATION_LABELS, ReproduceSe
 from testbench.studies.reproduce.sweep import RunData, RunSpec
 
 HOLDS, DIFFERS, NOT_CHECKED = "holds", "differs", "not checked"
-VERDICTS = (HOLDS, DIFFERS, NOT_CHECKED)
+NOT_SHOWN = "not shown"
+"""The comparison the claim makes is a tie in our runs (e.g. every q gives the same curve):
+the statement then holds by construction, which shows nothing. A tie is never "holds"."""
+WINDOW_ARTEFACT = "artefact of the window"
+"""The paper's own plot window cuts the run off before the event (reported with the time
+measured in a longer run): not a reproduction failure."""
+PAPER_INCONSISTENT = "paper inconsistent"
+"""The paper's own settings contradict the statement (as printed): not a reproduction failure."""
+VERDICTS = (HOLDS, DIFFERS, NOT_SHOWN, WINDOW_ARTEFACT, PAPER_INCONSISTENT, NOT_CHECKED)
+
+IDENTICAL = 1e-6
+"""m: two curves closer than this everywhere are the same curve (a tie, solver round-off)."""
 
 SAME_CURVE = 0.05
 """m: two curves closer than this everywhere (1 % of the 5 m lane change) count as identical."""
@@ -47,6 +58,8 @@ class StudyValues:
     """Greibe's safety distance at the overtake's speed and friction (m)."""
     plant_gain: float
     """v^2 / l of eq. (6) for the study's car (1/s^2)."""
+    r_last: float
+    """The MPC's weight on the last input (``mpc.r_last``) of the lane change."""
 
     @classmethod
     def from_scenarios(cls) -> StudyValues:
@@ -56,7 +69,8 @@ class StudyValues:
                    lane_width=road.lane_width, right_lane=road.lane_centre(0),
                    left_lane=road.lane_centre(1), gamma2=over.lead.y + over.mpc_settings.y_s,
                    x_s=greibe_distance(over.ego_speed, road.friction),
-                   plant_gain=over.ego_speed ** 2 / over.vehicle.wheelbase)
+                   plant_gain=over.ego_speed ** 2 / over.vehicle.wheelbase,
+                   r_last=lane.mpc_settings.r_last)
 
 
 STUDY = StudyValues.from_scenarios()
@@ -128,9 +142,11 @@ class Evidence:
     """The runs of a reproduction and their measures, looked up by what a claim needs."""
 
     def __init__(self, runs: dict[str, RunData], settings: ReproduceSettings,
-                 timing: list[TimingRow] | None = None) -> None:
+                 timing: list[TimingRow] | None = None, R: float = 0.0) -> None:
         self.runs = runs
         self.settings = settings
+        self.R = R
+        """The reading of the Fig. 8/9 MPC runs: eq. (11)'s input weight (0 = eq. (12))."""
         self.timing = {row.controller: row for row in timing or []}
         self._cache: dict[str, Metrics] = {}
 
@@ -151,8 +167,12 @@ class Evidence:
             self._cache[spec.key] = overtake_metrics(self.run(spec, why))
         return self._cache[spec.key]
 
+    def lane_spec(self, N: int, T: float, q: float, duration: float | None = None) -> RunSpec:
+        """The Fig. 8/9 MPC run of this evidence's reading."""
+        return lane_change_mpc(N, T, q, self.R, duration)
+
     def q(self, q: float) -> Metrics:
-        return self.lane(lane_change_mpc(10, 0.1, q), f"q = {q:g}")
+        return self.lane(self.lane_spec(10, 0.1, q), f"q = {q:g}")
 
     def qs(self) -> list[tuple[float, Metrics]]:
         """Fig. 8's q values that were run, ascending."""
@@ -169,7 +189,7 @@ class Evidence:
         out = []
         for N, T in sorted(self.settings.horizons, key=lambda p: p[1]):
             try:
-                out.append((N, T, self.lane(lane_change_mpc(N, T, 1.0))))
+                out.append((N, T, self.lane(self.lane_spec(N, T, 1.0))))
             except Missing:
                 pass
         return out
@@ -219,10 +239,17 @@ class Claim:
 class ClaimResult:
     claim: Claim
     outcome: Outcome
+    reading: float | None = None
+    """R of eq. (11) the claim was judged under (Figs. 8/9), None where the reading does not apply."""
 
     @property
     def verdict(self) -> str:
         return self.outcome.verdict
+
+    @property
+    def key(self) -> str:
+        """The claim's id, with its reading for the Fig. 8/9 claims: ``F8-lane@R1``."""
+        return self.claim.id if self.reading is None else f"{self.claim.id}@R{self.reading:g}"
 
 
 def claim_list() -> tuple[list[Claim], Callable]:
@@ -247,3 +274,8 @@ def fmt(value: float | None) -> str:
 def verdict(ok: bool, reason: str) -> tuple[str, str]:
     """(holds, "") or (differs, reason)."""
     return (HOLDS, "") if ok else (DIFFERS, reason)
+
+
+def tie(measured: str, why: str) -> Outcome:
+    """A comparison that is a tie in our runs: "not shown", never "holds"."""
+    return Outcome(measured, NOT_SHOWN, why)

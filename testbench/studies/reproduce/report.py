@@ -7,7 +7,7 @@ import platform
 from dataclasses import dataclass
 from pathlib import Path
 
-from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, ClaimResult,
+from testbench.studies.reproduce.evidence import (HOLDS, STUDY, VERDICTS, ClaimResult,
                                                   lane_change_metrics, overtake_metrics)
 from testbench.studies.reproduce.measures import DEFINITIONS, fmt_time
 from testbench.studies.reproduce.studies import Figure, ReproduceSettings, TimingRow
@@ -45,7 +45,8 @@ def _rel(path: Path | None, out: Path) -> str:
 
 
 def counts(claims: list[ClaimResult]) -> dict[str, int]:
-    result = {HOLDS: 0, DIFFERS: 0, NOT_CHECKED: 0}
+    """How many claims got each verdict (every word of ``VERDICTS``, in its order)."""
+    result = {word: 0 for word in VERDICTS}
     for c in claims:
         result[c.verdict] += 1
     return result
@@ -67,7 +68,15 @@ def render(inputs: ReportInputs) -> str:
         f"{platform.python_version()}, {os.cpu_count()} CPU(s). Every run is kept as a Rerun "
         f"recording under `runs/` (open one with `rerun runs/<name>.rrd` or `testbench view`).",
         "",
-        f"**Verdicts: {n[HOLDS]} hold, {n[DIFFERS]} differ, {n[NOT_CHECKED]} not checked.**",
+        "**Verdicts: " + ", ".join(f"{count} {word}" for word, count in n.items() if count) + ".**",
+        "",
+        "A verdict is one of: **holds** (our measure confirms the statement), **differs** (it "
+        "contradicts it), **not shown** (the comparison is a tie in our runs, so the statement "
+        "holds only by construction and shows nothing), **artefact of the window** (the paper's "
+        "plot window ends the run before the event; the time measured in a longer run is given), "
+        "**paper inconsistent** (the paper's own settings contradict the statement), **not "
+        "checked** (its runs are not in this form). Figs. 8 and 9 are judged under each reading of "
+        "the cost (`@R0`: eq. (12) as printed; `@R1`: eq. (11)'s input weight R = 1, `mpc.R`).",
         "",
         "## Claims",
         "",
@@ -78,10 +87,11 @@ def render(inputs: ReportInputs) -> str:
         c, o = r.claim, r.outcome
         verdict = f"**{o.verdict}**" + (f": {o.reason}" if o.reason else "")
         tag = " (CI)" if c.structural else ""
-        lines.append(f"| {i}. `{c.id}`{tag} | {_cell(c.where)}: \"{_cell(c.quote)}\" | "
+        lines.append(f"| {i}. `{r.key}`{tag} | {_cell(c.where)}: \"{_cell(c.quote)}\" | "
                      f"{_cell(c.measure)} | {_cell(o.measured)} | {_cell(verdict)} |")
-    lines += ["", "(CI) marks the structural claims the reduced form asserts in the test suite.", "",
-              "## Measures", "", DEFINITIONS]
+    lines += ["", "(CI) marks the structural claims the reduced form asserts in the test suite.", ""]
+    lines += _readings_section(inputs.claims)
+    lines += ["## Measures", "", DEFINITIONS]
 
     for figure in inputs.figures:
         lines += _figure_section(figure, inputs)
@@ -94,6 +104,35 @@ def render(inputs: ReportInputs) -> str:
                   "--scenario lane-change`:", "", "```", inputs.tuning_text, "```", ""]
     lines += _notes(inputs)
     return "\n".join(lines) + "\n"
+
+
+def _readings_section(claims: list[ClaimResult]) -> list[str]:
+    """Claim by claim: the verdict under each reading of the cost, and which reproduces the paper."""
+    by_id: dict[str, dict[float, ClaimResult]] = {}
+    for r in claims:
+        if r.reading is not None:
+            by_id.setdefault(r.claim.id, {})[r.reading] = r
+    if not by_id:
+        return []
+    readings = sorted({R for row in by_id.values() for R in row})
+    lines = ["## Which reading of the cost reproduces the paper (Figs. 8 and 9)", "",
+             "Eq. (11), quoted from Cannon, weighs the inputs (`||u||^2_R`); eq. (12) as printed "
+             "drops that term. `mpc.R` is that weight: R = 0 is eq. (12) as printed, where q only "
+             "scales the cost and has no effect.", "",
+             "| claim | " + " | ".join(f"R = {R:g}" for R in readings) + " | reproduced by |",
+             "|---|" + "---|" * len(readings) + "---|"]
+    for cid, row in by_id.items():
+        cells = [row[R].verdict if R in row else "-" for R in readings]
+        holding = [f"R = {R:g}" for R in readings if R in row and row[R].verdict == HOLDS]
+        if len(holding) == len(readings):
+            which = "both readings" if len(readings) == 2 else "every reading"
+        elif holding:
+            which = ", ".join(holding)
+        else:
+            which = "neither (" + "; ".join(sorted(set(cells))) + ")"
+        lines.append(f"| `{cid}` | " + " | ".join(cells) + f" | {which} |")
+    lines.append("")
+    return lines
 
 
 def _figure_section(figure: Figure, inputs: ReportInputs) -> list[str]:
@@ -154,6 +193,9 @@ def _notes(inputs: ReportInputs) -> list[str]:
         "- Settings the paper prints (q, N, T, the PID gains of Table I) are passed to each run as "
         "overrides; the limits are the scenarios': Figs. 8/9 only |delta| <= pi/8 (sec. V-B), Fig. 10 "
         "all of eq. (25), including the 0.05 rad/s rate limit that makes the overtake's steering slow.",
+        f"- The cost is eq. (15) plus a {STUDY.r_last:g} weight on the last input (`mpc.r_last`; "
+        "no cost term of eq. (12) sees it, so without it the QP is only semi-definite), and, in "
+        "the R = 1 reading, eq. (11)'s R ||u||^2 on every input (`mpc.R`).",
         "- x_s of eq. (1) reads v in km/h: 58.3 m at 30 m/s (in m/s it would be 4.5 m, shorter than "
         "a car). With it the 50 m start gap is already inside x_s.",
         "- The paper shows figures, not numbers (except Tables I and II), so each verdict compares "

@@ -49,8 +49,9 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
     out.mkdir(parents=True, exist_ok=True)
     runs_dir = out / "runs"
 
-    figures = [f(settings) for name, f in (("fig8", studies.fig8), ("fig9", studies.fig9),
-                                            ("fig10", studies.fig10)) if name in chosen]
+    figures = [f(settings, R) for name, f in (("fig8", studies.fig8), ("fig9", studies.fig9))
+               if name in chosen for R in settings.readings]
+    figures += [studies.fig10(settings)] if "fig10" in chosen else []
     timing_specs = studies.table2_specs(settings) if "table2" in chosen else {}
     specs = [s for f in figures for s in f.specs()]
     if "table2" in chosen:
@@ -82,9 +83,7 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
         write_csv(tuned, out / "pid-tuning.csv")
         files += [out / "pid-tuning.png", out / "pid-tuning.csv"]
 
-    evidence = claims_mod.Evidence(runs, settings, timing)
-    relevant = [c for target in chosen for c in claims_mod.BY_TARGET[target]]
-    results = claims_mod.evaluate(evidence, relevant)
+    results = claims_mod.evaluate_targets(runs, settings, timing, chosen)
     total_wall = time.perf_counter() - start
     inputs = report_mod.ReportInputs(out, chosen, settings, figures, runs, results, timing,
                                      sweep_wall, total_wall, tuning_text, command)
@@ -103,8 +102,9 @@ def reproduce_command(args: argparse.Namespace) -> int:
     result = reproduce(args.target, args.out, settings, command=command)
     n = counts(result.claims)
     for r in result.claims:
-        print(f"{r.verdict:<12} {r.claim.id:<22} {r.outcome.measured}")
-    print(f"\n{n['holds']} hold, {n['differs']} differ, {n['not checked']} not checked; "
-          f"{len(result.runs)} runs in {result.sweep_wall:.1f} s ({result.total_wall:.1f} s in all)")
+        print(f"{r.verdict:<22} {r.key:<26} {r.outcome.measured}")
+    tally = ", ".join(f"{count} {word}" for word, count in n.items() if count)
+    print(f"\n{tally}; {len(result.runs)} runs in {result.sweep_wall:.1f} s "
+          f"({result.total_wall:.1f} s in all)")
     print(f"report: {result.report}")
     return 0

@@ -47,6 +47,11 @@ PAPER_TABLE_II = {
 """Table II: calculation time (s) of the 12 s overtake."""
 OVERTAKE_MPC = ("mpc.N=15", "mpc.T=0.3", "mpc.q=1.0")
 """Fig. 10's N, T and q; the limits of eq. (25) are in overtake.toml."""
+READINGS = (0.0, 1.0)
+"""Figs. 8/9 run under both readings of the cost: R = 0 (eq. (12) as printed) and R = 1
+(eq. (11)'s input term ||u||^2_R, which eq. (12) drops)."""
+LONG_LANE_CHANGE = 4.0
+"""s: Fig. 9's largest-T pair is also run this long, to give its t95 beyond the 1.5 s window."""
 RATE_LIMIT_HALVED = 0.025
 """Discussion experiment: eq. (25c)'s 0.05 rad/s rate limit halved."""
 THETA_LIMIT_HALVED = math.pi / 8
@@ -60,6 +65,8 @@ class ReproduceSettings:
     reduced: bool = False
     q_values: tuple[float, ...] = PAPER_Q
     horizons: tuple[tuple[int, float], ...] = PAPER_HORIZONS
+    readings: tuple[float, ...] = READINGS
+    """The input weights R of eq. (11) Figs. 8 and 9 run under (0 = eq. (12) as printed)."""
     overtake_duration: float = 12.0
     """Length of the Fig. 10 runs (s). The reduced form keeps 12 s: a run takes about 0.05 s
     and the return to the right lane, which the claims need, happens after 10 s."""
@@ -72,8 +79,9 @@ class ReproduceSettings:
 
     @classmethod
     def reduced_form(cls, **changes: object) -> "ReproduceSettings":
-        """CI's form: q in {1, 10000}, (N, T) in {(10, 0.1), (4, 0.5)}, three timing runs."""
-        base = dict(reduced=True, q_values=(1.0, 10000.0), horizons=((10, 0.1), (4, 0.5)),
+        """CI's form: every q of Fig. 8 (the lane changes are cheap), (N, T) in {(10, 0.1),
+        (4, 0.5)}, three timing runs."""
+        base = dict(reduced=True, horizons=((10, 0.1), (4, 0.5)),
                     timing_repeats=3, discussion=False)
         base.update(changes)
         return cls(**base)
@@ -83,6 +91,8 @@ class ReproduceSettings:
             raise ScenarioError(f"workers = {self.workers}: need at least 1")
         if self.timing_repeats < 1:
             raise ScenarioError(f"timing repeats = {self.timing_repeats}: need at least 1")
+        if not self.readings or any(not (math.isfinite(r) and r >= 0.0) for r in self.readings):
+            raise ScenarioError(f"readings = {self.readings}: need input weights R >= 0, e.g. (0, 1)")
         if not self.overtake_duration > 0:
             raise ScenarioError(f"overtake duration = {self.overtake_duration}: must be > 0 s")
 
@@ -90,9 +100,17 @@ class ReproduceSettings:
 # --- specs -----------------------------------------------------------------------------------
 
 
-def lane_change_mpc(N: int, T: float, q: float) -> RunSpec:
-    return RunSpec(f"lane-change-mpc-N{N}-T{T:g}-q{q:g}", "mpc", "lane-change",
-                   (f"mpc.N={N}", f"mpc.T={T!r}", f"mpc.q={float(q)!r}"))
+def lane_change_mpc(N: int, T: float, q: float, R: float = 0.0,
+                    duration: float | None = None) -> RunSpec:
+    """A Fig. 8/9 run; R = 0 (eq. (12) as printed) adds no override, so its key and run are
+    the same as before eq. (11)'s reading existed."""
+    key = f"lane-change-mpc-N{N}-T{T:g}-q{q:g}" + (f"-R{R:g}" if R else "")
+    overrides = (f"mpc.N={N}", f"mpc.T={T!r}", f"mpc.q={float(q)!r}")
+    if R:
+        overrides += (f"mpc.R={float(R)!r}",)
+    if duration is not None:
+        key += f"-{duration:g}s"
+    return RunSpec(key, "mpc", "lane-change", overrides, duration)
 
 
 def lane_change_pid() -> RunSpec:
@@ -134,17 +152,31 @@ class Figure:
         return [c.spec for c in self.curves] + [c.spec for c in self.extra]
 
 
-def fig8(settings: ReproduceSettings) -> Figure:
-    curves = [Curve(f"Q = {q:g}", lane_change_mpc(10, 0.1, q), f"y_q{q:g}") for q in settings.q_values]
+def reading_name(name: str, R: float) -> str:
+    """A figure's name under a reading: ``fig8`` at R = 0 (eq. (12)), ``fig8-R1`` at R = 1."""
+    return name if not R else f"{name}-R{R:g}"
+
+
+def reading_label(R: float) -> str:
+    return "R = 0, eq. (12) as printed" if not R else f"R = {R:g}, eq. (11)'s input weight"
+
+
+def fig8(settings: ReproduceSettings, R: float = 0.0) -> Figure:
+    curves = [Curve(f"Q = {q:g}", lane_change_mpc(10, 0.1, q, R), f"y_q{q:g}") for q in settings.q_values]
     curves.append(Curve("PID control", lane_change_pid(), "y_pid"))
-    return Figure("fig8", "Fig. 8: MPC (N = 10, T = 0.1) for several Q, and PID", curves, (0.0, 1.5))
+    return Figure(reading_name("fig8", R), f"Fig. 8: MPC (N = 10, T = 0.1) for several Q, and PID "
+                  f"({reading_label(R)})", curves, (0.0, 1.5))
 
 
-def fig9(settings: ReproduceSettings) -> Figure:
-    curves = [Curve(f"N = {N} T = {T:g}", lane_change_mpc(N, T, 1.0), f"y_N{N}_T{T:g}")
+def fig9(settings: ReproduceSettings, R: float = 0.0) -> Figure:
+    curves = [Curve(f"N = {N} T = {T:g}", lane_change_mpc(N, T, 1.0, R), f"y_N{N}_T{T:g}")
               for N, T in settings.horizons]
     curves.append(Curve("PID control", lane_change_pid(), "y_pid"))
-    return Figure("fig9", "Fig. 9: MPC (q = 1) for several (N, T), and PID", curves, (0.0, 1.5))
+    N, T = max(settings.horizons, key=lambda p: p[1])
+    extra = [Curve(f"N = {N} T = {T:g}, {LONG_LANE_CHANGE:g} s run (not drawn)",
+                   lane_change_mpc(N, T, 1.0, R, LONG_LANE_CHANGE), f"y_N{N}_T{T:g}_long")]
+    return Figure(reading_name("fig9", R), f"Fig. 9: MPC (q = 1) for several (N, T), and PID "
+                  f"({reading_label(R)})", curves, (0.0, 1.5), extra=extra)
 
 
 def fig10(settings: ReproduceSettings) -> Figure:
