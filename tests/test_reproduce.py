@@ -2,6 +2,7 @@
 
 import argparse
 import csv
+import re
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ from testbench.studies import reproduce as rp
 from testbench.core.errors import ScenarioError
 from testbench.recording.reader import read_recording
 from testbench.studies.reproduce import claims, measures, studies, sweep
+
+import golden_verdicts as golden
 
 
 @pytest.fixture(scope="module")
@@ -54,12 +57,14 @@ def test_a_curve_can_be_opened_from_its_recording(reduced):
 
 def test_report_lists_every_claim_with_a_verdict(reduced):
     text = reduced.report.read_text()
-    assert len(reduced.claims) == len(claims.CLAIMS)
+    # Figs. 8 and 9 are judged once per reading of the cost (R = 0 and R = 1)
+    per_reading = len(claims.BY_TARGET["fig8"]) + len(claims.BY_TARGET["fig9"])
+    assert len(reduced.claims) == len(claims.CLAIMS) + per_reading
     for result in reduced.claims:
         assert result.verdict in claims.VERDICTS
-        assert f"`{result.claim.id}`" in text
-        if result.verdict == claims.DIFFERS:
-            assert result.outcome.reason, f"{result.claim.id} differs without a reason"
+        assert f"`{result.key}`" in text
+        if result.verdict not in (claims.HOLDS, claims.NOT_CHECKED):
+            assert result.outcome.reason, f"{result.key} is {result.verdict} without a reason"
     for heading in ("## Claims", "## Measures", "## Table II", "## PID tuning", "fig8.png"):
         assert heading in text
     assert "**holds**" in text and "**differs**" in text
@@ -165,3 +170,50 @@ def test_full_form_checks_every_claim(tmp_path):
     assert all(r.verdict == claims.HOLDS for r in result.claims if r.claim.structural)
     # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
     assert len(result.runs) == 5 + 4 + 4 * 10 + 2
+
+
+# --- golden verdicts: every claim of the reduced form, with its figures ------------------------
+
+NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _figures(text: str) -> list[float]:
+    return [float(x) for x in NUMBER.findall(text)]
+
+
+def test_every_claim_has_its_golden_verdict_and_figures(reduced):
+    """An inverted condition in any claim flips a verdict here; a new claim must be added."""
+    got = {r.key: r for r in reduced.claims}
+    missing = [f"'{k}': ({r.verdict!r}, {_figures(r.outcome.measured)})  # measured: "
+               f"{r.outcome.measured}" for k, r in got.items() if k not in golden.GOLDEN]
+    assert not missing, ("claims without an expected verdict; add to GOLDEN in "
+                         "tests/golden_verdicts.py:\n" + "\n".join(missing))
+    stale = sorted(set(golden.GOLDEN) - set(got))
+    assert not stale, f"GOLDEN lists claims the reduced form no longer has: {stale}"
+    wrong = []
+    for key, (verdict, figures) in golden.GOLDEN.items():
+        r = got[key]
+        if verdict is not None and r.verdict != verdict:
+            wrong.append(f"{key}: {r.verdict!r}, expected {verdict!r} ({r.outcome.measured}; "
+                         f"{r.outcome.reason[:120]})")
+        if figures is not None and _figures(r.outcome.measured) != pytest.approx(
+                figures, **golden.FIGURE_TOLERANCE):
+            wrong.append(f"{key}: figures {_figures(r.outcome.measured)}, expected {figures}")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_table2_verdicts_on_the_papers_own_times(reduced):
+    """The timing claims judged on Table II's printed times: deterministic, unlike ours."""
+    rows = [studies.TimingRow(c, studies.TABLE_II_LABELS[c], p, p, [p], 40, 800.0, 40.0)
+            for c, p in studies.PAPER_TABLE_II.items()]
+    ev = claims.Evidence(reduced.runs, studies.ReproduceSettings.reduced_form(), rows)
+    got = {r.key: r.verdict for r in claims.evaluate(ev, claims.BY_TARGET["table2"])}
+    assert got == golden.PAPER_TIMING_GOLDEN
+
+
+def test_a_tie_is_not_shown_never_holds(reduced):
+    """Under R = 0 every q gives the same curve: each q comparison is "not shown", with why."""
+    for r in reduced.claims:
+        if r.reading == 0.0 and r.claim.id.startswith("F8-") and r.claim.id != "F8-lane":
+            assert r.verdict == claims.NOT_SHOWN, r.key
+            assert "q scales the cost" in r.outcome.reason or "same response" in r.outcome.reason
