@@ -3,8 +3,9 @@
 ``GOLDEN[key] = (verdict, figures)``: ``key`` is the claim's id, with its reading of the cost
 for Figs. 8/9 (``@R0`` eq. (12) as printed, ``@R1`` eq. (11)'s R = 1); ``figures`` are the
 numbers of the claim's "ours" text in order, compared within ``FIGURE_TOLERANCE``; None
-where they are wall times (they vary from machine to machine: only the verdict is asserted,
-and for Table II the verdicts are asserted on the paper's own times, ``PAPER_TIMING_GOLDEN``).
+where they are wall times; a None verdict is a claim on wall times, which vary from machine
+to machine: those are asserted on fixed times instead (``FIXED_WALL_TIME_GOLDEN``, and for
+Table II the paper's own times, ``PAPER_TIMING_GOLDEN``).
 
 A new claim needs its entry here: the test says which and what was measured.
 """
@@ -25,7 +26,7 @@ GOLDEN = {
     "PID-overshoot@R0": ("holds", [0.207, 0.029]),
     "PID-acceptable@R0": ("holds", [7.71]),
     "lane-in-1s@R0": ("holds", [1.02, 0.72, 95.0, 0.44, 0.63]),
-    "PID-cheap@R0": ("holds", None),
+    "PID-cheap@R0": (None, None),  # wall times: see FIXED_WALL_TIME_GOLDEN
     "F8-lane@R1": ("holds", [95.0, 0.01, 0.83, 1.0, 0.63, 100.0, 0.63, 10000.0, 0.63, 0.44]),
     "F8-100-10000@R1": ("holds", [0.0049]),
     "F8-q1-behind@R1": ("holds", [100.0, 1.0, 0.021, 0.063]),
@@ -38,17 +39,17 @@ GOLDEN = {
     "PID-overshoot@R1": ("holds", [0.207, 0.0]),
     "PID-acceptable@R1": ("holds", [7.71]),
     "lane-in-1s@R1": ("holds", [1.02, 0.77, 95.0, 0.44, 0.63]),
-    "PID-cheap@R1": ("holds", None),
+    "PID-cheap@R1": (None, None),  # wall times: see FIXED_WALL_TIME_GOLDEN
     "F9-lane@R0": ("artefact of the window",
                    [95.0, 10.0, 0.1, 0.63, 4.0, 0.5, 0.44, 4.0, 0.5, 95.0, 1.56, 4.0]),
     "F9-faster@R0": ("holds", [95.0, 0.1, 0.63, 0.5]),
-    "F9-cost@R0": ("holds", None),
+    "F9-cost@R0": (None, None),  # wall times: see FIXED_WALL_TIME_GOLDEN
     "F9-large-T@R0": ("holds", [0.1, 0.363, 8.0, 0.5, 1.88, 2.0]),
     "F9-same-distance@R0": ("paper inconsistent", [10.0, 0.1, 1.0, 4.0, 0.5, 2.0]),
     "F9-lane@R1": ("artefact of the window",
                    [95.0, 10.0, 0.1, 0.63, 4.0, 0.5, 0.44, 4.0, 0.5, 95.0, 1.56, 4.0]),
     "F9-faster@R1": ("holds", [95.0, 0.1, 0.63, 0.5]),
-    "F9-cost@R1": ("holds", None),
+    "F9-cost@R1": (None, None),  # wall times: see FIXED_WALL_TIME_GOLDEN
     "F9-large-T@R1": ("holds", [0.1, 0.0, 0.0, 0.5, 1.87, 2.0]),
     "F9-same-distance@R1": ("paper inconsistent", [10.0, 0.1, 1.0, 4.0, 0.5, 2.0]),
     "F10-all-work": ("holds", [2.77, 1.53, 2.7, 2.69, 1.55, 2.67, 2.77, 1.53, 2.7, 2.77, 1.53, 2.83]),
@@ -66,6 +67,12 @@ GOLDEN = {
     "T2-elliptical-slowest": (None, None),
     "T2-straight-sloped": (None, None),
     "conclusion-sloped": (None, None),
+}
+
+FIXED_WALL_TIME_GOLDEN = {
+    # The wall-time claims of Figs. 8/9 judged on fixed per-call times (the MPC 100 us, the PID
+    # 1 us a call), so that their logic is checked without the machine's noise.
+    "PID-cheap@R0": "holds", "PID-cheap@R1": "holds", "F9-cost@R0": "holds", "F9-cost@R1": "holds",
 }
 
 PAPER_TIMING_GOLDEN = {

@@ -2,6 +2,7 @@
 
 import argparse
 import csv
+import dataclasses
 import re
 
 import numpy as np
@@ -168,8 +169,9 @@ def test_full_form_checks_every_claim(tmp_path):
     result = rp.reproduce("all", tmp_path, studies.ReproduceSettings(progress=False))
     assert all(r.verdict != claims.NOT_CHECKED for r in result.claims)
     assert all(r.verdict == claims.HOLDS for r in result.claims if r.claim.structural)
-    # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
-    assert len(result.runs) == 5 + 4 + 4 * 10 + 2
+    # Under each of the two readings of the cost (R = 0, 1): Fig. 8's 4 q, Fig. 9's 4 more pairs
+    # and its largest-T pair run 4 s; the PID once; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
+    assert len(result.runs) == 2 * (4 + 4 + 1) + 1 + 4 * 10 + 2
 
 
 # --- golden verdicts: every claim of the reduced form, with its figures ------------------------
@@ -209,6 +211,22 @@ def test_table2_verdicts_on_the_papers_own_times(reduced):
     ev = claims.Evidence(reduced.runs, studies.ReproduceSettings.reduced_form(), rows)
     got = {r.key: r.verdict for r in claims.evaluate(ev, claims.BY_TARGET["table2"])}
     assert got == golden.PAPER_TIMING_GOLDEN
+
+
+def test_wall_time_claims_on_fixed_times(reduced):
+    """PID-cheap and F9-cost judged on fixed per-call times; PID made dearer flips PID-cheap."""
+    def fixed(mpc: float, pid: float) -> dict:
+        return {k: dataclasses.replace(r, wall_times=np.full(len(r.wall_times), pid if "pid" in k else mpc))
+                for k, r in reduced.runs.items()}
+
+    settings = studies.ReproduceSettings.reduced_form()
+    timed = {key.split("@")[0] for key in golden.FIXED_WALL_TIME_GOLDEN}
+    got = {r.key: r.verdict for r in claims.evaluate_targets(fixed(1e-4, 1e-6), settings, [],
+                                                             ("fig8", "fig9"))
+           if r.claim.id in timed}
+    assert got == golden.FIXED_WALL_TIME_GOLDEN
+    dear = claims.evaluate_targets(fixed(1e-4, 1e-4), settings, [], ("fig8",))
+    assert {r.verdict for r in dear if r.claim.id == "PID-cheap"} == {claims.DIFFERS}
 
 
 def test_a_tie_is_not_shown_never_holds(reduced):
