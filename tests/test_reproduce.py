@@ -36,6 +36,23 @@ def test_every_file_is_written(reduced):
         assert (out / "runs" / f"{key}.summary.json").is_file()
 
 
+def test_both_readings_have_their_figures_and_the_report_says_which_reproduces(reduced):
+    out = reduced.out
+    for name in ("fig8-R1", "fig9-R1"):
+        assert (out / f"{name}.png").stat().st_size > 10_000, name
+    r1 = studies.read_columns(out / "fig8-R1.csv")
+    direct = testbench.run(controller="mpc", scenario="lane-change", record=False,
+                           overrides=["mpc.q=0.01", "mpc.R=1"])
+    np.testing.assert_array_equal(r1["y_q0.01"], direct.signals["y"])
+    assert not np.array_equal(r1["y_q0.01"], studies.read_columns(out / "fig8.csv")["y_q0.01"])
+    text = reduced.report.read_text()
+    section = text.split("## Which reading of the cost reproduces the paper")[1].split("\n## ")[0]
+    assert "| `F8-small-slower` | not shown | holds | R = 1 |" in section
+    assert "| `F9-same-distance` | paper inconsistent | paper inconsistent | neither (paper inconsistent) |" in section
+    assert "t95 = 1.56 s in a 4 s run" in text
+    assert "a 0.0001 weight on the last input (mpc.r_last)" in text and "1e-6 weight" not in text
+
+
 def test_csv_equals_what_testbench_run_gives(reduced):
     fig8 = studies.read_columns(reduced.out / "fig8.csv")
     direct = testbench.run(controller="mpc", scenario="lane-change", record=False,
