@@ -3,7 +3,11 @@
 A claim is a function of the runs (``Evidence``) that returns what we measured and whether
 the paper's statement holds. Thresholds are part of each claim's stated measure. A claim whose
 runs are not in this reproduction (the reduced form runs fewer points) is "not checked".
-Claims marked ``structural`` are orderings and facts the reduced form must confirm in CI.
+A tie is "not shown", never "holds"; what the paper's own window or settings decide is
+"artefact of the window" or "paper inconsistent". The claims of Figs. 8/9 are judged once per
+reading of the cost (``evaluate_targets``; ``ClaimResult.key`` names the reading, ``F8-lane@R1``).
+Claims marked ``structural`` are orderings and facts the reduced form must confirm in CI; the
+expected verdict of every claim of the reduced form is in ``tests/golden_verdicts.py``.
 The claims live one module per figure (``claims_fig8`` ... ``claims_table2``); ``CLAIMS``
 lists them in the report's order, ``BY_TARGET`` by target.
 """
@@ -15,6 +19,8 @@ from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, N
                                                   PAPER_INCONSISTENT, VERDICTS, WINDOW_ARTEFACT,
                                                   Claim, ClaimResult, Evidence, Metrics, Missing,
                                                   Outcome)
+from testbench.studies.reproduce.studies import ReproduceSettings, TimingRow
+from testbench.studies.reproduce.sweep import RunData
 from testbench.studies.reproduce.targets import TARGETS
 
 __all__ = ["BY_TARGET", "CLAIMS", "DIFFERS", "HOLDS", "NOT_CHECKED", "NOT_SHOWN", "PAPER_INCONSISTENT",
@@ -45,7 +51,8 @@ def evaluate(evidence: Evidence, claims: list[Claim] | None = None,
     return results
 
 
-def evaluate_targets(runs: dict, settings, timing: list, targets: tuple[str, ...]) -> list[ClaimResult]:
+def evaluate_targets(runs: dict[str, RunData], settings: ReproduceSettings, timing: list[TimingRow],
+                     targets: tuple[str, ...]) -> list[ClaimResult]:
     """The claims of the targets, those of Figs. 8/9 once per reading (R of eq. (11))."""
     results = []
     for target in targets:
