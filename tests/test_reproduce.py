@@ -2,6 +2,8 @@
 
 import argparse
 import csv
+import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -11,6 +13,8 @@ from testbench.studies import reproduce as rp
 from testbench.core.errors import ScenarioError
 from testbench.recording.reader import read_recording
 from testbench.studies.reproduce import claims, measures, studies, sweep
+
+import golden_verdicts as golden
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +34,23 @@ def test_every_file_is_written(reduced):
         assert run.recording == out / "runs" / f"{key}.rrd"
         assert run.recording.stat().st_size > 0
         assert (out / "runs" / f"{key}.summary.json").is_file()
+
+
+def test_both_readings_have_their_figures_and_the_report_says_which_reproduces(reduced):
+    out = reduced.out
+    for name in ("fig8-R1", "fig9-R1"):
+        assert (out / f"{name}.png").stat().st_size > 10_000, name
+    r1 = studies.read_columns(out / "fig8-R1.csv")
+    direct = testbench.run(controller="mpc", scenario="lane-change", record=False,
+                           overrides=["mpc.q=0.01", "mpc.R=1"])
+    np.testing.assert_array_equal(r1["y_q0.01"], direct.signals["y"])
+    assert not np.array_equal(r1["y_q0.01"], studies.read_columns(out / "fig8.csv")["y_q0.01"])
+    text = reduced.report.read_text()
+    section = text.split("## Which reading of the cost reproduces the paper")[1].split("\n## ")[0]
+    assert "| `F8-small-slower` | not shown | holds | R = 1 |" in section
+    assert "| `F9-same-distance` | paper inconsistent | paper inconsistent | neither (paper inconsistent) |" in section
+    assert "t95 = 1.56 s in a 4 s run" in text
+    assert "a 0.0001 weight on the last input (mpc.r_last)" in text and "1e-6 weight" not in text
 
 
 def test_csv_equals_what_testbench_run_gives(reduced):
@@ -54,12 +75,14 @@ def test_a_curve_can_be_opened_from_its_recording(reduced):
 
 def test_report_lists_every_claim_with_a_verdict(reduced):
     text = reduced.report.read_text()
-    assert len(reduced.claims) == len(claims.CLAIMS)
+    # Figs. 8 and 9 are judged once per reading of the cost (R = 0 and R = 1)
+    per_reading = len(claims.BY_TARGET["fig8"]) + len(claims.BY_TARGET["fig9"])
+    assert len(reduced.claims) == len(claims.CLAIMS) + per_reading
     for result in reduced.claims:
         assert result.verdict in claims.VERDICTS
-        assert f"`{result.claim.id}`" in text
-        if result.verdict == claims.DIFFERS:
-            assert result.outcome.reason, f"{result.claim.id} differs without a reason"
+        assert f"`{result.key}`" in text
+        if result.verdict not in (claims.HOLDS, claims.NOT_CHECKED):
+            assert result.outcome.reason, f"{result.key} is {result.verdict} without a reason"
     for heading in ("## Claims", "## Measures", "## Table II", "## PID tuning", "fig8.png"):
         assert heading in text
     assert "**holds**" in text and "**differs**" in text
@@ -163,5 +186,69 @@ def test_full_form_checks_every_claim(tmp_path):
     result = rp.reproduce("all", tmp_path, studies.ReproduceSettings(progress=False))
     assert all(r.verdict != claims.NOT_CHECKED for r in result.claims)
     assert all(r.verdict == claims.HOLDS for r in result.claims if r.claim.structural)
-    # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
-    assert len(result.runs) == 5 + 4 + 4 * 10 + 2
+    # Under each of the two readings of the cost (R = 0, 1): Fig. 8's 4 q, Fig. 9's 4 more pairs
+    # and its largest-T pair run 4 s; the PID once; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
+    assert len(result.runs) == 2 * (4 + 4 + 1) + 1 + 4 * 10 + 2
+
+
+# --- golden verdicts: every claim of the reduced form, with its figures ------------------------
+
+NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _figures(text: str) -> list[float]:
+    return [float(x) for x in NUMBER.findall(text)]
+
+
+def test_every_claim_has_its_golden_verdict_and_figures(reduced):
+    """An inverted condition in any claim flips a verdict here; a new claim must be added."""
+    got = {r.key: r for r in reduced.claims}
+    missing = [f"'{k}': ({r.verdict!r}, {_figures(r.outcome.measured)})  # measured: "
+               f"{r.outcome.measured}" for k, r in got.items() if k not in golden.GOLDEN]
+    assert not missing, ("claims without an expected verdict; add to GOLDEN in "
+                         "tests/golden_verdicts.py:\n" + "\n".join(missing))
+    stale = sorted(set(golden.GOLDEN) - set(got))
+    assert not stale, f"GOLDEN lists claims the reduced form no longer has: {stale}"
+    wrong = []
+    for key, (verdict, figures) in golden.GOLDEN.items():
+        r = got[key]
+        if verdict is not None and r.verdict != verdict:
+            wrong.append(f"{key}: {r.verdict!r}, expected {verdict!r} ({r.outcome.measured}; "
+                         f"{r.outcome.reason[:120]})")
+        if figures is not None and _figures(r.outcome.measured) != pytest.approx(
+                figures, **golden.FIGURE_TOLERANCE):
+            wrong.append(f"{key}: figures {_figures(r.outcome.measured)}, expected {figures}")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_table2_verdicts_on_the_papers_own_times(reduced):
+    """The timing claims judged on Table II's printed times: deterministic, unlike ours."""
+    rows = [studies.TimingRow(c, studies.TABLE_II_LABELS[c], p, p, [p], 40, 800.0, 40.0)
+            for c, p in studies.PAPER_TABLE_II.items()]
+    ev = claims.Evidence(reduced.runs, studies.ReproduceSettings.reduced_form(), rows)
+    got = {r.key: r.verdict for r in claims.evaluate(ev, claims.BY_TARGET["table2"])}
+    assert got == golden.PAPER_TIMING_GOLDEN
+
+
+def test_wall_time_claims_on_fixed_times(reduced):
+    """PID-cheap and F9-cost judged on fixed per-call times; PID made dearer flips PID-cheap."""
+    def fixed(mpc: float, pid: float) -> dict:
+        return {k: dataclasses.replace(r, wall_times=np.full(len(r.wall_times), pid if "pid" in k else mpc))
+                for k, r in reduced.runs.items()}
+
+    settings = studies.ReproduceSettings.reduced_form()
+    timed = {key.split("@")[0] for key in golden.FIXED_WALL_TIME_GOLDEN}
+    got = {r.key: r.verdict for r in claims.evaluate_targets(fixed(1e-4, 1e-6), settings, [],
+                                                             ("fig8", "fig9"))
+           if r.claim.id in timed}
+    assert got == golden.FIXED_WALL_TIME_GOLDEN
+    dear = claims.evaluate_targets(fixed(1e-4, 1e-4), settings, [], ("fig8",))
+    assert {r.verdict for r in dear if r.claim.id == "PID-cheap"} == {claims.DIFFERS}
+
+
+def test_a_tie_is_not_shown_never_holds(reduced):
+    """Under R = 0 every q gives the same curve: each q comparison is "not shown", with why."""
+    for r in reduced.claims:
+        if r.reading == 0.0 and r.claim.id.startswith("F8-") and r.claim.id != "F8-lane":
+            assert r.verdict == claims.NOT_SHOWN, r.key
+            assert "q scales the cost" in r.outcome.reason or "same response" in r.outcome.reason
