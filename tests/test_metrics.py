@@ -3,9 +3,11 @@
 import math
 
 import numpy as np
+import pytest
 
-from controllers.safety import greibe_distance
+from controllers.safety import KMH, MPS, greibe_distance
 from testbench.assembly.metrics import rectangle_clearance, rectangle_corners
+from testbench.core.errors import ScenarioError
 
 
 def _rect(x, y, heading=0.0):
@@ -48,3 +50,11 @@ def test_pruned_minimum_equals_the_full_minimum():
     assert min_rectangle_clearance(ego, lead) == rectangle_clearance(ego, lead).min()
     far = rectangle_corners(np.linspace(20, 60, n), np.full(n, 7.5), np.zeros(n), 4.7, 1.8)
     assert min_rectangle_clearance(far, lead) == rectangle_clearance(far, lead).min()
+
+
+def test_greibe_distance_reads_v_in_kmh_or_in_mps():
+    assert math.isclose(greibe_distance(30.0, 0.8, reading=KMH), 108.0**2 / 200.0)
+    assert math.isclose(greibe_distance(30.0, 0.8, reading=MPS), 30.0**2 / 200.0)  # 4.5 m
+    assert math.isclose(greibe_distance(30.0, 0.8, MPS) * 3.6**2, greibe_distance(30.0, 0.8))
+    with pytest.raises(ScenarioError, match=r"reading = 'mph': use 'km/h'"):
+        greibe_distance(30.0, 0.8, reading="mph")

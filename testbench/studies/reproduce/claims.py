@@ -10,7 +10,8 @@ lists them in the report's order, ``BY_TARGET`` by target.
 
 from __future__ import annotations
 
-from testbench.studies.reproduce import claims_fig8, claims_fig9, claims_fig10, claims_table2
+from testbench.studies.reproduce import (claims_fig8, claims_fig9, claims_fig10, claims_table2,
+                                         claims_xs)
 from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, VERDICTS, Claim,
                                                   ClaimResult, Evidence, Metrics, Missing, Outcome)
 from testbench.studies.reproduce.targets import TARGETS
@@ -19,9 +20,10 @@ __all__ = ["BY_TARGET", "CLAIMS", "DIFFERS", "HOLDS", "NOT_CHECKED", "VERDICTS",
            "Evidence", "Metrics", "Missing", "Outcome", "evaluate"]
 
 BY_TARGET: dict[str, list[Claim]] = {"fig8": claims_fig8.CLAIMS, "fig9": claims_fig9.CLAIMS,
-                                     "fig10": claims_fig10.CLAIMS, "table2": claims_table2.CLAIMS}
+                                     "fig10": claims_fig10.CLAIMS + claims_xs.CLAIMS,
+                                     "table2": claims_table2.CLAIMS}
 """The claims of each target of ``testbench reproduce`` (Fig. 8 includes the PID against the
-MPC, Table II the paper's conclusion)."""
+MPC, Fig. 10 the x_s sensitivity study, Table II the paper's conclusion)."""
 CLAIMS: list[Claim] = [c for target in TARGETS for c in BY_TARGET[target]]
 
 

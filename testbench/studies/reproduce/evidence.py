@@ -90,12 +90,27 @@ class Metrics:
     """Largest |theta| (rad)."""
     pass_time: float | None = None
     """Overtake: first time y >= gamma2 - 0.25 m (beside the lead car, clear of it)."""
+    peak_time: float | None = None
+    """Time of the first peak (None: y never turned back above half of the way)."""
+    peak_y: float = math.nan
+    """y at the first peak: the first overshoot's height (m)."""
+    after_peak: float = 0.0
+    """Oscillation after the first peak (m)."""
+    commence_time: float | None = None
+    """First time y left y(0) by more than 0.05 m."""
+    commence_gap: float | None = None
+    """lead x - ego x at the commencement (m); None without a lead car."""
 
 
 def run_metrics(run: RunData, target: float, settle: float | None,
                 monotone_through: tuple[float, ...] = (), pass_time: float | None = None) -> Metrics:
     """The measures of a run heading for the lane centre ``target``."""
     t, y, s = run.times, run.y, run.summary
+    peak = m.first_peak(y, float(y[0]) + 0.5 * (target - float(y[0])))
+    start = m.commencement(y, STUDY.lane_width)
+    gap = None
+    if start is not None and "lead_x" in run.signals:
+        gap = float(run.signals["lead_x"][start] - run.signals["x"][start])
     return Metrics(
         key=run.spec.key, t50=m.half_time(t, y, target),
         t95=m.lane_time(t, y, target, STUDY.lane_width), settle=settle,
@@ -104,7 +119,9 @@ def run_metrics(run: RunData, target: float, settle: float | None,
         compute=run.compute_time, calls=len(run.wall_times), clearance=s.get("min_clearance"),
         collision=bool(s.get("collision")), fallbacks=int(s.get("fallbacks", 0)),
         failure=run.failure, theta_max=float(np.max(np.abs(run.signals["theta"]))),
-        pass_time=pass_time)
+        pass_time=pass_time, peak_time=None if peak is None else float(t[peak]),
+        peak_y=math.nan if peak is None else float(y[peak]), after_peak=m.after_peak_oscillation(y, peak),
+        commence_time=None if start is None else float(t[start]), commence_gap=gap)
 
 
 def lane_change_metrics(run: RunData, target: float = STUDY.left_lane) -> Metrics:
@@ -121,7 +138,9 @@ def lane_change_metrics(run: RunData, target: float = STUDY.left_lane) -> Metric
 
 def overtake_metrics(run: RunData) -> Metrics:
     beside = m.first_time(run.times, run.y >= STUDY.gamma2 - 0.05 * STUDY.lane_width)
-    return run_metrics(run, STUDY.left_lane, None, (STUDY.gamma2,), beside)
+    # A car that never gets up to gamma2 is measured against its own peak, not scored for the
+    # monotone travel it did not make.
+    return run_metrics(run, STUDY.left_lane, None, (min(STUDY.gamma2, float(run.y.max())),), beside)
 
 
 class Evidence:

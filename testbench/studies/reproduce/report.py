@@ -9,6 +9,7 @@ from pathlib import Path
 
 from testbench.studies.reproduce.evidence import (DIFFERS, HOLDS, NOT_CHECKED, ClaimResult,
                                                   lane_change_metrics, overtake_metrics)
+from testbench.studies.reproduce import sensitivity
 from testbench.studies.reproduce.measures import DEFINITIONS, fmt_time
 from testbench.studies.reproduce.studies import Figure, ReproduceSettings, TimingRow
 from testbench.studies.reproduce.sweep import RunData
@@ -85,6 +86,8 @@ def render(inputs: ReportInputs) -> str:
 
     for figure in inputs.figures:
         lines += _figure_section(figure, inputs)
+    if "fig10" in inputs.targets and s.sensitivity:
+        lines += sensitivity.section(inputs.runs, s)
     if inputs.timing:
         lines += _timing_section(inputs)
     if inputs.tuning_text:
@@ -101,9 +104,9 @@ def _figure_section(figure: Figure, inputs: ReportInputs) -> list[str]:
     lines = [f"## {figure.title}", "", f"![{figure.name}]({figure.name}.png)", "",
              f"Data: [{figure.name}.csv]({figure.name}.csv) (time and y of each curve).", ""]
     if overtake:
-        lines += ["| curve | beside lead (y >= 6.75 m) | y max | excess variation | reversals | "
-                  "min clearance | end y | compute | recording |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+        lines += ["| curve | beside lead (y >= 6.75 m) | y max | first peak | after peak | excess "
+                  "variation | reversals | min clearance | end y | compute | recording |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
     else:
         lines += ["| curve | t50 | t95 | settled (2 %) | overshoot | excess variation | reversals | "
                   "compute | recording |", "|---|---|---|---|---|---|---|---|---|"]
@@ -113,7 +116,9 @@ def _figure_section(figure: Figure, inputs: ReportInputs) -> list[str]:
         rec = _rel(run.recording, inputs.out)
         if overtake:
             x = overtake_metrics(run)
-            lines.append(f"| {label} | {fmt_time(x.pass_time)} | {x.y_max:.3f} m | {x.excess:.3f} m | "
+            peak = "none" if x.peak_time is None else f"{x.peak_y:.3f} m at {x.peak_time:.2f} s"
+            lines.append(f"| {label} | {fmt_time(x.pass_time)} | {x.y_max:.3f} m | {peak} | "
+                         f"{x.after_peak:.3f} m | {x.excess:.3f} m | "
                          f"{x.reversals} | {x.clearance:.2f} m | {x.y_end:.3f} m | "
                          f"{1e3 * x.compute:.3g} ms | `{rec}` |")
         else:
@@ -154,14 +159,23 @@ def _notes(inputs: ReportInputs) -> list[str]:
         "- Settings the paper prints (q, N, T, the PID gains of Table I) are passed to each run as "
         "overrides; the limits are the scenarios': Figs. 8/9 only |delta| <= pi/8 (sec. V-B), Fig. 10 "
         "all of eq. (25), including the 0.05 rad/s rate limit that makes the overtake's steering slow.",
-        "- x_s of eq. (1) reads v in km/h: 58.3 m at 30 m/s (in m/s it would be 4.5 m, shorter than "
-        "a car). With it the 50 m start gap is already inside x_s.",
+        _xs_note(inputs),
         "- The paper shows figures, not numbers (except Tables I and II), so each verdict compares "
         "our measure with the paper's words; thresholds are in the measure column.",
         "- Compute times are wall times of one process on a shared machine; they vary by some "
         "tens of percent between runs, which matters only for the close Table II orderings.",
         "",
     ]
+
+
+def _xs_note(inputs: ReportInputs) -> str:
+    note = ("- x_s of eq. (1) reads v in km/h: 58.3 m at 30 m/s (in m/s it would be 4.5 m, shorter than "
+            "a car). With it the 50 m start gap is already inside x_s, which contradicts \"This distance "
+            "xs will determine when the controller will commence the overtaking\".")
+    if "fig10" in inputs.targets and inputs.settings.sensitivity:
+        note += (" *Sensitivity: the reading of eq. (1) and the start gap* runs Fig. 10 under both "
+                 "readings and with a 100 m gap (the `XS-` claims).")
+    return note
 
 
 def write(inputs: ReportInputs) -> Path:

@@ -10,7 +10,7 @@ from typing import Any
 
 from testbench.studies.reproduce import claims as claims_mod
 from testbench.studies.reproduce import report as report_mod
-from testbench.studies.reproduce import studies
+from testbench.studies.reproduce import sensitivity, studies
 from testbench.studies.reproduce.claims import ClaimResult
 from testbench.studies.reproduce.report import counts
 from testbench.studies.reproduce.studies import ReproduceSettings, TimingRow
@@ -53,6 +53,9 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
                                             ("fig10", studies.fig10)) if name in chosen]
     timing_specs = studies.table2_specs(settings) if "table2" in chosen else {}
     specs = [s for f in figures for s in f.specs()]
+    with_sensitivity = "fig10" in chosen and settings.sensitivity
+    if with_sensitivity:
+        specs += sensitivity.specs(settings)
     if "table2" in chosen:
         if not any(f.name == "fig10" for f in figures):
             specs += studies.fig10(settings).specs()  # the claims on Table II use Fig. 10's runs
@@ -68,6 +71,8 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
         studies.write_columns(studies.figure_columns(figure, runs), csv)
         studies.plot_figure(figure, runs, png)
         files += [png, csv]
+    if with_sensitivity:
+        files += sensitivity.write_files(runs, settings, out)
     timing = studies.table2_rows(timing_specs, runs) if timing_specs else []
     if timing:
         studies.write_table2_csv(timing, out / "table2.csv")

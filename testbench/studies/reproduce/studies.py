@@ -67,6 +67,9 @@ class ReproduceSettings:
     """Runs of each formulation for Table II (the median compute time is reported)."""
     discussion: bool = True
     """Also run the limit experiments of section VI-B (rate and heading limits halved)."""
+    sensitivity: bool = True
+    """Also run Fig. 10 under the m/s reading of eq. (1) and a 100 m start gap (``sensitivity.py``);
+    12 short runs, so the reduced form keeps them."""
     workers: int = 2
     progress: bool = True
 
