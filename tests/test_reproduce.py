@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import testbench
+from controllers.safety import KMH, MPS
 from testbench.studies import reproduce as rp
 from testbench.core.errors import ScenarioError
 from testbench.recording.reader import read_recording
-from testbench.studies.reproduce import claims, measures, studies, sweep
+from testbench.studies.reproduce import claims, measures, sensitivity, studies, sweep
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +105,37 @@ def test_table2_has_ours_beside_the_papers(reduced):
         assert float(r["ratio_ours_to_paper"]) == pytest.approx(rows[r["controller"]].ratio)
 
 
+def test_xs_sensitivity_reports_fig10_under_both_readings(reduced):
+    """Fig. 10 with x_s read with v in km/h (58.3 m) and in m/s (4.5 m), gaps 50 and 100 m."""
+    by_id = {r.claim.id: r for r in reduced.claims}
+    verdicts = {i: by_id[i].verdict for i in ("XS-commence", "XS-mps-fig10", "XS-gap100-fig10",
+                                              "XS-mps-gap100-fig10")}
+    assert verdicts == {"XS-commence": claims.HOLDS, "XS-mps-fig10": claims.HOLDS,
+                        "XS-gap100-fig10": claims.HOLDS, "XS-mps-gap100-fig10": claims.DIFFERS}
+    assert "elliptical oscillates least: no" in by_id["XS-mps-gap100-fig10"].outcome.reason
+    ev = claims.Evidence(reduced.runs, studies.ReproduceSettings.reduced_form())
+    long_gap = sensitivity.formulations(ev, sensitivity.variant(KMH, 100.0))
+    assert long_gap["mpc-sloped"].excess == pytest.approx(1.68, abs=0.01)
+    assert long_gap["mpc-straight"].excess == pytest.approx(1.90, abs=0.01)
+    mps = sensitivity.formulations(ev, sensitivity.variant(MPS, 50.0))
+    assert mps.variant.x_s == pytest.approx(4.5)
+    assert [mps[c].excess for c in ("mpc-elliptical", "mpc-sloped", "mpc-straight")] == [
+        pytest.approx(2.58, abs=0.01), pytest.approx(2.66, abs=0.01), pytest.approx(3.64, abs=0.01)]
+    # x_s reaches the controller: the overtake starts 53.8 m of gap later with the shorter x_s
+    mps_long = sensitivity.formulations(ev, sensitivity.variant(MPS, 100.0))
+    assert long_gap["mpc-straight"].commence_gap - mps_long["mpc-straight"].commence_gap == (
+        pytest.approx(58.32 - 4.5, abs=0.5))
+    # the files: a CSV equal to the runs' y, a PNG, the section with the ambiguity
+    data = studies.read_columns(reduced.out / "xs-sensitivity.csv")
+    run = reduced.runs[sensitivity.variant(MPS, 100.0).spec("mpc-sloped", ev.settings).key]
+    np.testing.assert_array_equal(data["y_xs_mps_gap100_sloped"][:len(run.y)], run.y)
+    assert len(data["time_xs_mps_gap100"]) == len(run.times) and run.times[-1] == pytest.approx(17.0)
+    assert (reduced.out / "xs-sensitivity.png").is_file()
+    text = reduced.report.read_text()
+    assert "## Sensitivity: the reading of eq. (1) and the start gap" in text
+    assert "This distance xs will determine when the controller will commence the overtaking" in text
+
+
 def test_parallel_runs_equal_serial_runs(tmp_path):
     specs = [studies.lane_change_mpc(10, 0.1, 1.0), studies.lane_change_pid(),
              studies.overtake("mpc-straight", 4.0)]
@@ -163,5 +195,6 @@ def test_full_form_checks_every_claim(tmp_path):
     result = rp.reproduce("all", tmp_path, studies.ReproduceSettings(progress=False))
     assert all(r.verdict != claims.NOT_CHECKED for r in result.claims)
     assert all(r.verdict == claims.HOLDS for r in result.claims if r.claim.structural)
-    # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
-    assert len(result.runs) == 5 + 4 + 4 * 10 + 2
+    # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs;
+    # the x_s sensitivity: 3 variants x 4 formulations.
+    assert len(result.runs) == 5 + 4 + 4 * 10 + 2 + 3 * 4

@@ -99,7 +99,8 @@ def _f10_sloped(ev: Evidence) -> Outcome:
                        f"min(gamma2, gamma2 + S (x_s - |x - xL|)) is gamma2 for the whole approach and "
                        f"the slope acts only on the exit, after the car passed; the oscillation, while "
                        f"y settles onto gamma2 = {STUDY.gamma2} m, is the same for both edges. The paper's "
-                       f"difference needs a keep-out whose entry is sloped too (e.g. a larger gap)"))
+                       f"difference needs a keep-out whose entry is sloped too: with a 100 m gap it holds "
+                       f"(XS-gap100-fig10)"))
 
 
 @claim("F10-elliptical-least", "sec. VI-B", "Of the four constraint formulations the one that exhibits "
