@@ -26,8 +26,10 @@ DYNAMIC = ("mpc-straight", "mpc-sloped")
 
 @claim("XS-commence", "sec. I-A, eq. (1)", QUOTE_XS,
        f"with a {LONG_GAP:g} m start gap (larger than either reading of x_s), straight and sloped "
-       f"edge: the gap at which y leaves the lane (0.05 m) moves with x_s: by 58.3 - 4.5 = 53.8 m "
-       f"+- {COMMENCE_SHARE:.0%} between the km/h and the m/s reading")
+       f"edge: the gap at which y leaves the lane (0.05 m) moves with x_s: by "
+       f"{variant(KMH, LONG_GAP).x_s:.1f} - {variant(MPS, LONG_GAP).x_s:.1f} = "
+       f"{variant(KMH, LONG_GAP).x_s - variant(MPS, LONG_GAP).x_s:.1f} m +- {COMMENCE_SHARE:.0%} "
+       f"between the km/h and the m/s reading")
 def _commence(ev: Evidence) -> Outcome:
     kmh, mps = formulations(ev, variant(KMH, LONG_GAP)), formulations(ev, variant(MPS, LONG_GAP))
     fig10 = formulations(ev, variant(KMH, START_GAP))
