@@ -60,6 +60,12 @@ GOLDEN = {
     "F10-rate-limit": ("not checked", []),
     "F10-theta-limit": ("not checked", []),
     "F10-limits-slower": ("not checked", []),
+    # The x_s sensitivity (eq. (1) in km/h or m/s; start gap 50 or 100 m).
+    "XS-commence": ("holds", [88.1, 58.3, 34.3, 4.5, 53.8, 88.1, 58.3, 34.3, 4.5, 53.8, 53.8]),
+    "XS-mps-fig10": ("holds", [5.6e-09, 3.64, 3.64, 12.0, 2.66, 3.64, 3.64, 2.58, 3.64, 2.66]),
+    "XS-gap100-fig10": ("holds", [0.0, 1.9, 1.9, 9.0, 1.68, 1.9, 1.9, 0.27, 1.9, 1.68]),
+    "XS-mps-gap100-fig10": ("differs", [5.6e-09, 3.64, 3.64, 13.0, 2.75, 3.64, 3.64, 3.33, 3.64,
+                                        2.75]),
     # Table II: wall times; the verdicts are asserted on the paper's times instead (below).
     "T2-real-time": (None, None),
     "T2-elliptical-10x": (None, None),
