@@ -9,6 +9,11 @@ differs only in the keep-out constraint around the lead car:
 - ``mpc-mixed-integer``: eqs. (18)-(22), a big-M MIQP solved exactly as one QP;
 - ``mpc-straight`` / ``mpc-sloped``: eqs. (23)-(24) with a 90-degree / sloped edge (QPs).
 
+``mpc.solver`` picks who solves each call: DAQP (default, the formulations above), or
+through CasADi ipopt (any formulation but the mixed-integer one) or bonmin (the
+mixed-integer MIQP with real binaries), on the uncondensed problem
+(``controllers.mpc.casadi_solvers``), built once or, with ``mpc.rebuild``, at every call.
+
 The settings (``controllers.mpc.settings``) load without the solver, so a scenario can be
 checked without DAQP; the formulations load when ``make_mpc`` first builds one.
 """
@@ -50,6 +55,8 @@ def make_mpc(name: str, settings: MpcSettings | None = None) -> DiscreteBlock:
     if name not in SETTINGS:
         raise ScenarioError(f"controller {name!r} is not an MPC formulation: use one of "
                             f"{', '.join(FORMULATIONS)}")
+    if settings.solver != "daqp":
+        return _make_casadi_mpc(name, settings)
     own = settings.for_class(SETTINGS[name])
     # The formulations import DAQP: deferred so that reading the settings does not load it.
     from controllers.mpc.dynamic import DynamicMpc
@@ -64,3 +71,25 @@ def make_mpc(name: str, settings: MpcSettings | None = None) -> DiscreteBlock:
     if name == "mpc-mixed-integer":
         return MixedIntegerMpc(name, own)
     return DynamicMpc(name, own, slope_deg=90.0 if name == "mpc-straight" else own.slope_deg)
+
+
+SOLVER_FORMULATIONS = {
+    "ipopt": ("mpc", "mpc-elliptical", "mpc-straight", "mpc-sloped"),
+    "bonmin": ("mpc-mixed-integer",),
+}
+"""Which formulations each CasADi solver takes: ipopt would relax the binaries, and bonmin
+on a problem without integers is only ipopt."""
+
+
+def _make_casadi_mpc(name: str, settings: MpcSettings) -> DiscreteBlock:
+    """The formulation ``name`` solved by ipopt or bonmin (CasADi loads only here)."""
+    solver = settings.solver
+    if name not in SOLVER_FORMULATIONS[solver]:
+        other = "bonmin" if solver == "ipopt" else "ipopt"
+        raise ScenarioError(
+            f"mpc setting solver = {solver!r} does not solve {name}: use solver = 'daqp' or "
+            f"{other!r}" + (" (ipopt would relax the binaries)" if name == "mpc-mixed-integer" else ""))
+    from controllers.mpc.casadi_solvers import CasadiMpc
+
+    slope = 90.0 if name == "mpc-straight" else settings.slope_deg
+    return CasadiMpc(name, settings, name, slope_deg=slope)

@@ -26,6 +26,9 @@ from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE
 
 S = TypeVar("S", bound="OcpSettings")
 
+SOLVERS = ("daqp", "ipopt", "bonmin")
+"""The values of ``mpc.solver``."""
+
 
 def _bad(settings: Any, name: str, why: str) -> None:
     raise ScenarioError(f"mpc setting {name} = {getattr(settings, name)!r}: {why}")
@@ -82,6 +85,15 @@ class OcpSettings(PeriodicSettings):
     picks the smallest such input and changes the optimal cost by <= r_last*delta_max^2."""
     qp_iter_limit: int = 1000
     """Iteration limit of each QP solve; reaching it counts as a failed solve."""
+    solver: str = "daqp"
+    """Who solves each call: "daqp" (the condensed QP set up once, hot-started; the
+    elliptical NLP as sequential DAQP QPs; the MIQP reduced exactly to one QP), or through
+    CasADi on the uncondensed problem: "ipopt" (any formulation but the mixed-integer one;
+    the elliptical NLP as a general NLP) or "bonmin" (the mixed-integer MIQP with real
+    binaries, branch and bound)."""
+    rebuild: bool = False
+    """Formulate the problem and hand it to the solver anew at every call, as YALMIP does
+    (the thesis' MATLAB); False builds it once and only updates the data per call."""
 
     @classmethod
     def lane_change(cls: type[S], q: float = 1.0, N: int = 10, T: float = 0.1,
@@ -112,6 +124,10 @@ class OcpSettings(PeriodicSettings):
             _bad(self, "r_last", "must be a small number > 0 (keeps the QP strictly convex)")
         if int(self.qp_iter_limit) < 1:
             _bad(self, "qp_iter_limit", "must be >= 1")
+        if self.solver not in SOLVERS:
+            _bad(self, "solver", f"use one of {', '.join(repr(n) for n in SOLVERS)}")
+        if not isinstance(self.rebuild, (bool, np.bool_)):
+            _bad(self, "rebuild", "must be true or false")
 
 
 @dataclass
