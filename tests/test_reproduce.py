@@ -104,6 +104,32 @@ def test_table2_has_ours_beside_the_papers(reduced):
         assert float(r["ratio_ours_to_paper"]) == pytest.approx(rows[r["controller"]].ratio)
 
 
+def test_table2_with_casadi_solvers_says_which_orderings_depend_on_the_tools(reduced):
+    rows = {r.controller: r for r in reduced.tools}
+    assert {c: r.solver for c, r in rows.items()} == {
+        "mpc-mixed-integer": "bonmin", "mpc-elliptical": "ipopt", "mpc-straight": "ipopt",
+        "mpc-sloped": "ipopt"}
+    for controller, row in rows.items():
+        run = reduced.runs[f"overtake-{controller}-{row.solver}-rebuild"]
+        assert run.summary["fallbacks"] == 0 and run.failure is None
+        assert row.ours == pytest.approx(float(np.median(run.wall_times)) * 40)
+        assert set(run.statuses) <= {"ok", "slack"}
+    # bonmin's branch and bound is far slower per call than ipopt on any formulation
+    assert rows["mpc-mixed-integer"].ours > 10 * max(rows[c].ours for c in rows if c != "mpc-mixed-integer")
+    verdicts = {r.claim.id: r.verdict for r in reduced.claims}
+    assert verdicts["T2-qp-fastest-tools"] == claims.HOLDS
+    assert verdicts["T2-elliptical-slowest-tools"] == claims.DIFFERS
+    assert verdicts["T2-elliptical-10x-tools"] == claims.DIFFERS
+    assert verdicts["T2-real-time-tools"] == claims.DIFFERS
+    text = reduced.report.read_text()
+    assert "### Table II with the thesis' kind of tools" in text
+    assert "| Mixed Integer (bonmin) | bonmin | 3.22 |" in text
+    assert "depends on the tools |" in text
+    with (reduced.out / "table2-tools.csv").open(newline="") as f:
+        table = list(csv.DictReader(f))
+    assert [r["solver"] for r in table] == ["bonmin", "ipopt", "ipopt", "ipopt"]
+
+
 def test_parallel_runs_equal_serial_runs(tmp_path):
     specs = [studies.lane_change_mpc(10, 0.1, 1.0), studies.lane_change_pid(),
              studies.overtake("mpc-straight", 4.0)]
@@ -163,5 +189,11 @@ def test_full_form_checks_every_claim(tmp_path):
     result = rp.reproduce("all", tmp_path, studies.ReproduceSettings(progress=False))
     assert all(r.verdict != claims.NOT_CHECKED for r in result.claims)
     assert all(r.verdict == claims.HOLDS for r in result.claims if r.claim.structural)
-    # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs.
-    assert len(result.runs) == 5 + 4 + 4 * 10 + 2
+    # Fig. 8: 4 q + PID; Fig. 9: 4 more pairs; Fig. 10 and Table II: 4 x 10 timed; 2 limit runs;
+    # Table II with CasADi: 4 runs of 12 s.
+    assert len(result.runs) == 5 + 4 + 4 * 10 + 2 + 4
+    tools = {r.controller: r for r in result.tools}
+    assert all(r.calls == 40 for r in tools.values())
+    # measured over the 40 calls (issue 12: bonmin 88.5 s, the ipopt runs 1.25-1.6 s)
+    assert tools["mpc-mixed-integer"].ours > 12.0 > max(r.ours for r in tools.values()
+                                                        if r.solver == "ipopt")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from testbench.studies.reproduce import measures as m
-from testbench.studies.reproduce.evidence import Evidence, Outcome, claim_list, verdict
+from testbench.studies.reproduce.evidence import Evidence, Missing, Outcome, claim_list, verdict
 from testbench.studies.reproduce.studies import FORMULATIONS, PAPER_TABLE_II
 
 CLAIMS, claim = claim_list()
@@ -107,3 +107,100 @@ def _conclusion(ev: Evidence) -> Outcome:
     calm = x["mpc-sloped"].excess <= min(x["mpc-straight"].excess, x["mpc-mixed-integer"].excess) + 1e-9
     return Outcome(f"compute {1e3 * s.ours:.3g} ms; excess variation {x['mpc-sloped'].excess:.3g} m",
                    *verdict(fast and calm, "the sloped edge is not the best trade-off in our runs"))
+
+
+# --- Table II with the general-purpose solvers (ipopt, bonmin through CasADi) ----------------
+
+
+TOOLS = ("measured with ipopt (dynamic edges, elliptical) and bonmin (mixed integer, real binaries) "
+         "through CasADi, the problem formulated and handed to the solver anew at every call as "
+         "YALMIP does; times of the 40 calls of the 12 s overtake")
+
+
+def _rows(ev: Evidence, tools: bool) -> dict[str, object]:
+    get = ev.tools_row if tools else ev.timing_row
+    return {c: get(c) for c in FORMULATIONS}
+
+
+def _ordering_real_time(r) -> bool:
+    return all(r[c].ours < 12.0 for c in FORMULATIONS if c != "mpc-elliptical") and \
+        r["mpc-elliptical"].ours > 12.0
+
+
+def _ordering_ten(r) -> bool:
+    return r["mpc-elliptical"].ours / max(r["mpc-straight"].ours, r["mpc-sloped"].ours) > 10
+
+
+def _ordering_qp(r) -> bool:
+    mi = r["mpc-mixed-integer"].ours
+    return _faster(r["mpc-straight"].ours, mi) and _faster(r["mpc-sloped"].ours, mi)
+
+
+def _ordering_slowest(r) -> bool:
+    e = r["mpc-elliptical"].ours
+    return all(_faster(r[c].ours, e) for c in FORMULATIONS if c != "mpc-elliptical")
+
+
+def _ordering_same(r) -> bool:
+    return 0.8 <= r["mpc-sloped"].ours / r["mpc-straight"].ours <= 1.25
+
+
+ORDERINGS = (
+    ("T2-real-time", "all but elliptical below 12 s, elliptical above", _ordering_real_time),
+    ("T2-elliptical-10x", "elliptical > 10 x the slower dynamic edge", _ordering_ten),
+    ("T2-qp-fastest", "both dynamic edges > 10 % faster than mixed integer", _ordering_qp),
+    ("T2-elliptical-slowest", "elliptical > 10 % slower than every other", _ordering_slowest),
+    ("T2-straight-sloped", "sloped / straight within 0.8-1.25", _ordering_same),
+)
+"""Table II's orderings, as the claims above measure them, on any family's rows."""
+
+
+def tool_orderings(ev: Evidence) -> list[tuple[str, str, bool | None, bool | None]]:
+    """(claim id, ordering, holds with DAQP, holds with CasADi) per ordering; None = not run."""
+    out = []
+    for cid, text, check in ORDERINGS:
+        found = []
+        for tools in (False, True):
+            try:
+                found.append(check(_rows(ev, tools)))
+            except Missing:
+                found.append(None)
+        out.append((cid, text, found[0], found[1]))
+    return out
+
+
+def _times(r) -> str:
+    return ", ".join(f"{r[c].label} {r[c].ours:.3g} s" for c in FORMULATIONS)
+
+
+def _tools_claim(cid: str, quote: str, measure: str, check, why_not: str) -> None:
+    """Register claim ``cid`` measured on the CasADi family, saying whether DAQP agrees."""
+    def outcome(ev: Evidence) -> Outcome:
+        r = _rows(ev, True)
+        ok = check(r)
+        try:
+            same = check(_rows(ev, False)) == ok
+            note = ("; same verdict with DAQP" if same else
+                    "; DAQP gives the other verdict: this ordering depends on the tools")
+        except Missing:
+            note = ""
+        return Outcome(_times(r) + note, *verdict(ok, why_not))
+
+    claim(f"{cid}-tools", "Table II (CasADi)", quote, f"{measure}; {TOOLS}")(outcome)
+
+
+_QUOTES = {c.id: c.quote for c in CLAIMS}
+_tools_claim("T2-real-time", _QUOTES["T2-real-time"], "each formulation's time against 12 s",
+             _ordering_real_time, "bonmin's branch and bound takes about 2 s per call (88 s for the "
+             "run; the thesis' bnb 3.22 s), and ipopt solves the ellipse in about the time of a QP")
+_tools_claim("T2-elliptical-10x", _QUOTES["T2-elliptical-10x"],
+             "elliptical / the slower dynamic edge > 10", _ordering_ten,
+             "ipopt solves the elliptical NLP in a few iterations, like the QPs it also solves here; "
+             "the per-call cost is CasADi's building of the problem, the same for all")
+_tools_claim("T2-qp-fastest", _QUOTES["T2-qp-fastest"], "both dynamic edges > 10 % faster than "
+             "mixed integer", _ordering_qp, "")
+_tools_claim("T2-elliptical-slowest", _QUOTES["T2-elliptical-slowest"],
+             "elliptical > 10 % slower than every other", _ordering_slowest,
+             "bonmin on the MIQP is by far the slowest")
+_tools_claim("T2-straight-sloped", _QUOTES["T2-straight-sloped"], "sloped / straight within 0.8-1.25",
+             _ordering_same, "the two ipopt runs differ in iterations and in timing noise")

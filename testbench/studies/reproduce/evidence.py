@@ -128,10 +128,13 @@ class Evidence:
     """The runs of a reproduction and their measures, looked up by what a claim needs."""
 
     def __init__(self, runs: dict[str, RunData], settings: ReproduceSettings,
-                 timing: list[TimingRow] | None = None) -> None:
+                 timing: list[TimingRow] | None = None,
+                 tools: list[TimingRow] | None = None) -> None:
         self.runs = runs
         self.settings = settings
         self.timing = {row.controller: row for row in timing or []}
+        self.tools = {row.controller: row for row in tools or []}
+        """Table II with ipopt / bonmin through CasADi, rebuilt per call (``table2_tools``)."""
         self._cache: dict[str, Metrics] = {}
 
     def run(self, spec: RunSpec, why: str = "") -> RunData:
@@ -186,6 +189,12 @@ class Evidence:
 
     def curve_distance(self, a: RunSpec, b: RunSpec) -> float:
         return m.curve_distance(self.run(a).y, self.run(b).y)
+
+    def tools_row(self, controller: str) -> TimingRow:
+        row = self.tools.get(controller)
+        if row is None:
+            raise Missing(f"Table II timing of {FORMULATION_LABELS[controller]} with CasADi is not run")
+        return row
 
     def timing_row(self, controller: str) -> TimingRow:
         row = self.timing.get(controller)

@@ -29,6 +29,8 @@ class ReportInputs:
     total_wall: float
     tuning_text: str | None = None
     command: str = ""
+    tools: list[TimingRow] | None = None
+    """Table II with ipopt / bonmin through CasADi, rebuilt per call (``table2_tools``)."""
 
 
 def _cell(text: str) -> str:
@@ -87,6 +89,8 @@ def render(inputs: ReportInputs) -> str:
         lines += _figure_section(figure, inputs)
     if inputs.timing:
         lines += _timing_section(inputs)
+    if inputs.tools:
+        lines += _tools_section(inputs)
     if inputs.tuning_text:
         lines += ["## PID tuning with python-control", "",
                   "![PID step responses](pid-tuning.png)", "",
@@ -139,6 +143,41 @@ def _timing_section(inputs: ReportInputs) -> list[str]:
     for r in inputs.timing:
         lines.append(f"| {r.label} | {r.paper:.2f} | {r.ours:.4f} | {r.median:.4f} | 1/{1 / r.ratio:.0f} "
                      f"| {r.calls} | {r.qp_solves:.0f} | {r.iterations:.0f} | {r.per_call_ms:.3g} ms |")
+    lines.append("")
+    return lines
+
+
+def _tools_section(inputs: ReportInputs) -> list[str]:
+    """Table II with the general-purpose solvers, and which orderings depend on the tools."""
+    from testbench.studies.reproduce.claims_table2 import tool_orderings
+    from testbench.studies.reproduce.evidence import Evidence
+    from testbench.studies.reproduce.table2_tools import PAPER_CALLS
+
+    s = inputs.settings
+    lines = ["### Table II with the thesis' kind of tools: ipopt and bonmin through CasADi", "",
+             "Our default solvers are this project's design: the QP condensed once and DAQP "
+             "hot-started, the ellipse as sequential DAQP QPs, the MIQP reduced exactly to the "
+             "straight edge's QP (the binaries are fixed by the known x(k)). Its orderings come from "
+             "that design. Here the same overtake runs with `--set mpc.solver=ipopt` (dynamic edges, "
+             "elliptical NLP) or `bonmin` (the big-M MIQP of eqs. (18)-(22) with real binaries, "
+             "branch and bound, as the thesis' YALMIP/bnb model) and `--set mpc.rebuild=true`: the "
+             "problem is formulated and handed to the solver anew at every call, as YALMIP did. "
+             f"Runs of {s.tools_duration:g} s; times are of the {PAPER_CALLS} calls of the 12 s "
+             "overtake (measured over them in a 12 s run, else the median call x "
+             f"{PAPER_CALLS}). Data: [table2-tools.csv](table2-tools.csv).", "",
+             "| constraint type | solver | paper [s] | ours, 40 calls [s] | ours per call | calls run "
+             "| ours / paper |", "|---|---|---|---|---|---|---|"]
+    for r in inputs.tools:
+        lines.append(f"| {r.label} | {r.solver} | {r.paper:.2f} | {r.ours:.3g} | "
+                     f"{1e3 * r.ours / PAPER_CALLS:.3g} ms | {r.calls} | x{r.ratio:.2g} |")
+    ev = Evidence(inputs.runs, s, inputs.timing, inputs.tools)
+    word = {True: "holds", False: "differs", None: "not run"}
+    lines += ["", "Which of Table II's orderings depend on the tools:", "",
+              "| ordering (claim) | DAQP, built once | CasADi, rebuilt per call | depends on the tools |",
+              "|---|---|---|---|"]
+    for cid, text, daqp, tools in tool_orderings(ev):
+        depends = "-" if None in (daqp, tools) else ("**yes**" if daqp != tools else "no")
+        lines.append(f"| {text} (`{cid}`) | {word[daqp]} | {word[tools]} | {depends} |")
     lines.append("")
     return lines
 

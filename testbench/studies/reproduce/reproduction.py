@@ -10,7 +10,7 @@ from typing import Any
 
 from testbench.studies.reproduce import claims as claims_mod
 from testbench.studies.reproduce import report as report_mod
-from testbench.studies.reproduce import studies
+from testbench.studies.reproduce import studies, table2_tools
 from testbench.studies.reproduce.claims import ClaimResult
 from testbench.studies.reproduce.report import counts
 from testbench.studies.reproduce.studies import ReproduceSettings, TimingRow
@@ -32,6 +32,8 @@ class ReproduceResult:
     files: list[Path] = field(default_factory=list)
     sweep_wall: float = 0.0
     total_wall: float = 0.0
+    tools: list[TimingRow] = field(default_factory=list)
+    """Table II with ipopt / bonmin through CasADi, rebuilt per call."""
 
     @property
     def report(self) -> Path:
@@ -52,6 +54,7 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
     figures = [f(settings) for name, f in (("fig8", studies.fig8), ("fig9", studies.fig9),
                                             ("fig10", studies.fig10)) if name in chosen]
     timing_specs = studies.table2_specs(settings) if "table2" in chosen else {}
+    tools_specs = table2_tools.tools_specs(settings) if "table2" in chosen else {}
     specs = [s for f in figures for s in f.specs()]
     if "table2" in chosen:
         if not any(f.name == "fig10" for f in figures):
@@ -60,6 +63,10 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
 
     sweep_start = time.perf_counter()
     runs = run_sweep(specs, runs_dir, settings.workers, settings.progress)
+    # the CasADi runs after the others, so bonmin's seconds per call do not load the machine
+    # while DAQP's milliseconds are timed
+    runs.update(run_sweep(list(tools_specs.values()), runs_dir, settings.workers, settings.progress)
+                if tools_specs else {})
     sweep_wall = time.perf_counter() - sweep_start
 
     files: list[Path] = []
@@ -73,6 +80,10 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
         studies.write_table2_csv(timing, out / "table2.csv")
         studies.plot_table2(timing, out / "table2.png")
         files += [out / "table2.png", out / "table2.csv"]
+    tools = table2_tools.tools_rows(tools_specs, runs) if tools_specs else []
+    if tools:
+        table2_tools.write_tools_csv(tools, out / "table2-tools.csv")
+        files.append(out / "table2-tools.csv")
 
     tuning_text = None
     if set(chosen) == set(TARGETS):
@@ -82,14 +93,14 @@ def reproduce(targets: str | list[str] | tuple[str, ...], out: str | Path,
         write_csv(tuned, out / "pid-tuning.csv")
         files += [out / "pid-tuning.png", out / "pid-tuning.csv"]
 
-    evidence = claims_mod.Evidence(runs, settings, timing)
+    evidence = claims_mod.Evidence(runs, settings, timing, tools)
     relevant = [c for target in chosen for c in claims_mod.BY_TARGET[target]]
     results = claims_mod.evaluate(evidence, relevant)
     total_wall = time.perf_counter() - start
     inputs = report_mod.ReportInputs(out, chosen, settings, figures, runs, results, timing,
-                                     sweep_wall, total_wall, tuning_text, command)
+                                     sweep_wall, total_wall, tuning_text, command, tools)
     files.append(report_mod.write(inputs))
-    return ReproduceResult(out, chosen, runs, results, timing, files, sweep_wall, total_wall)
+    return ReproduceResult(out, chosen, runs, results, timing, files, sweep_wall, total_wall, tools)
 
 
 def reproduce_command(args: argparse.Namespace) -> int:

@@ -67,6 +67,10 @@ class ReproduceSettings:
     """Runs of each formulation for Table II (the median compute time is reported)."""
     discussion: bool = True
     """Also run the limit experiments of section VI-B (rate and heading limits halved)."""
+    tools_duration: float | None = 12.0
+    """Length of Table II's runs with the general-purpose solvers through CasADi (ipopt,
+    bonmin; the problem built anew at every call, as YALMIP): s, None = not run. bonmin
+    takes about 2 s per call, so the reduced form runs only the first calls."""
     workers: int = 2
     progress: bool = True
 
@@ -74,7 +78,7 @@ class ReproduceSettings:
     def reduced_form(cls, **changes: object) -> "ReproduceSettings":
         """CI's form: q in {1, 10000}, (N, T) in {(10, 0.1), (4, 0.5)}, three timing runs."""
         base = dict(reduced=True, q_values=(1.0, 10000.0), horizons=((10, 0.1), (4, 0.5)),
-                    timing_repeats=3, discussion=False)
+                    timing_repeats=3, discussion=False, tools_duration=0.9)
         base.update(changes)
         return cls(**base)
 
@@ -83,6 +87,8 @@ class ReproduceSettings:
             raise ScenarioError(f"workers = {self.workers}: need at least 1")
         if self.timing_repeats < 1:
             raise ScenarioError(f"timing repeats = {self.timing_repeats}: need at least 1")
+        if self.tools_duration is not None and not self.tools_duration > 0:
+            raise ScenarioError(f"tools duration = {self.tools_duration}: must be > 0 s, or None")
         if not self.overtake_duration > 0:
             raise ScenarioError(f"overtake duration = {self.overtake_duration}: must be > 0 s")
 
@@ -248,6 +254,9 @@ class TimingRow:
     """QP (active-set) iterations of the whole run, summed over calls: deterministic, unlike time."""
     qp_solves: float = math.nan
     """QPs solved over the run (the elliptical NLP solves several per call)."""
+    solver: str = "daqp"
+    """Who solved the calls: "daqp" (this project's design), or "ipopt"/"bonmin" through
+    CasADi with the problem built anew at every call (``table2_tools``)."""
 
     @property
     def median(self) -> float:
