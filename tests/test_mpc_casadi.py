@@ -193,3 +193,18 @@ def test_a_solver_that_does_not_fit_is_one_line_exit_2(controller, solver, word,
 def test_unknown_solver_is_a_scenario_error():
     with pytest.raises(ScenarioError, match="solver = 'gurobi'.*'daqp', 'ipopt', 'bonmin'"):
         make_mpc("mpc-sloped", MpcSettings(solver="gurobi"))
+
+
+@pytest.mark.parametrize("controller", ["mpc-sloped", "mpc-elliptical", "mpc-mixed-integer"])
+def test_daqp_rebuilt_every_call_answers_as_built_once(controller):
+    """mpc.rebuild with DAQP condenses and sets the QP up anew per call (no hot start): the
+    same QPs, so the same answers up to round-off; it costs more per call."""
+    once = testbench.run(controller=controller, scenario="overtake", record=False)
+    every = testbench.run(controller=controller, scenario="overtake", record=False,
+                          overrides=["mpc.rebuild=true"])
+    # two exact solves of one QP differ by round-off, amplified by the condition of its
+    # Hessian (cold vs hot start take different active-set paths): eps cond(H) |y|
+    H = make_mpc(controller, once.scenario.mpc_settings).qp.H
+    bound = np.finfo(float).eps * np.linalg.cond(H) * np.max(np.abs(once.signals["y"]))
+    np.testing.assert_allclose(every.signals["y"], once.signals["y"], rtol=0, atol=bound)
+    assert np.median(every.blocks[controller].wall_times) > np.median(once.blocks[controller].wall_times)

@@ -42,6 +42,10 @@ class EllipticalMpc(KeepOutMpc):
         # rows, the others keep the QP's defaults.
         self._rho = self.qp.rho_default.copy()
 
+    def _rebuild(self) -> None:
+        super()._rebuild()
+        self._rho = self.qp.rho_default.copy()
+
     def pass_side(self, lead: Lead, y0: float) -> float:
         """+1 to pass on the left (y > yL), -1 on the right."""
         s = self.settings

@@ -116,6 +116,9 @@ class MpcBlock:
     def _reset_solver(self) -> None:
         """Formulations with a workspace re-create it here."""
 
+    def _rebuild(self) -> None:
+        """``rebuild = true``: formulate the problem anew before this call (as YALMIP)."""
+
     # -- helpers for formulations -----------------------------------------------------
     def shifted_plan(self, t: float) -> np.ndarray | None:
         """The previous plan as seen from time t (held on its last input), or None."""
@@ -160,6 +163,8 @@ class MpcBlock:
             if not (math.isfinite(x0) and math.isfinite(y0) and math.isfinite(th0)):
                 plan = Plan(np.zeros(s.N), "bad_input", False)
             else:
+                if s.rebuild:
+                    self._rebuild()
                 plan = self._plan(t, x0, y0, th0, self.clip_applied(u_applied), lead)
         except Exception as exc:  # never let a solver problem end the run
             plan = Plan(np.zeros(s.N), f"error:{type(exc).__name__}", False)
@@ -234,6 +239,12 @@ class QpMpcBlock(MpcBlock):
 
     def _reset_solver(self) -> None:
         self.qp.setup()
+
+    def _rebuild(self) -> None:
+        """Condense the QP and set up a new DAQP workspace (no hot start) for this call."""
+        self.qp = HorizonQP(self.settings, self.model, self.n_extra)
+        self._bu = self.qp.bu.copy()
+        self._bl = self.qp.bl.copy()
 
     def keep_out_bounds(self, t: float, xk: np.ndarray, lead: Lead) -> KeepOut:
         """Lower bounds on y(1..N), one array per extra row group (-INF = absent), or a
