@@ -208,3 +208,24 @@ def test_daqp_rebuilt_every_call_answers_as_built_once(controller):
     bound = np.finfo(float).eps * np.linalg.cond(H) * np.max(np.abs(once.signals["y"]))
     np.testing.assert_allclose(every.signals["y"], once.signals["y"], rtol=0, atol=bound)
     assert np.median(every.blocks[controller].wall_times) > np.median(once.blocks[controller].wall_times)
+
+
+def test_the_readme_solver_commands_run(tmp_path):
+    """README "Controllers", Solvers: every command shown, as written, in a fresh folder."""
+    import shlex
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    part = readme.split("**Solvers.**", 1)[1].split("## ", 1)[0]
+    commands = [line.split("#")[0].strip() for line in part.splitlines()
+                if line.startswith("    testbench run")]
+    assert len(commands) == 3
+    for command in commands:
+        argv = shlex.split(command)[1:]
+        p = subprocess.run([sys.executable, "-m", "testbench", *argv], capture_output=True,
+                           text=True, cwd=tmp_path)
+        assert p.returncode == 0, (command, p.stderr)
+        assert "completed             yes" in p.stdout and "fallbacks             0" in p.stdout, command
+        assert "NLP0012I" not in p.stdout  # bonmin's own log stays off the output
