@@ -1,7 +1,7 @@
 """MPC figures: per-call latency of every formulation, the 12 s overtake's total controller
 time against the thesis' Table II, and the solution quality against reference solvers.
 
-Run: python benchmarks/bench_mpc.py [--repeats N] [--no-check] [--alternatives]
+Run: python benchmarks/bench_mpc.py [--repeats N] [--no-check] [--alternatives] [--casadi]
 
 Per-call latency is the scheduler's wall time of one ``step`` (Python included), gathered
 over ``--repeats`` closed-loop runs through ``testbench.run`` on one core. Two settings:
@@ -157,6 +157,32 @@ def alternatives(r_ell, r_mi) -> None:
         every=8)
 
 
+CASADI_CASES = (  # (formulation, solver, duration of the run in s)
+    ("mpc-straight", "ipopt", 12.0),
+    ("mpc-sloped", "ipopt", 12.0),
+    ("mpc-elliptical", "ipopt", 12.0),
+    ("mpc-mixed-integer", "bonmin", 3.0),  # ~2 s per call: the first 10 calls only
+)
+
+
+def casadi_latency() -> None:
+    """Per-call latency of the product's ``mpc.solver = ipopt / bonmin`` (through CasADi),
+    built once and rebuilt every call (``mpc.rebuild``, as YALMIP), in closed loop."""
+    for name, solver, duration in CASADI_CASES:
+        for rebuild in (False, True):
+            overrides = [f"mpc.solver={solver}", f"mpc.rebuild={str(rebuild).lower()}"]
+            r = testbench.run(controller=name, scenario="overtake", record=False,
+                              overrides=overrides, duration=duration)
+            if not r.ok:
+                raise SystemExit(f"{name} with {solver} failed: {r.failure}")
+            wall = r.blocks[name].wall_times
+            med, p95, mx = stats(wall, 1e3)
+            total40 = float(np.median(wall)) * 40
+            print(f"{name:<19} {solver:<6} {'rebuilt' if rebuild else 'once':<8} calls {wall.size:3d}"
+                  f"  median {med:8.2f}  p95 {p95:8.2f}  max {mx:8.2f} ms;  40 calls ~{total40:7.2f} s"
+                  f"  (Table II {TABLE_II[name]:.2f} s)")
+
+
 def run_settings(r) -> MpcSettings:
     """The MpcSettings the run's controller had (the scenario's typed [mpc] table)."""
     return r.scenario.mpc_settings
@@ -168,6 +194,8 @@ def main() -> None:
     ap.add_argument("--no-check", action="store_true", help="skip the reference-solver check")
     ap.add_argument("--alternatives", action="store_true",
                     help="also time ipopt, sqpmethod+daqp and bonmin on the same calls")
+    ap.add_argument("--casadi", action="store_true",
+                    help="also time mpc.solver = ipopt / bonmin, built once and rebuilt per call")
     args = ap.parse_args()
     where = machine()
     pin_to_one_core()
@@ -225,6 +253,10 @@ def main() -> None:
     if args.alternatives:
         print("\n## general-purpose solvers on the same calls (warm start: the shifted plan)")
         alternatives(results["mpc-elliptical"][0], results["mpc-mixed-integer"][0])
+
+    if args.casadi:
+        print("\n## mpc.solver = ipopt / bonmin (CasADi), per-call wall time of step()")
+        casadi_latency()
 
     print("\n## goals")
     for v in verdicts:
