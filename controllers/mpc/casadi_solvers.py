@@ -36,6 +36,7 @@ from controllers.mpc.dynamic import dynamic_ymin
 from controllers.mpc.ocp import (SLACK_REPORT, Lead, MpcBlock, Plan, ellipse_polygon,
                                  profile_arrays)
 from controllers.mpc.settings import MpcSettings, OcpSettings
+from testbench.core.errors import ScenarioError
 
 NLP_TOL = 1e-9
 """ipopt's ``tol``, its absolute dual, primal and complementarity tolerances and its bound
@@ -237,7 +238,12 @@ class CasadiMpc(MpcBlock):
             self.inputs = ("x", "y", "theta", "delta")
         self._problem: Formulated | None = None
         if not settings.rebuild:
-            self._problem = formulate(formulation, settings, settings.solver)
+            try:
+                self._problem = formulate(formulation, settings, settings.solver)
+            except RuntimeError as error:  # CasADi's own: e.g. the plug-in cannot load
+                first = str(error).strip().splitlines()[-1] if str(error).strip() else "no message"
+                raise ScenarioError(f"mpc setting solver = {settings.solver!r}: CasADi cannot set "
+                                    f"up {formulation} ({first}); use solver = 'daqp'") from None
 
     def _plan(self, t: float, x0: float, y0: float, th0: float, u_prev: float,
               lead: Lead | None) -> Plan:

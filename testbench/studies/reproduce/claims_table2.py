@@ -16,7 +16,8 @@ SOLVERS = ("The paper's times are YALMIP with bnb (mixed integer), fmincon (elli
            "solver on 2018 MATLAB, including YALMIP's per-call model building; ours are the "
            "controller's step() only, with the QP condensed once and DAQP hot-started, the "
            "elliptical NLP as sequential DAQP QPs and the MIQP reduced to one QP (x(k) is known), "
-           "all from Python.")
+           "all from Python. The *-tools claims measure the thesis' kind of tools (ipopt, bonmin, "
+           "rebuilt per call).")
 
 
 @claim("T2-real-time", "Table II, sec. V-C", "For the MPC to be able to control the vehicle online on "
