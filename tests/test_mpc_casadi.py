@@ -65,6 +65,10 @@ def input_bound(block, d, inputs, tol):
             a = 2 * (y[k] - ly) / s.y_s ** 2
             soft_rows.append((k, a * Gy[k]))
             H -= 2 * s.slack_weight * (1.0 - g[k]) * (2 / s.y_s ** 2) * np.outer(Gy[k], Gy[k])
+    keep_out = None  # the mixed-integer rows of the selected modes: y >= gamma of the mode
+    if block.name == "mpc-mixed-integer" and "modes" in d.arrays:
+        keep_out = np.where(d.arrays["modes"] == 2, inputs[5] + s.y_s, s.gamma1_value)
+        soft_rows += [(k, Gy[k]) for k in range(N) if y[k] < keep_out[k]]
     for _, a in soft_rows:
         H += 2 * s.slack_weight * np.outer(a, a)
     # the dynamics rows may be violated by 2 tol each: the states drift from Gz u by dy
@@ -99,6 +103,9 @@ def input_bound(block, d, inputs, tol):
         th = d.arrays["prediction"][1:, 3]
         if s.theta_max is not None:
             ineq(Gth[k], s.theta_max - abs(th[k]))
+    if keep_out is not None:
+        for k in range(N):
+            ineq(Gy[k], y[k] - keep_out[k])
     if len(inputs) > 4 and block.name == "mpc-elliptical":
         for k in np.flatnonzero(g >= 1.0):
             ineq(np.abs(2 * (y[k] - ly) / s.y_s ** 2) * Gy[k], g[k] - 1.0)
@@ -161,7 +168,9 @@ def test_ipopt_answers_as_daqp_within_its_tolerance(controller):
 
 def test_bonmin_finds_the_exact_mixed_integer_optimum():
     """bonmin's branch and bound on the big-M MIQP and the DAQP reduction to one QP agree
-    on the first calls of the overtake (cost to ipopt's tolerance, relative)."""
+    on the first calls of the overtake: the same binaries, and the applied input and the
+    predicted path within the bound derived from the NLP tolerance (bonmin solves its NLPs
+    with ipopt at NLP_TOL)."""
     r = testbench.run(controller="mpc-mixed-integer", scenario="overtake", record=False, duration=1.0)
     s = r.scenario.mpc_settings
     exact = make_mpc("mpc-mixed-integer", s)
@@ -172,8 +181,12 @@ def test_bonmin_finds_the_exact_mixed_integer_optimum():
         bonmin.step(t, inputs)
         de, db = exact.diagnostics, bonmin.diagnostics
         assert db.status in ("ok", "slack"), db.status
-        assert db.scalars["cost"] == pytest.approx(de.scalars["cost"], rel=1e3 * NLP_TOL, abs=1e3 * NLP_TOL)
-        assert db.arrays["plan"][0] == pytest.approx(de.arrays["plan"][0], abs=1e-6)
+        assert np.array_equal(db.arrays["modes"], de.arrays["modes"])  # the same binaries
+        # with the binaries fixed, bonmin's last NLP is ipopt's: the same derived bound
+        du = input_bound(exact, de, inputs, NLP_TOL)
+        assert abs(db.arrays["plan"][0] - de.arrays["plan"][0]) <= du[0], t
+        err = np.abs(db.arrays["prediction"][1:, 2] - de.arrays["prediction"][1:, 2])
+        assert np.all(err <= np.abs(exact.model.Gy) @ du), (t, err)
 
 
 @pytest.mark.parametrize("controller, solver, word", [
