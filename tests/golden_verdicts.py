@@ -72,6 +72,13 @@ GOLDEN = {
     "T2-qp-fastest": (None, None),
     "T2-elliptical-slowest": (None, None),
     "T2-straight-sloped": (None, None),
+    # Table II with the CasADi solvers: wall times too (their verdicts on the robust orderings,
+    # bonmin far above ipopt, are asserted in test_reproduce.py's tools test).
+    "T2-real-time-tools": (None, None),
+    "T2-elliptical-10x-tools": (None, None),
+    "T2-qp-fastest-tools": (None, None),
+    "T2-elliptical-slowest-tools": (None, None),
+    "T2-straight-sloped-tools": (None, None),
     "conclusion-sloped": (None, None),
 }
 
@@ -90,7 +97,12 @@ PAPER_TIMING_GOLDEN = {
     "T2-elliptical-slowest": "holds",
     "T2-straight-sloped": "holds",
     # The sloped edge's excess variation ties the straight edge's (4.63 m each in the reduced
-    # runs), which "ties hold" makes a hold: issue 12 item 2 asks for "not shown" here; the
-    # claim lives in claims_table2.py (another part of the issue).
-    "conclusion-sloped": "holds",
+    # runs): a tie is "not shown", never "holds".
+    "conclusion-sloped": "not shown",
+    # The CasADi rows are not part of this evidence.
+    "T2-real-time-tools": "not checked",
+    "T2-elliptical-10x-tools": "not checked",
+    "T2-qp-fastest-tools": "not checked",
+    "T2-elliptical-slowest-tools": "not checked",
+    "T2-straight-sloped-tools": "not checked",
 }

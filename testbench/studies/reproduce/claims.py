@@ -54,13 +54,16 @@ def evaluate(evidence: Evidence, claims: list[Claim] | None = None,
 
 
 def evaluate_targets(runs: dict[str, RunData], settings: ReproduceSettings, timing: list[TimingRow],
-                     targets: tuple[str, ...]) -> list[ClaimResult]:
-    """The claims of the targets, those of Figs. 8/9 once per reading (R of eq. (11))."""
+                     targets: tuple[str, ...], tools: list[TimingRow] | None = None
+                     ) -> list[ClaimResult]:
+    """The claims of the targets, those of Figs. 8/9 once per reading (R of eq. (11));
+    ``tools``: Table II with the CasADi solvers."""
     results = []
     for target in targets:
         if target in READ_UNDER_R:
             for R in settings.readings:
-                results += evaluate(Evidence(runs, settings, timing, R), BY_TARGET[target], R)
+                results += evaluate(Evidence(runs, settings, timing, R, tools), BY_TARGET[target],
+                                    R)
         else:
-            results += evaluate(Evidence(runs, settings, timing), BY_TARGET[target])
+            results += evaluate(Evidence(runs, settings, timing, tools=tools), BY_TARGET[target])
     return results

@@ -161,12 +161,15 @@ class Evidence:
     """The runs of a reproduction and their measures, looked up by what a claim needs."""
 
     def __init__(self, runs: dict[str, RunData], settings: ReproduceSettings,
-                 timing: list[TimingRow] | None = None, R: float = 0.0) -> None:
+                 timing: list[TimingRow] | None = None, R: float = 0.0,
+                 tools: list[TimingRow] | None = None) -> None:
         self.runs = runs
         self.settings = settings
         self.R = R
         """The reading of the Fig. 8/9 MPC runs: eq. (11)'s input weight (0 = eq. (12))."""
         self.timing = {row.controller: row for row in timing or []}
+        self.tools = {row.controller: row for row in tools or []}
+        """Table II with ipopt / bonmin through CasADi, rebuilt per call (``table2_tools``)."""
         self._cache: dict[str, Metrics] = {}
 
     def run(self, spec: RunSpec, why: str = "") -> RunData:
@@ -225,6 +228,12 @@ class Evidence:
 
     def curve_distance(self, a: RunSpec, b: RunSpec) -> float:
         return m.curve_distance(self.run(a).y, self.run(b).y)
+
+    def tools_row(self, controller: str) -> TimingRow:
+        row = self.tools.get(controller)
+        if row is None:
+            raise Missing(f"Table II timing of {FORMULATION_LABELS[controller]} with CasADi is not run")
+        return row
 
     def timing_row(self, controller: str) -> TimingRow:
         row = self.timing.get(controller)

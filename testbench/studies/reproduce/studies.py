@@ -77,15 +77,20 @@ class ReproduceSettings:
     sensitivity: bool = True
     """Also run Fig. 10 under the m/s reading of eq. (1) and a 100 m start gap (``sensitivity.py``);
     12 short runs, so the reduced form keeps them."""
+    tools_duration: float | None = 12.0
+    """Length of Table II's runs with the general-purpose solvers through CasADi (ipopt,
+    bonmin; the problem built anew at every call, as YALMIP): s, None = not run. bonmin
+    takes about 2 s per call, so the reduced form runs only the first calls."""
     workers: int = 2
     progress: bool = True
 
     @classmethod
     def reduced_form(cls, **changes: object) -> "ReproduceSettings":
         """CI's form: every q of Fig. 8 (the lane changes are cheap), (N, T) in {(10, 0.1),
-        (4, 0.5)}, three timing runs."""
+        (4, 0.5)}, three timing runs, 0.9 s of
+        Table II with the CasADi solvers."""
         base = dict(reduced=True, horizons=((10, 0.1), (4, 0.5)),
-                    timing_repeats=3, discussion=False)
+                    timing_repeats=3, discussion=False, tools_duration=0.9)
         base.update(changes)
         return cls(**base)
 
@@ -96,6 +101,8 @@ class ReproduceSettings:
             raise ScenarioError(f"timing repeats = {self.timing_repeats}: need at least 1")
         if not self.readings or any(not (math.isfinite(r) and r >= 0.0) for r in self.readings):
             raise ScenarioError(f"readings = {self.readings}: need input weights R >= 0, e.g. (0, 1)")
+        if self.tools_duration is not None and not self.tools_duration > 0:
+            raise ScenarioError(f"tools duration = {self.tools_duration}: must be > 0 s, or None")
         if not self.overtake_duration > 0:
             raise ScenarioError(f"overtake duration = {self.overtake_duration}: must be > 0 s")
 
@@ -283,6 +290,9 @@ class TimingRow:
     """QP (active-set) iterations of the whole run, summed over calls: deterministic, unlike time."""
     qp_solves: float = math.nan
     """QPs solved over the run (the elliptical NLP solves several per call)."""
+    solver: str = "daqp"
+    """Who solved the calls: "daqp" (this project's design), or "ipopt"/"bonmin" through
+    CasADi with the problem built anew at every call (``table2_tools``)."""
 
     @property
     def median(self) -> float:
