@@ -211,7 +211,8 @@ def test_unknown_solver_is_a_scenario_error():
 @pytest.mark.parametrize("controller", ["mpc-sloped", "mpc-elliptical", "mpc-mixed-integer"])
 def test_daqp_rebuilt_every_call_answers_as_built_once(controller):
     """mpc.rebuild with DAQP condenses and sets the QP up anew per call (no hot start): the
-    same QPs, so the same answers up to round-off; it costs more per call."""
+    same QPs, so the same answers up to round-off; every call starts cold, so the active-set
+    solver takes more iterations (what it costs in time is a benchmark's, bench_mpc.py)."""
     once = testbench.run(controller=controller, scenario="overtake", record=False)
     every = testbench.run(controller=controller, scenario="overtake", record=False,
                           overrides=["mpc.rebuild=true"])
@@ -220,7 +221,8 @@ def test_daqp_rebuilt_every_call_answers_as_built_once(controller):
     H = make_mpc(controller, once.scenario.mpc_settings).qp.H
     bound = np.finfo(float).eps * np.linalg.cond(H) * np.max(np.abs(once.signals["y"]))
     np.testing.assert_allclose(every.signals["y"], once.signals["y"], rtol=0, atol=bound)
-    assert np.median(every.blocks[controller].wall_times) > np.median(once.blocks[controller].wall_times)
+    cold, hot = (r.blocks[controller].scalars["iterations"].sum() for r in (every, once))
+    assert cold > hot  # no hot start from the previous call's active set
 
 
 def test_the_readme_solver_commands_run(tmp_path):
