@@ -17,7 +17,6 @@ import dataclasses
 import difflib
 import json
 import math
-import tomllib
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -32,7 +31,7 @@ from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_fault
 from testbench.config.roles import check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
-from testbench.core.tables import apply_override, fill_dataclass
+from testbench.core.tables import apply_override, fill_dataclass, read_toml
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 
@@ -206,12 +205,7 @@ def load_scenario(
             f"scenario '{name_or_path}': no such built-in scenario or file (built-in: {known})"
         )
     source = str(name_or_path) if path.parent == SCENARIO_DIR else str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{source}: not valid TOML: {error}") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ScenarioError(f"{source}: cannot be read: {error}") from None
+    data = read_toml(path, source)
     for item in overrides:
         apply_override(data, item)
     for key, value in (values or {}).items():

@@ -14,9 +14,20 @@ import math
 import tomllib
 import types
 import typing
+from pathlib import Path
 from typing import Any
 
 from testbench.core.errors import ScenarioError
+
+
+def read_toml(path: Path, source: str) -> dict[str, Any]:
+    """A TOML file's tables; one ``ScenarioError`` line naming ``source`` if it cannot be."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"{source}: not valid TOML: {error}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(f"{source}: cannot be read: {error}") from None
 
 
 def parse_value(text: str) -> Any:

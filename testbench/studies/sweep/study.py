@@ -50,7 +50,6 @@ import itertools
 import json
 import math
 import random
-import tomllib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,7 +61,7 @@ from testbench.assembly.runner import build_plants
 from testbench.config.scenario import SCENARIO_DIR, load_scenario
 from testbench.core.errors import ModelError, ScenarioError
 from testbench.core.suggest import did_you_mean
-from testbench.core.tables import apply_override, fill_dataclass
+from testbench.core.tables import apply_override, fill_dataclass, read_toml
 from testbench.studies.sweep.columns import RESULT_COLUMNS, column_type, column_value, toml_value
 
 SPECIAL_KEYS = ("controller", "plant")
@@ -227,12 +226,7 @@ def load_study(path: str | Path) -> Study:
     file = Path(path)
     if not file.is_file():
         raise ScenarioError(f"study '{source}': no such file")
-    try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{source}: not valid TOML: {error}") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ScenarioError(f"{source}: cannot be read: {error}") from None
+    data = read_toml(file, source)
     raw = fill_dataclass(StudyFile, data, source, "")
     directory = file.resolve().parent
 
@@ -242,7 +236,7 @@ def load_study(path: str | Path) -> Study:
         scenario_ref = str(candidate if candidate.is_absolute() else directory / candidate)
     try:
         base = load_scenario(scenario_ref)
-        contents = tomllib.loads(Path(_scenario_file(scenario_ref)).read_text(encoding="utf-8"))
+        contents = read_toml(Path(_scenario_file(scenario_ref)), source)
     except ScenarioError as error:
         raise ScenarioError(f"{source}: scenario = {raw.scenario!r}: {error}") from None
     digest = hashlib.sha256(json.dumps(contents, sort_keys=True, default=str).encode())
