@@ -244,3 +244,19 @@ def test_the_readme_solver_commands_run(tmp_path):
         assert p.returncode == 0, (command, p.stderr)
         assert "completed             yes" in p.stdout and "fallbacks             0" in p.stdout, command
         assert "NLP0012I" not in p.stdout  # bonmin's own log stays off the output
+
+
+@pytest.mark.parametrize("controller", ["mpc-straight", "mpc-sloped", "mpc-elliptical",
+                                        "mpc-mixed-integer"])
+def test_without_a_lead_measurement_the_casadi_solvers_plan_without_the_keep_out(controller):
+    """A call whose lead-car inputs are missing (NaN) plans with no keep-out region, as DAQP
+    does: a solved plan, not a fallback, and the same first input."""
+    solver = "bonmin" if controller == "mpc-mixed-integer" else "ipopt"
+    inputs = np.array([0.0, 2.5, 0.0, 0.0, np.nan, np.nan, np.nan])
+    daqp = make_mpc(controller, MpcSettings(y_ref=7.5))
+    casadi = make_mpc(controller, MpcSettings(y_ref=7.5, solver=solver))
+    for block in (daqp, casadi):
+        block.reset()
+    expected, got = daqp.step(0.0, inputs), casadi.step(0.0, inputs)
+    assert casadi.diagnostics.status in ("ok", "slack"), casadi.diagnostics.status
+    assert got[0] == pytest.approx(expected[0], abs=1e-5)

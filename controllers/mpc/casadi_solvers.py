@@ -33,9 +33,10 @@ import casadi as ca
 import numpy as np
 
 from controllers.mpc.dynamic import dynamic_ymin
+from controllers.mpc.elliptical import pass_side
 from controllers.mpc.ocp import (SLACK_REPORT, Lead, MpcBlock, Plan, ellipse_polygon,
                                  profile_arrays)
-from controllers.mpc.settings import MpcSettings, OcpSettings
+from controllers.mpc.settings import MpcSettings
 from testbench.core.errors import ScenarioError
 
 NLP_TOL = 1e-9
@@ -157,7 +158,9 @@ def formulate(formulation: str, s: MpcSettings, solver: str) -> Formulated:
         binaries = _mixed_integer_rows(b, s, xk, yk, xLk, lead_y, slack)
     track = s.q * ca.sumsqr(yk - s.y_ref)
     penalty = s.slack_weight * sum((ca.sumsqr(sv) for sv in slacks), ca.SX(0))
-    nlp = {"x": ca.vertcat(*b.w), "p": P, "f": track + penalty + s.r_last * U[N - 1] ** 2,
+    inputs = s.R * ca.sumsqr(U) if s.R != 0.0 else ca.SX(0)  # eq. (11)'s ||u||^2_R
+    nlp = {"x": ca.vertcat(*b.w), "p": P,
+           "f": track + penalty + inputs + s.r_last * U[N - 1] ** 2,
            "g": ca.vertcat(*b.g)}
     with quiet():
         fn = ca.nlpsol(formulation.replace("-", "_"), solver, nlp, solver_options(solver, b.discrete))
@@ -258,8 +261,8 @@ class CasadiMpc(MpcBlock):
         ymin = None
         if ko is not None and lead is None:  # no lead car: no keep-out
             lbg[ko] = -math.inf
-            for name in ("eq20",):
-                lbg[problem.rows[name]] = -math.inf
+            if "eq20" in problem.rows:  # the mixed-integer's mode rows
+                lbg[problem.rows["eq20"]] = -math.inf
         elif ko is not None and self.formulation in ("mpc-straight", "mpc-sloped"):
             ymin = dynamic_ymin(xk, xLk, ly + s.y_s, s.x_safety, self.slope_deg)
             lbg[ko] = np.where(ymin > -1e29, ymin, -math.inf)
@@ -280,6 +283,8 @@ class CasadiMpc(MpcBlock):
             return Plan(u, f"{s.solver}:{stats.get('return_status', 'failed')}", False,
                         solve_time=solve_time, scalars=scalars)
         cost = s.q * float(np.dot(y - s.y_ref, y - s.y_ref)) + s.slack_weight * float(np.dot(sl, sl))
+        if s.R != 0.0:
+            cost += s.R * float(np.dot(u, u))
         max_slack = float(sl.max()) if sl.size else 0.0
         status = "ok" if max_slack <= SLACK_REPORT else "slack"
         arrays = self._keep_out_arrays(w, problem, xk, ymin, lead) if lead is not None else {}
@@ -324,13 +329,3 @@ class CasadiMpc(MpcBlock):
         return {}
 
 
-def pass_side(s: OcpSettings, lead: Lead, y0: float) -> float:
-    """+1 to pass on the left, -1 on the right: the side with more room in [y_min, y_max]
-    (as the DAQP elliptical formulation chooses), else the side the ego is on."""
-    y_s = getattr(s, "y_s", 0.0)
-    if s.y_min is not None and s.y_max is not None:
-        room_left = s.y_max - (lead.y + y_s)
-        room_right = (lead.y - y_s) - s.y_min
-        if room_left != room_right:
-            return 1.0 if room_left > room_right else -1.0
-    return 1.0 if y0 >= lead.y else -1.0

@@ -30,6 +30,17 @@ from controllers.mpc.qp import INF
 from controllers.mpc.settings import EllipticalSettings
 
 
+
+def pass_side(s: EllipticalSettings, lead: Lead, y0: float) -> float:
+    """+1 to pass on the left (y > yL), -1 on the right: the side with more room in
+    [y_min, y_max], else the side the ego car is on (the DAQP and the CasADi solvers alike)."""
+    if s.y_min is not None and s.y_max is not None:
+        room_left = s.y_max - (lead.y + s.y_s)
+        room_right = (lead.y - s.y_s) - s.y_min
+        if room_left != room_right:
+            return 1.0 if room_left > room_right else -1.0
+    return 1.0 if y0 >= lead.y else -1.0
+
 class EllipticalMpc(KeepOutMpc):
     """``mpc-elliptical``: eq. (17) around the lead, semi-axes x_s and y_s."""
 
@@ -45,16 +56,6 @@ class EllipticalMpc(KeepOutMpc):
     def _rebuild(self) -> None:
         super()._rebuild()
         self._rho = self.qp.rho_default.copy()
-
-    def pass_side(self, lead: Lead, y0: float) -> float:
-        """+1 to pass on the left (y > yL), -1 on the right."""
-        s = self.settings
-        if s.y_min is not None and s.y_max is not None:
-            room_left = s.y_max - (lead.y + s.y_s)
-            room_right = (lead.y - s.y_s) - s.y_min
-            if room_left != room_right:
-                return 1.0 if room_left > room_right else -1.0
-        return 1.0 if y0 >= lead.y else -1.0
 
     def _plan(self, t: float, x0: float, y0: float, th0: float, u_prev: float,
               lead: Lead | None) -> Plan:
@@ -72,7 +73,7 @@ class EllipticalMpc(KeepOutMpc):
         r2 = 1.0 - dx2  # > 0 where the ellipse spans step k
         spans = r2 > 0.0
         h = ys * np.sqrt(np.maximum(r2, 0.0))  # half-height of the ellipse at step k
-        side = self.pass_side(lead, y0)
+        side = pass_side(self.settings, lead, y0)
         sl = qp.extra_slices[0]
         bl, bu, rho = self._bl, self._bu, self._rho
         guess = self.shifted_plan(t)

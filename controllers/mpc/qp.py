@@ -149,7 +149,7 @@ class HorizonQP:
                 "slack_weight, r_last, v, l, T are too far apart in scale; use physical values")
         self.daqp.settings = {"iter_limit": self.iter_limit}
         self.daqp.soft_weights(rho_l=self.rho_default, rho_u=self.rho_default)
-        self._rho_current = self.rho_default.copy()
+        self._rho_current = self.rho_default  # the workspace holds exactly these weights
 
     def solve(self, f: np.ndarray, bu: np.ndarray, bl: np.ndarray,
               rho: np.ndarray | None = None) -> QpResult:

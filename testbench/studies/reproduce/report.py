@@ -214,7 +214,7 @@ def _tools_section(inputs: ReportInputs) -> list[str]:
     for r in inputs.tools:
         lines.append(f"| {r.label} | {r.solver} | {r.paper:.2f} | {r.ours:.3g} | "
                      f"{1e3 * r.ours / PAPER_CALLS:.3g} ms | {r.calls} | x{r.ratio:.2g} |")
-    ev = Evidence(inputs.runs, s, inputs.timing, inputs.tools)
+    ev = Evidence(inputs.runs, s, inputs.timing, tools=inputs.tools)
     word = {True: "holds", False: "differs", None: "not run"}
     lines += ["", "Which of Table II's orderings depend on the tools:", "",
               "| ordering (claim) | DAQP, built once | CasADi, rebuilt per call | depends on the tools |",
