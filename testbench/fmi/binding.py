@@ -91,10 +91,6 @@ class FmiBinding:
         fn.argtypes = self._argtypes[key]
         return fn
 
-    def boolean(self, value: bool = False) -> ctypes.c_int | ctypes.c_bool:
-        """An fmi2Boolean (int) / fmi3Boolean (bool) holding ``value``."""
-        return ctypes.c_bool(value) if self.v3 else ctypes.c_int(int(value))
-
 
 def discrete_update_arguments(v3: bool) -> tuple[tuple[ctypes.c_void_p, ...],
                                                  Callable[[], tuple]]:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from testbench.core.blocks import Diagnostics
+from testbench.core.blocks import Diagnostics, SimulationEnded
 from testbench.core.errors import ModelError, RunError, ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.core.timebase import TimeBase
@@ -174,7 +174,7 @@ class FmuBlock:
             fmu.set_inputs(inputs)
             fmu.do_step(t, self.period)
             values = fmu.get_outputs()
-        except RunError as error:
+        except (RunError, SimulationEnded) as error:  # an end request is no step either
             self._failure = str(error)
             raise
         self.diagnostics = Diagnostics(

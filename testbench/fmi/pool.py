@@ -30,9 +30,7 @@ class PoolKey:
     path: str
     stamp: tuple[int, int]
     options: tuple[Any, ...]
-    """``FmuOptions.reuse_fields()``."""
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
+    """``FmuOptions.reuse_fields()`` (signals included)."""
 
     @classmethod
     def of(cls, path: Path, options: FmuOptions) -> PoolKey | None:
@@ -42,7 +40,7 @@ class PoolKey:
         except OSError:
             return None
         return cls(str(path.resolve()), (stat.st_mtime_ns, stat.st_size),
-                   options.reuse_fields(), tuple(options.inputs), tuple(options.outputs))
+                   options.reuse_fields())
 
 
 class PlantPool:

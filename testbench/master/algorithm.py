@@ -68,8 +68,6 @@ class _BlockPort:
 
 
 _isfinite = math.isfinite
-_N_TICKS = 11
-"""Where the last tick is in ``FixedStepAlgorithm._loop`` (see ``initialize``)."""
 
 
 def _indices(index: dict[str, int], names: Sequence[str]) -> np.ndarray:
@@ -144,9 +142,11 @@ class FixedStepAlgorithm:
         self.calls = {block.name: BlockCalls() for block in self.blocks}
         self.last_tick = -1
         self.ended: SimulationEnded | None = None
+        self.final_tick = n_ticks
+        """The last tick: the duration's, or earlier when a plant ends the run."""
         self._loop = (self._reads, self._block_ports, self._feeds, self._steps, self.observers,
                       self.times, self.values, self.bus, self.seen, self.applied, n_bus,
-                      n_ticks, bool(self.faults.sensors), bool(self.faults.actuators))
+                      bool(self.faults.sensors), bool(self.faults.actuators))
         info = RunInfo(scenario, controller, self.clock.base_step,
                        n_ticks, self.signal_names, self.times, self.values, list(self.blocks),
                        geometry)
@@ -162,7 +162,7 @@ class FixedStepAlgorithm:
         """Tick ``tick``: steps 1 to 5 of the module's order (no blocks, no stepping at the
         last tick). Raises RunError when a plant fails or an output is not finite."""
         (reads, ports, feeds, steps, observers, times, values, bus, seen, applied, n_bus,
-         n_ticks, sensed, actuated) = self._loop  # locals: the tick is the hot path
+         sensed, actuated) = self._loop  # locals: the tick is the hot path
         t = times[tick]
         row = values[tick]
         for plant, period_ticks, out_idx in reads:  # 1. plant outputs at t_k
@@ -177,7 +177,7 @@ class FixedStepAlgorithm:
             seen[:] = bus
             for m, i, col in self.faults.sensors:
                 seen[i] = row[col] = m.apply(tick, t, seen[i])
-        last = tick == n_ticks
+        last = tick == self.final_tick
         for port in ports:  # 3. the blocks due now, in order
             if tick % port.period_ticks or last:
                 continue
@@ -208,7 +208,7 @@ class FixedStepAlgorithm:
     def _end_at(self, tick: int, period_ticks: int, ended: SimulationEnded) -> None:
         """Step 5 when a plant asks to end the run: the tick at the end of its step becomes
         the last one if the model got there, else this tick is (then it raises now)."""
-        n_ticks = self._loop[_N_TICKS]
+        n_ticks = self.n_ticks
         final = min(tick + period_ticks, n_ticks)
         t_final = self.times[final]
         if ended.time < t_final - 1e-9 * max(1.0, abs(t_final)):
@@ -217,8 +217,7 @@ class FixedStepAlgorithm:
             self.ended = ended
         if final == tick:
             raise ended
-        loop = self._loop  # from now on step takes ``final`` for the last tick
-        self._loop = (*loop[:_N_TICKS], final, *loop[_N_TICKS + 1:])
+        self.final_tick = min(self.final_tick, final)
 
     def _deliver(self, tick: int) -> None:
         """Step 2: put the delayed outputs that are due on the bus."""
@@ -287,8 +286,8 @@ class FixedStepAlgorithm:
             step = self.step
             for tick in range(self.n_ticks + 1):
                 step(tick)
-        except SimulationEnded as caught:  # the normal end, before the duration
-            self.ended = caught
+        except SimulationEnded:  # the normal end, before the duration (step set self.ended)
+            pass
         except TestbenchError as caught:
             failure, error = str(caught), caught
         except KeyboardInterrupt as caught:
