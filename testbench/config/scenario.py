@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import json
 import math
 import typing
 from collections.abc import Callable, Mapping
@@ -31,7 +30,7 @@ from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_fault
 from testbench.config.roles import check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
-from testbench.core.tables import apply_override, fill_dataclass, read_toml
+from testbench.core.tables import apply_override, fill_dataclass, read_toml, set_value
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 
@@ -213,20 +212,6 @@ def load_scenario(
     if duration is not None:
         data["duration"] = duration
     return scenario_from_dict(data, source, controller=controller, own_tables=own_tables)
-
-
-def set_value(data: dict[str, Any], key: str, value: Any) -> None:
-    """Set ``table.key`` in the raw tables to a value that is already typed."""
-    *tables, leaf = key.split(".")
-    target = data
-    for depth, table in enumerate(tables):
-        child = target.setdefault(table, {})
-        if not isinstance(child, dict):
-            where = ".".join(tables[: depth + 1])
-            raise ScenarioError(f"--set {f'{key}={json.dumps(value)}'!r}: '{where}' is a "
-                                "value, not a table")
-        target = child
-    target[leaf] = value
 
 
 def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import json
 import math
 import tomllib
 import types
@@ -44,15 +45,22 @@ def apply_override(data: dict[str, Any], item: str) -> None:
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
         raise ScenarioError(f"--set {item!r}: write it as key=value, e.g. --set plant.v=25")
+    set_value(data, key, parse_value(text.strip()), shown=item)
+
+
+def set_value(data: dict[str, Any], key: str, value: Any, shown: str | None = None) -> None:
+    """Set ``table.key`` in the raw tables to ``value`` (already typed); ``shown`` is the
+    ``--set`` text an error quotes (default: ``key=value`` as JSON)."""
     *tables, leaf = key.split(".")
     target = data
     for depth, table in enumerate(tables):
         child = target.setdefault(table, {})
         if not isinstance(child, dict):
             where = ".".join(tables[: depth + 1])
-            raise ScenarioError(f"--set {item!r}: '{where}' is a value, not a table")
+            text = shown if shown is not None else f"{key}={json.dumps(value)}"
+            raise ScenarioError(f"--set {text!r}: '{where}' is a value, not a table")
         target = child
-    target[leaf] = parse_value(text.strip())
+    target[leaf] = value
 
 
 @functools.cache
