@@ -95,8 +95,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "fmi", None) is None and args.command == "fmu":
-        args.fmi = ["3"]
     try:
         return args.func(args)
     except TestbenchError as error:

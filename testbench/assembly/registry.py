@@ -97,7 +97,8 @@ def make_blocks(name: str, scenario: Scenario,
         return [block]
     if kind == "user":
         return user_blocks(name, scenario, lambda period: reference_block(scenario, period))
-    check_controller_name(name)  # a name that names nothing: its one-line error
+    if kind is None:
+        check_controller_name(name)  # a name that names nothing: its one-line error
     return _builtin_blocks(name, scenario)
 
 

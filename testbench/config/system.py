@@ -190,27 +190,5 @@ def _unknown_key(key: str, known: Sequence[str], where: str) -> ScenarioError:
                          f"keys: {', '.join(known)}")
 
 
-# --- writing ---------------------------------------------------------------------------------
-
-def system_to_dict(system: SystemSpec) -> dict[str, Any]:
-    """The ``[system]`` table of a SystemSpec (what parse_system reads back)."""
-    components = []
-    for c in system.components:
-        item: dict[str, Any] = {"name": c.name, "model": c.model}
-        if c.period is not None:
-            item["period"] = c.period
-        if c.parameters:
-            item["parameters"] = dict(c.parameters)
-        if c.fmi_version is not None:
-            item["fmi_version"] = c.fmi_version
-        if c.implementation != "fmu":
-            item["implementation"] = c.implementation
-        if c.signals:
-            item["signals"] = dict(c.signals)
-        components.append(item)
-    return {"components": components,
-            "connections": [{"from": c.source, "to": c.target} for c in system.connections]}
-
-
 __all__ = ["COMPONENT_KEYS", "CONNECTION_KEYS", "Component", "Connection", "LEAD_MODELS",
-           "RESERVED", "SystemSpec", "lead_defaults", "parse_system", "system_to_dict"]
+           "RESERVED", "SystemSpec", "lead_defaults", "parse_system"]
