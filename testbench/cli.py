@@ -1,7 +1,8 @@
 """The ``testbench`` command. Errors are one line and an exit code; ``--debug`` shows tracebacks.
 
 Exit codes: 0 success, 2 usage or scenario/model error (before the run), 1 failure during
-the run, 130 interrupted.
+the run (or a viewer that cannot start), 130 interrupted, 141 output pipe closed (as a Unix
+tool killed by SIGPIPE: ``testbench list | head -1``).
 
 Every subcommand is one entry of ``SUBCOMMANDS`` (name, help, how to add its arguments,
 the function that runs it); a subcommand's modules are imported only when it runs.
@@ -10,7 +11,10 @@ the function that runs it); a subcommand's modules are imported only when it run
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import traceback
+import typing
 from collections.abc import Sequence
 
 from testbench.core.errors import TestbenchError
@@ -21,13 +25,17 @@ from testbench.studies.tuning.cli import SUBCOMMANDS as TUNING
 
 
 def add_run_arguments(run: argparse.ArgumentParser) -> None:
-    run.add_argument("plant", nargs="?", help="built-in model name, .fmu or .ssp file, or your "
-                     "own class as file.py:ClassName (default: the scenario's)")
+    run.add_argument("plant", nargs="?", metavar="PLANT",
+                     help="built-in model name, .fmu file, .ssp system, or your own class as "
+                     "file.py:ClassName (default: the scenario's plant.model)")
     run.add_argument("--ctrl", help="controller name (see 'testbench list'), or your own as "
                      "file.py:ClassName or module:ClassName (default: the scenario's)")
-    run.add_argument("--scenario", default="overtake", help="built-in scenario name or TOML file")
-    run.add_argument("--out", help="recording path (default: a new file under runs/)")
-    run.add_argument("--duration", type=float, help="simulated time in s (overrides the scenario)")
+    run.add_argument("--scenario", default="overtake",
+                     help="built-in scenario name or TOML file (default: overtake)")
+    run.add_argument("--out", metavar="PATH.rrd", help="recording path, ending in .rrd; missing "
+                     "folders are made (default: a new file under runs/)")
+    run.add_argument("--duration", type=float, metavar="S",
+                     help="simulated time in s (overrides the scenario)")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scenario field, e.g. --set plant.v=25 --set mpc.N=20")
     run.add_argument("--map", action="append", default=[], metavar="SIGNAL=VARIABLE",
@@ -41,16 +49,19 @@ def add_run_arguments(run: argparse.ArgumentParser) -> None:
     run.add_argument("--latency", help="'zero' (default), 'measured' or a delay in seconds")
     run.add_argument("--interface", choices=["auto", "cs", "me"],
                      help="FMU interface: co-simulation, model exchange, or auto (default: CS if present)")
-    run.add_argument("--view", action="store_true", help="also stream to a live Rerun viewer")
+    run.add_argument("--view", action="store_true", help="also stream to a live Rerun viewer "
+                     "(without a display: one line, and the run goes on without it)")
     run.add_argument("--no-record", action="store_true", help="write no recording")
 
 
 def add_inspect_arguments(inspect: argparse.ArgumentParser) -> None:
-    inspect.add_argument("fmu")
+    inspect.add_argument("fmu", metavar="FMU", help="path of an .fmu file")
 
 
 def add_fmu_build_arguments(build: argparse.ArgumentParser) -> None:
-    build.add_argument("model", nargs="?", default="kinematic-bicycle")
+    build.add_argument("model", nargs="?", default="kinematic-bicycle", metavar="MODEL",
+                       help="built-in model name ('testbench list') or a source .fmu to "
+                       "complete with binaries (default: kinematic-bicycle)")
     build.add_argument("--fmi", choices=["2", "3"], action="append",
                        help="FMI version (repeatable; default: 3)")
     build.add_argument("--out", help="directory for the .fmu (default: the current directory; "
@@ -58,7 +69,15 @@ def add_fmu_build_arguments(build: argparse.ArgumentParser) -> None:
 
 
 def add_view_arguments(view: argparse.ArgumentParser) -> None:
-    view.add_argument("recording")
+    view.add_argument("recording", metavar="RECORDING",
+                      help="a .rrd file written by 'testbench run'")
+    view.add_argument("--web", action="store_true",
+                      help="serve Rerun's web viewer with the recording and print its URL "
+                      "(no display needed; Ctrl-C stops it)")
+    view.add_argument("--web-port", type=int, default=0, metavar="PORT",
+                      help="--web: port of the viewer's page (default: a free one)")
+    view.add_argument("--grpc-port", type=int, default=0, metavar="PORT",
+                      help="--web: port the page loads the recording from (default: a free one)")
 
 
 SUBCOMMANDS: tuple[Subcommand, ...] = (
@@ -81,12 +100,38 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
 """Every subcommand, in the order ``testbench --help`` lists them."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """A usage error is one line naming the subcommand and where its help is, not the whole
+    usage block (subcommands' parsers are made of the same class)."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed package's version, looked up only when asked."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: typing.Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, help="print the version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: typing.Any) -> None:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            text = version("testbench")
+        except PackageNotFoundError:  # run from a source tree that was never installed
+            text = "unknown (not installed: pip install -e .)"
+        parser.exit(0, f"testbench {text}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="testbench",
         description="FMU co-simulation testbench for vehicle controllers, recorded to Rerun.",
     )
-    parser.add_argument("--debug", action="store_true", help="show Python tracebacks on errors")
+    parser.add_argument("--version", action=_Version)
+    parser.add_argument("--debug", action="store_true",
+                        help="show Python tracebacks on errors (the exit code stays the same)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     register_all(sub, SUBCOMMANDS)
     return parser
@@ -96,15 +141,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not as an error at interpreter exit
+        return code
+    except BrokenPipeError:
+        return _pipe_closed()
     except TestbenchError as error:
-        if args.debug:
-            raise
+        _traceback_if(args.debug)
         print(f"testbench: error: {one_line(error)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt as error:
-        if args.debug:
-            raise
+        _traceback_if(args.debug)
         result = getattr(error, "result", None)
         if result is not None and result.recording is not None:
             print(result.summary.table())
@@ -113,12 +160,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("testbench: interrupted; the recording and summary so far are kept", file=sys.stderr)
         return 130
     except Exception as error:  # noqa: BLE001 - a bug of ours: still one line, not a traceback
-        if args.debug:
-            raise
+        _traceback_if(args.debug)
         print(f"testbench: internal error: {type(error).__name__}: {one_line(error)} (a bug "
               f"in testbench: run again with --debug for the traceback and report it)",
               file=sys.stderr)
         return 1
+
+
+def _traceback_if(debug: bool) -> None:
+    """``--debug``: the traceback on stderr, above the one-line error and the same exit code."""
+    if debug:
+        traceback.print_exc()
+
+
+PIPE_CLOSED = 141
+"""Exit code when the reader of stdout went away: 128 + SIGPIPE, as ``seq 9 | head -1``."""
+
+
+def _pipe_closed() -> int:
+    """The reader of stdout is gone (``| head -1``): stop quietly, as Unix tools do. What is
+    still buffered goes to /dev/null, so Python's own flush at exit does not fail again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return PIPE_CLOSED
 
 
 if __name__ == "__main__":

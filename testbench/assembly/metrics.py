@@ -62,6 +62,10 @@ def rectangle_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.where(_overlap(a, b), 0.0, clearance)
 
 
+def _length(d: np.ndarray) -> np.ndarray:
+    return np.hypot(d[:, 0], d[:, 1])
+
+
 def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
     """The smallest clearance over all pairs, computing the exact value only where needed.
 
@@ -70,8 +74,8 @@ def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
     smallest upper bound can hold the minimum.
     """
     centre_a, centre_b = a.mean(axis=1), b.mean(axis=1)
-    upper = np.linalg.norm(centre_a - centre_b, axis=1)
-    reach = np.linalg.norm(a[:, 0] - centre_a, axis=1) + np.linalg.norm(b[:, 0] - centre_b, axis=1)
+    upper = _length(centre_a - centre_b)  # hypot: no overflow for cars 1e300 m apart
+    reach = _length(a[:, 0] - centre_a) + _length(b[:, 0] - centre_b)
     # "not >" keeps NaN rows (cars at the float limit) among the candidates
     candidates = np.flatnonzero(~(upper - reach > np.nanmin(upper, initial=np.inf)))
     if len(candidates) == 0:

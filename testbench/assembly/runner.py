@@ -174,7 +174,8 @@ def run(
     variables. A controller FMU (``controller`` an .fmu path) takes ``controller_map``
     (signal -> its variable), ``controller_period`` (s) and ``controller_parameters``.
     With ``record`` the run goes to ``out`` (default: a new file under runs/)
-    with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
+    with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer
+    (``view`` without ``record`` writes no file).
     """
     spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency,
                                   controller)
@@ -189,9 +190,9 @@ def run(
 
     diagnostics = DiagnosticsLog()
     all_observers: list[Observer] = [diagnostics, *observers]
-    recording = _recording_path(record, view, out, spec.name,
+    recording = _recording_path(record, out, spec.name,
                                  Path(name).stem if is_controller_fmu(name) else name)
-    if recording is not None:
+    if recording is not None or view:
         from testbench.recording import RerunRecorder  # rerun loads only when recording
 
         all_observers.append(RerunRecorder(recording, live=view))
@@ -267,10 +268,11 @@ def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
     return resolve_defaults(spec), ssp  # the SSP's plant parameters: the MPC's v and l
 
 
-def _recording_path(record: bool, view: bool, out: str | Path | None, scenario: str,
+def _recording_path(record: bool, out: str | Path | None, scenario: str,
                     controller: str) -> Path | None:
-    """Where the run is recorded (its directory made), or None when it is not."""
-    if not (record or view):
+    """Where the run is recorded (its directory made), or None when it is not (a run that
+    is only viewed live writes no file)."""
+    if not record:
         return None
     recording = Path(out) if out is not None else default_output(scenario, controller)
     recording.parent.mkdir(parents=True, exist_ok=True)

@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from testbench.assembly.runner import run
+from testbench.commands.display import missing_display
 from testbench.core.errors import ScenarioError
 from testbench.studies.subcommand import one_line
 
@@ -49,18 +51,43 @@ def controller_options(args: argparse.Namespace) -> dict:
             "controller_parameters": parameters}
 
 
+def checked_out(out: str | None) -> tuple[str | None, Path | None]:
+    """``--out`` if it names a .rrd file, and the first of its folders that does not exist
+    yet (the run makes it; the paths below the summary say so), or None."""
+    if out is None:
+        return None, None
+    path = Path(out)
+    if path.suffix.lower() != ".rrd":
+        raise ScenarioError(f"--out {out}: a recording is a .rrd file (Rerun's format): "
+                            f"use e.g. --out {path.with_suffix('.rrd')}")
+    missing = None
+    for folder in path.parents:
+        if folder.exists():
+            break
+        missing = folder
+    return out, missing
+
+
 def run_command(args: argparse.Namespace) -> int:
     overrides = list(args.set)
     if args.interface:
         overrides.append(f'plant.interface="{args.interface}"')
+    out, new_folder = checked_out(args.out)
+    view = args.view
+    if view and (reason := missing_display()) is not None:
+        print(f"testbench: {reason} for the live viewer: the run goes on without it; view "
+              f"the recording later in a browser with `testbench view RUN.rrd --web`",
+              file=sys.stderr)
+        view = False
     result = run(
         args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=overrides,
         mapping=mapping_pairs(args.map, "--map"), latency=args.latency,
-        out=args.out, record=not args.no_record, view=args.view, **controller_options(args),
+        out=out, record=not args.no_record, view=view, **controller_options(args),
     )
     print(result.summary.table())
     if result.recording is not None:
-        print(f"recording: {result.recording}")
+        made = f" (made the folder {new_folder})" if new_folder is not None else ""
+        print(f"recording: {result.recording}{made}")
         print(f"summary:   {result.summary_path}")
     if result.failure:
         print(f"testbench: run failed: {one_line(result.failure)}", file=sys.stderr)

@@ -27,7 +27,7 @@ from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
 from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_faults
-from testbench.config.roles import check_map
+from testbench.config.roles import VEHICLE_ROLES, check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
 from testbench.core.tables import apply_override, fill_dataclass, read_toml, set_value
@@ -167,6 +167,16 @@ _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
 _RESOLVED = ("ego_speed", "vehicle", "mpc_settings", "controller_settings")
 _SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)} | {"faults", "system"}
 
+_TABLE_KEYS = {
+    table: {f.name for f in dataclasses.fields(settings)} - {"parameters", "manoeuvres"}
+    for table, settings in (("road", RoadSettings), ("plant", PlantSettings),
+                            ("lead", LeadSettings), ("reference", ReferenceSettings),
+                            ("pid", PidSettings), ("open_loop", OpenLoopSettings),
+                            ("mpc", MpcSettings))
+}
+_TABLE_KEYS["plant"] |= set(VEHICLE_ROLES)  # v, l, x0, ...: the car's roles, keys of [plant]
+"""The keys each table takes, for the hint to a key written without its table."""
+
 OwnTables = Callable[[str], Mapping[str, type]]
 """For a controller name, the settings tables of its own: table name -> settings dataclass
 (a user controller's; ``{}`` for the built-ins). The scenario accepts those tables, and only
@@ -237,6 +247,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
 
     raw_faults = data.pop("faults", [])
     raw_system = data.pop("system", None)
+    _check_table_key_at_top(data, source)
     scenario = fill_dataclass(Scenario, data, source, "",
                               skip={"source", "faults", "system", *_TABLES, *_RESOLVED})
     scenario.faults = parse_faults(raw_faults, source)
@@ -258,6 +269,17 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
     scenario = resolve_defaults(scenario)
     _check_mpc_periods(scenario)
     return scenario
+
+
+def _check_table_key_at_top(data: Mapping[str, Any], source: str) -> None:
+    """A table's key written at the top (``--set gap=40``): name the table(s) it is a key of."""
+    for key in data:
+        if key in _SCENARIO_KEYS:
+            continue
+        homes = [f"'{table}.{key}'" for table, names in _TABLE_KEYS.items() if key in names]
+        if homes:
+            raise ScenarioError(f"{source}: unknown key '{key}': did you mean "
+                                f"{' or '.join(homes)}?")
 
 
 def _controller_tables(data: dict[str, Any], source: str, controller: str | None,
@@ -311,9 +333,18 @@ def mpc_inherited(s: Scenario) -> dict[str, float]:
 
 def check_mpc_inherited(s: Scenario) -> None:
     """Check what ``[mpc]`` takes from the scenario as its own keys are checked (same
-    messages, e.g. ``mpc.v = nan: expected a finite number``); an MPC run calls it."""
+    messages, e.g. ``mpc.v = nan: expected a finite number``), and the MPC's call period
+    against the clock under the key the user wrote (``mpc.T``, or ``mpc.period`` when
+    given); an MPC run calls it."""
     inherited = {k: v for k, v in mpc_inherited(s).items() if k not in s.mpc}
     fill_dataclass(MpcSettings, inherited, s.source, "mpc.")
+    key = "period" if s.mpc_settings.period is not None else "T"
+    period = s.mpc_settings.call_period
+    if 0 < period <= 1e9:  # otherwise the MPC's own check names the value
+        try:
+            TimeBase.from_seconds(s.base_step).ticks(period, f"mpc.{key}")
+        except ScenarioError as error:
+            raise ScenarioError(f"{s.source}: {error}") from None
 
 
 def _check(s: Scenario) -> None:

@@ -6,10 +6,21 @@ import difflib
 from collections.abc import Iterable
 
 
+def closest(name: str, candidates: Iterable[str]) -> str | None:
+    """The candidate ``name`` most likely meant: the same name in other letter case
+    (``n`` for ``N``, which difflib scores 0), else difflib's closest; None if none is close."""
+    candidates = list(candidates)
+    same = [c for c in candidates if c.casefold() == name.casefold()]
+    if same:
+        return same[0]
+    matches = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+    return matches[0] if matches else None
+
+
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """`` (did you mean 'steer'?)`` for the closest candidate, or ``""`` if none is close."""
-    matches = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean {matches[0]!r}?)" if matches else ""
+    match = closest(name, candidates)
+    return f" (did you mean {match!r}?)" if match is not None else ""
 
 
 def unknown_parameters(given: Iterable[str], known: Iterable[str], where: str) -> str | None:

@@ -8,7 +8,6 @@ types become ``ScenarioError``s that name the file and the field, with the neare
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import functools
 import json
 import math
@@ -19,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from testbench.core.errors import ScenarioError
+from testbench.core.suggest import closest
 
 
 def read_toml(path: Path, source: str) -> dict[str, Any]:
@@ -76,8 +76,8 @@ def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,
     values = {}
     for key, value in raw.items():
         if key not in names:
-            hint = difflib.get_close_matches(key, names, n=1)
-            suggestion = f"did you mean '{prefix}{hint[0]}'?" if hint else f"valid: {', '.join(names)}"
+            hint = closest(key, names)
+            suggestion = f"did you mean '{prefix}{hint}'?" if hint else f"valid: {', '.join(names)}"
             raise ScenarioError(f"{source}: unknown key '{prefix}{key}': {suggestion}")
         values[key] = _coerce(value, hints[key], source, prefix + key)
     return cls(**values)

@@ -26,6 +26,16 @@ RADII_2D = rr.LineStrips2D.descriptor_radii()
 DOC_TEXT = rr.TextDocument.descriptor_text()
 DOC_MEDIA = rr.TextDocument.descriptor_media_type()
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def coordinates(values: np.ndarray) -> np.ndarray:
+    """Map coordinates (m) as the float32 that Rerun's points and transforms hold: one
+    beyond float32's range (3.4e38 m: a lead car set 1e300 m ahead) is drawn at the range's
+    edge, not cast to inf with numpy's overflow warning. The signals keep the float64 value."""
+    return np.ascontiguousarray(np.clip(values, -_FLOAT32_MAX, _FLOAT32_MAX), dtype=np.float32)
+
+
 _POINT2 = pa.list_(pa.field("item", pa.float32(), nullable=False), 2)
 _STRIP2 = pa.list_(pa.field("item", _POINT2, nullable=False))
 
@@ -88,7 +98,7 @@ def texts(descriptor: ComponentDescriptor, values: list[str]) -> Col:
 def strips(points: np.ndarray, lengths: np.ndarray, per_row: np.ndarray | None = None) -> Col:
     """2-D line strips: ``points`` (sum(lengths), 2) cut into strips by ``lengths``, the
     strips grouped into rows by ``per_row`` (default: one strip per row)."""
-    flat = pa.array(np.ascontiguousarray(points, dtype=np.float32).reshape(-1))
+    flat = pa.array(coordinates(points).reshape(-1))
     pts = pa.FixedSizeListArray.from_arrays(flat, type=_POINT2)
     offsets = np.zeros(len(lengths) + 1, dtype=np.int32)
     np.cumsum(lengths, out=offsets[1:])
@@ -106,7 +116,7 @@ def translations(xyz: np.ndarray) -> Col:
 
 
 def _vec3(xyz: np.ndarray) -> pa.Array:
-    flat = pa.array(np.ascontiguousarray(xyz, dtype=np.float32).reshape(-1))
+    flat = pa.array(coordinates(xyz).reshape(-1))
     return pa.FixedSizeListArray.from_arrays(flat, 3)
 
 
