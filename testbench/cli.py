@@ -121,7 +121,8 @@ class _Version(argparse.Action):
             text = version("testbench")
         except PackageNotFoundError:  # run from a source tree that was never installed
             text = "unknown (not installed: pip install -e .)"
-        parser.exit(0, f"testbench {text}\n")
+        print(f"testbench {text}")
+        parser.exit(0)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -391,6 +391,7 @@ def _exit_code_and_stderr(capsys, args):
     return code, capsys.readouterr().err
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # the map's float32 cast overflowed
 def test_a_far_lead_car_is_recorded(capsys, tmp_path):
     """Found by fuzzing: lane dashes over 1e300 m raised ValueError (1e9 m took ~8 GB)."""
     out = tmp_path / "far.rrd"

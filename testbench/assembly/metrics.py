@@ -83,6 +83,11 @@ def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
     return float(rectangle_clearance(a[candidates], b[candidates]).min())
 
 
+SLACK_SHOWN = 1e-3
+"""A slack below this (m) is no broken limit: with the quadratic slack penalty an active
+soft limit is always exceeded a little (``controllers.mpc.ocp.SLACK_REPORT``, the same)."""
+
+
 @dataclass
 class ControllerTiming:
     """Compute time of one block's calls (ms) and its deadline overruns."""
@@ -132,7 +137,12 @@ class Summary:
     lateral_acceleration_source: str = ""
     """Where ``max_lateral_acceleration`` came from: 'ay' (plant output) or 'trace'."""
     max_slack: float | None = None
-    """Largest soft-constraint slack of the controller's solves; None if it reports none."""
+    """Largest soft-constraint slack of the controller's solves: how far a plan breaks a
+    soft limit (m for y and the keep-out; the ellipse's level, no unit, for mpc-elliptical);
+    None if it reports none."""
+    max_slack_at_start: bool | None = None
+    """Whether that largest slack is the first call's (t = 0): the run starts inside a soft
+    limit, as the overtake's 50 m start gap lies inside the 58.3 m keep-out."""
     failed_solves: int = 0
     """Controller calls whose status marks a failure: an MPC fallback (the solve failed or
     was infeasible) or a call that raised."""
@@ -218,13 +228,26 @@ class Summary:
                 ("failed solves", fmt(self.failed_solves)),
             ]
             if self.max_slack is not None:
-                rows.append(("max slack", fmt(self.max_slack)))
+                rows.append(("max slack", self.slack_text()))
         if self.controller_errors:
             rows += [("controller errors", fmt(self.controller_errors)),
                      ("last error", self.last_controller_error)]
         rows += [(f"role {role}", role_row(entry)) for role, entry in self.roles.items()]
         width = max(len(name) for name, _ in rows)
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+    def slack_text(self) -> str:
+        """``4.5 m at t = 0: the start gap lies inside the keep-out ...``: the largest
+        slack, its unit and what it means."""
+        unit = "" if "elliptical" in self.controller else " m"  # the ellipse's level has none
+        value = f"{self.max_slack:.4g}{unit}"
+        if not self.max_slack > SLACK_SHOWN:
+            return f"{value} (no soft limit broken)"
+        if self.max_slack_at_start:
+            where = ("the start gap lies inside the keep-out" if self.min_clearance is not None
+                     else "the car starts beyond a soft limit")
+            return f"{value} at t = 0: {where} (the first plan starts that far inside it)"
+        return f"{value} (the most a plan went beyond a soft limit: keep-out, y or theta)"
 
 
 def _when(happened: bool | None, time: float | None, why: str | None) -> str:
@@ -365,6 +388,7 @@ def summarize(
         max_lateral_acceleration=lateral,
         lateral_acceleration_source=lateral_source,
         max_slack=max_slack(scalars) if scalars is not None else None,
+        max_slack_at_start=slack_at_start(scalars) if scalars is not None else None,
         failed_solves=failed_solves(statuses),
         ended_by=None if ended is None else f"{ended.plant}: {ended.reason}",
         ended_at=None if ended is None else float(ended.time),
@@ -449,6 +473,14 @@ def max_slack(scalars: Mapping[str, np.ndarray]) -> float | None:
     if not len(values) or np.isnan(values).all():
         return None
     return float(np.nanmax(values))
+
+
+def slack_at_start(scalars: Mapping[str, np.ndarray]) -> bool | None:
+    """Whether the first call's slack is the largest (the run starts inside a soft limit)."""
+    values = np.asarray(scalars.get("max_slack", []), dtype=float)
+    if not len(values) or np.isnan(values).all():
+        return None
+    return bool(values[0] >= np.nanmax(values) > SLACK_SHOWN)
 
 
 def failed_solves(statuses: list[str]) -> int:

@@ -75,8 +75,9 @@ def run_command(args: argparse.Namespace) -> int:
     out, new_folder = checked_out(args.out)
     view = args.view
     if view and (reason := missing_display()) is not None:
-        print(f"testbench: {reason} for the live viewer: the run goes on without it; view "
-              f"the recording later in a browser with `testbench view RUN.rrd --web`",
+        later = ("with --no-record nothing is kept to view" if args.no_record else "view "
+                 "its recording in a browser afterwards: `testbench view RUN.rrd --web`")
+        print(f"testbench: {reason} for the live viewer: the run goes on without it; {later}",
               file=sys.stderr)
         view = False
     result = run(
