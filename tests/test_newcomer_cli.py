@@ -104,7 +104,8 @@ def _listening(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
-def test_view_web_serves_the_viewer_and_stops_cleanly(recording):
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
     proc = subprocess.Popen([*COMMAND, "view", str(recording), "--web"], env=headless_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -121,7 +122,7 @@ def test_view_web_serves_the_viewer_and_stops_cleanly(recording):
         with urllib.request.urlopen(url.group(0), timeout=30) as page:
             assert page.status == 200
             assert "Rerun" in page.read().decode("utf-8", "replace")
-        proc.send_signal(signal.SIGINT)  # Ctrl-C
+        proc.send_signal(stop)  # Ctrl-C, or a service manager's stop
         assert proc.wait(timeout=30) == 0
         assert "viewer stopped" in proc.stderr.read()
         assert not _listening(web_port) and not _listening(grpc_port)  # the server is gone

@@ -18,6 +18,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from urllib.parse import quote
 
@@ -99,14 +100,13 @@ def serve_web(path: Path, web_port: int = 0, grpc_port: int = 0) -> int:
         [rerun_binary(), "--web-viewer", "--bind", HOST,
          "--web-viewer-port", str(web_port), "--port", str(grpc_port), str(path)],
         env=env, stdin=subprocess.DEVNULL)
-    try:
+
+    def announce() -> None:
         _wait_listening(proc, (web_port, grpc_port))
         print(f"Rerun web viewer with {path}: {web_url(web_port, grpc_port)}", flush=True)
         print("testbench: open the URL in a browser; Ctrl-C stops the viewer", file=sys.stderr)
-    except BaseException:
-        _stop(proc)
-        raise
-    code = _until_closed(proc)
+
+    code = _until_closed(proc, announce)
     if code != 0:
         raise HostError(f"the Rerun web viewer exited with code {code} (its messages are above)")
     return 0
@@ -143,16 +143,21 @@ def _wait_listening(proc: subprocess.Popen, ports: tuple[int, ...]) -> None:
             time.sleep(0.1)
 
 
-def _until_closed(proc: subprocess.Popen) -> int:
-    """The viewer's exit code when it ends; 0 when Ctrl-C or SIGTERM stops it (the usual
-    end of a server), the viewer stopped with it."""
+def _until_closed(proc: subprocess.Popen, announce: Callable[[], None] | None = None) -> int:
+    """The viewer's exit code when it ends (after ``announce``, if given); 0 when Ctrl-C or
+    SIGTERM stops it (the usual end of a server). The viewer never outlives the command."""
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
+        if announce is not None:
+            announce()
         return proc.wait()
     except KeyboardInterrupt:
         _stop(proc)
         print("testbench: viewer stopped", file=sys.stderr)
         return 0
+    except BaseException:
+        _stop(proc)
+        raise
     finally:
         signal.signal(signal.SIGTERM, previous)
 
