@@ -65,6 +65,39 @@ class LeadVehicle:
     def get_outputs(self) -> np.ndarray:
         return np.array(self.state)
 
+    def outputs_after_steps(self, starts: np.ndarray, dt: float) -> np.ndarray | None:
+        """The outputs ``do_step(t, dt)`` would leave, for every t in ``starts`` at once (rows):
+        the same arithmetic as ``_at``, in the same order, so the same bits; the master's
+        compiled loop reads them instead of stepping this plant. None where ``_at`` would
+        raise (a zero duration or deceleration)."""
+        t = starts + dt
+        x = self.x0 + self.v * t
+        speed = np.full(t.shape, self.v)
+        if self.brake_at is not None and self.v > self.min_speed:
+            braked = t > self.brake_at
+            if braked.any():
+                if self.decel == 0.0:
+                    return None
+                tau = t[braked] - self.brake_at
+                t_slow = (self.v - self.min_speed) / self.decel
+                braking = np.where(t_slow < tau, t_slow, tau)  # min(tau, t_slow)
+                x[braked] = (self.x0 + self.v * self.brake_at + self.v * braking
+                             - 0.5 * self.decel * braking * braking
+                             + self.min_speed * (tau - braking))
+                speed[braked] = self.v - self.decel * braking
+        y = np.full(t.shape, self.y0)
+        if self.lane_change_at is not None:
+            changing = t > self.lane_change_at
+            if changing.any():
+                if self.lane_change_duration == 0.0:
+                    return None
+                s = (t[changing] - self.lane_change_at) / self.lane_change_duration
+                s = np.where(1.0 < s, 1.0, s)  # min(s, 1.0)
+                # math.cos, as _at: numpy's cos may round differently
+                cos = np.array([math.cos(math.pi * v) for v in s.tolist()])
+                y[changing] = self.y0 + (self.lane_change_y - self.y0) * 0.5 * (1.0 - cos)
+        return np.stack([x, y, speed], axis=1)
+
     def _at(self, t: float) -> tuple[float, float, float]:
         """Position and speed at time t, in closed form."""
         x, speed = self.x0 + self.v * t, self.v

@@ -265,6 +265,9 @@ class DiagnosticsLog:
     def step_complete(self, tick: int) -> None:
         pass
 
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows first..last at once (the master's compiled loop): nothing to do per row."""
+
     def block_stepped(self, tick: int, block: DiscreteBlock, wall_time: float) -> None:
         self.times[block.name].append(float(self._info.times[tick]))
         diagnostics = block.diagnostics

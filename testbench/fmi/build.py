@@ -33,6 +33,7 @@ from fmpy.model_description import read_build_description, read_model_descriptio
 
 import models
 from testbench.core.errors import ModelError, ScenarioError
+from testbench.core.native import cache_dir, find_c_compiler  # shared with the master's loop
 from testbench.core.suggest import did_you_mean
 from testbench.fmi.description import read_fmu
 
@@ -61,17 +62,6 @@ class BuildInputs:
     """``-D`` arguments."""
 
 
-def find_c_compiler() -> str | None:
-    """The C compiler to use: ``$CC`` if it resolves, else the first of cc, gcc, clang."""
-    candidates = [os.environ.get("CC", ""), "cc", "gcc", "clang"]
-    for name in candidates:
-        if name:
-            path = shutil.which(name)
-            if path:
-                return path
-    return None
-
-
 def fmi_header_dir() -> Path:
     """fmpy's copy of the FMI 2/3 headers (fmi2Functions.h, fmi3Functions.h, ...)."""
     path = Path(fmpy.__file__).resolve().parent / "c-code"
@@ -84,12 +74,6 @@ def fmi_header_dir() -> Path:
 def binary_dir_name(fmi_version: int) -> str:
     """Platform folder under ``binaries/``: ``linux64`` for FMI 2, ``x86_64-linux`` for FMI 3."""
     return fmpy.platform if fmi_version < 3 else fmpy.platform_tuple
-
-
-def cache_dir() -> Path:
-    """Where built FMUs are kept: ``$TESTBENCH_CACHE_DIR`` or ``~/.cache/testbench``."""
-    env = os.environ.get("TESTBENCH_CACHE_DIR")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "testbench"
 
 
 def _model_spec(model: str):

@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import ctypes
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NoReturn
 
 import numpy as np
 from fmpy.fmi2 import FMU2Slave, fmi2LastSuccessfulTime, fmi2Terminated
@@ -33,6 +34,32 @@ from testbench.fmi.binding import FmiBinding, status_name
 from testbench.fmi.description import FmuFile, check_binary
 from testbench.fmi.instance import FmuInstance
 from testbench.fmi.options import FmuOptions, plant_options
+
+
+@dataclass(frozen=True)
+class CompiledStep:
+    """One FMU's step path as addresses, for a loop in C: the FMI functions (set, get,
+    doStep), the instance, the input and output value references and buffers (the plant's
+    own, so the ``*_failed`` methods word a failure the loop hands back exactly as the
+    plant's own calls would: each takes the FMI status, and the step's also t and dt)."""
+
+    fmi3: bool
+    component: int
+    set_real: int
+    get_real: int
+    do_step: int
+    in_vr: int
+    in_buf: int
+    n_in: int
+    out_vr: int
+    out_buf: int
+    n_out: int
+    flags: int
+    """Three C bools (FMI 3: eventHandlingNeeded, terminateSimulation, earlyReturn)."""
+    last_time: int
+    read_failed: Callable[[int], NoReturn]
+    set_failed: Callable[[int], NoReturn]
+    step_failed: Callable[[int, float, float], NoReturn]
 
 
 def _check_loadable(info: FmuFile) -> None:
@@ -110,8 +137,11 @@ class FmuPlant(FmuInstance):
         else:
             status = self._fmi_set(self._c, self._in_vr, self._n_in, self._in_buf)
         if status > 1:
-            raise RunError(f"{self.label}: setting inputs {', '.join(self.inputs)} failed "
-                           f"({status_name(status)}){self._last_message()}")
+            self._set_failed(status)
+
+    def _set_failed(self, status: int) -> NoReturn:
+        raise RunError(f"{self.label}: setting inputs {', '.join(self.inputs)} failed "
+                       f"({status_name(status)}){self._last_message()}")
 
     def do_step(self, t: float, dt: float) -> None:
         self._t.value = t
@@ -121,16 +151,43 @@ class FmuPlant(FmuInstance):
                                     self._p_terminate, self._p_early, self._p_last)
             if status <= 1 and not self._flags[1]:
                 return
-            if status <= 2 and self._flags[1]:  # terminateSimulation (OK, or with discard)
-                self._end(self._last_time.value, t, dt)
         else:
             status = self._fmi_step(self._c, self._t, self._dt, self._true)
             if status <= 1:
                 return
-            if status == 2 and self._fmi2_terminated():
-                self._end(self._fmi2_last_successful_time(t), t, dt)
+        self._step_failed(status, t, dt)
+
+    def _step_failed(self, status: int, t: float, dt: float) -> NoReturn:
+        """A doStep from ``t`` that did not simply succeed: the FMU asks to end the run
+        (SimulationEnded), else it failed (RunError)."""
+        if self._v3:
+            if status <= 2 and self._flags[1]:  # terminateSimulation (OK, or with discard)
+                self._end(self._last_time.value, t, dt)
+        elif status == 2 and self._fmi2_terminated():
+            self._end(self._fmi2_last_successful_time(t), t, dt)
         raise RunError(f"{self.label}: doStep from t = {t:.6g} s (step {dt:g} s) failed with "
                        f"status {status_name(status)}{self._last_message()}")
+
+    # -- what a compiled loop needs to step this FMU without Python --
+
+    def compiled_step(self) -> CompiledStep | None:
+        """The FMI functions, instance, value references and this plant's own buffers, for
+        ``testbench.master.fast_loop``; None when the plant is closed, has ended, or a
+        subclass changes the step path (then only the Python path is exact)."""
+        own = all(getattr(type(self), m) is getattr(FmuPlant, m)
+                  for m in ("set_inputs", "do_step", "get_outputs"))
+        if not own or self._state["slave"] is None or "do_step" in self.__dict__:
+            return None
+        fmi = self._fmi
+        return CompiledStep(
+            self._v3, fmi.component,
+            *(ctypes.cast(fn, ctypes.c_void_p).value for fn in
+              (fmi.set_real, fmi.get_real, fmi.do_step)),
+            ctypes.addressof(self._in_vr), ctypes.addressof(self._in_buf), len(self._in_vrs),
+            ctypes.addressof(self._out_vr), ctypes.addressof(self._out_buf),
+            len(self._out_vrs), ctypes.addressof(self._flags[0]),
+            ctypes.addressof(self._last_time), self._read_failed, self._set_failed,
+            self._step_failed)
 
     # -- the FMU asks to end the simulation (off the step path) --
 

@@ -19,7 +19,7 @@ import tempfile
 import weakref
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar, NoReturn, Self
 
 import numpy as np
 from fmpy import extract
@@ -270,9 +270,12 @@ class FmuInstance:
         else:
             status = self._fmi_get(self._c, self._out_vr, self._n_out, self._out_buf)
         if status > 1:
-            raise RunError(f"{self.label}: reading outputs {', '.join(self.outputs)} failed "
-                           f"({status_name(status)}){self._last_message()}")
+            self._read_failed(status)
         return self._out_view.copy()
+
+    def _read_failed(self, status: int) -> NoReturn:
+        raise RunError(f"{self.label}: reading outputs {', '.join(self.outputs)} failed "
+                       f"({status_name(status)}){self._last_message()}")
 
     def close(self) -> None:
         """Free CVODE (Model Exchange), terminate and free the instance, unload the library,

@@ -51,6 +51,7 @@ from testbench.core.latency import Latency
 from testbench.core.observers import Geometry, Observer, RunInfo
 from testbench.core.timebase import TimeBase
 from testbench.master.connections import NO_WIRING, Wiring, bus_layout, input_signals
+from testbench.master.fast_loop import CompiledLoop, compiled_loop
 from testbench.master.fault_stages import FaultStages, stage_faults
 from testbench.master.feedthrough import feedthrough_order
 from testbench.master.trace import BlockCalls, Trace
@@ -90,6 +91,11 @@ class FixedStepAlgorithm:
         self.clock = TimeBase.from_seconds(base_step)
         self.last_tick = -1
         """The last tick whose row is complete."""
+
+    @staticmethod
+    def not_finite(plant: Plant, out: np.ndarray, t: float) -> None:
+        """Raise the RunError for a plant output that is not finite."""
+        _not_finite(plant, out, t)
 
     # --- setup: everything that can be refused before the run ---------------------------
 
@@ -152,6 +158,8 @@ class FixedStepAlgorithm:
                        geometry)
         for part in (*self.plants, *self.blocks, *self.manipulators):
             part.reset()
+        self.compiled: CompiledLoop | None = compiled_loop(self)
+        """The C loop ``run`` steps the quiet ticks with, None for the Python path."""
         for observer in self.observers:
             observer.start(info)
         return info
@@ -283,9 +291,12 @@ class FixedStepAlgorithm:
         failure: str | None = None
         error: BaseException | None = None
         try:
-            step = self.step
-            for tick in range(self.n_ticks + 1):
-                step(tick)
+            if self.compiled is not None:
+                self.compiled.run()
+            else:
+                step = self.step
+                for tick in range(self.n_ticks + 1):
+                    step(tick)
         except SimulationEnded:  # the normal end, before the duration (step set self.ended)
             pass
         except TestbenchError as caught:
