@@ -277,8 +277,11 @@ class DiagnosticsLog:
         columns = self.scalars[block.name]
         n = len(self.times[block.name]) - 1
         for key, value in diagnostics.scalars.items():
-            column = columns.setdefault(key, [np.nan] * n)
-            column.extend([np.nan] * (n - len(column)))
+            column = columns.get(key)
+            if column is None:  # a new key: NaN for the calls before (not built every call)
+                column = columns[key] = [np.nan] * n
+            elif len(column) < n:
+                column.extend([np.nan] * (n - len(column)))
             column.append(float(value))
 
     def finish(self, last_tick: int, failure: str | None) -> None:

@@ -6,7 +6,9 @@
  *   1. every period_ticks: the FMU's outputs onto the bus (get, finiteness check), then the
  *      prescribed plants' rows for this tick;
  *   4. the bus is row k of the trace;
- *   5. every period_ticks: the FMU's inputs from the bus, doStep(times[k], period).
+ *   5. every period_ticks: the FMU's inputs from the bus, doStep(times[k], period);
+ *
+ * and step 1 of the tick where the master acts again.
  *
  * It calls no Python and knows nothing but the FMI functions it is given. Anything unusual
  * (a failed call, a non-finite output, an FMU that asks to end) stops the loop and is left to
@@ -113,8 +115,21 @@ static int step_fmu(tb_loop *L, int64_t k)
     return 0;
 }
 
-/* The rest of tick `first` (its blocks were called: its row, the FMU's step), then whole
- * ticks up to `end` (exclusive). Returns the tick the Python master goes on with: `end`
+static void read_tables(tb_loop *L, int64_t k)
+{
+    for (int64_t p = 0; p < L->n_tables; ++p) {
+        const tb_table *tab = &L->tables[p];
+        if (k % tab->period_ticks)
+            continue;
+        const double *row = tab->rows + (k / tab->period_ticks) * tab->n_out;
+        for (int64_t i = 0; i < tab->n_out; ++i)
+            L->bus[tab->bus_idx[i]] = row[i];
+    }
+}
+
+/* The rest of tick `first` (its blocks were called: its row, the FMU's step), whole ticks up
+ * to `end` (exclusive), then step 1 of tick `end` (the plants' outputs onto the bus: the
+ * Python master goes on from its step 2). Returns the tick the master goes on with: `end`
  * (phase TB_DONE), a tick whose outputs it must read itself (TB_READ, nothing of that tick
  * done), or the tick whose set or step failed (TB_SET, TB_STEP: its row is complete). */
 int64_t tb_run(tb_loop *L, int64_t first, int64_t end)
@@ -122,24 +137,18 @@ int64_t tb_run(tb_loop *L, int64_t first, int64_t end)
     const int64_t pt = L->period_ticks;
     const size_t row_bytes = (size_t)L->n_bus * sizeof(double);
     L->phase = TB_DONE;
-    for (int64_t k = first; k < end; ++k) {
+    for (int64_t k = first;; ++k) {
         if (k != first) {
             if (k % pt == 0 && !read_outputs(L)) {
                 L->phase = TB_READ;
                 return k;
             }
-            for (int64_t p = 0; p < L->n_tables; ++p) {
-                const tb_table *tab = &L->tables[p];
-                if (k % tab->period_ticks)
-                    continue;
-                const double *row = tab->rows + (k / tab->period_ticks) * tab->n_out;
-                for (int64_t i = 0; i < tab->n_out; ++i)
-                    L->bus[tab->bus_idx[i]] = row[i];
-            }
+            read_tables(L, k);
         }
+        if (k == end)
+            return end;
         memcpy(L->values + k * L->n_cols, L->bus, row_bytes);
         if (k % pt == 0 && !step_fmu(L, k))
             return k;
     }
-    return end;
 }

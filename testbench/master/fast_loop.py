@@ -112,47 +112,49 @@ class CompiledLoop:
             _address(algorithm.times), _DONE, 0)
         self._function = function
         self._pointer = ctypes.addressof(self._struct)
+        self._block_periods = sorted({port.period_ticks for port in algorithm._block_ports})
+        self._observers = [(o, getattr(o, "steps_complete", None)) for o in algorithm.observers]
 
     def run(self) -> None:
         """Every tick of the run: Python where something acts, C in between."""
         alg = self.algorithm
-        struct, function, pointer = self._struct, self._function, self._pointer
-        tick = 0
-        while True:
-            if self._head(tick):
-                return
+        struct, function, pointer, step = self._struct, self._function, self._pointer, self.step
+        tick, read = 0, False
+        while not self._head(tick, read):
             nxt = function(pointer, tick, self._next_stop(tick))
             phase = struct.phase
-            done = nxt if phase in (_SET, _STEP) else nxt - 1
+            done = nxt if phase >= _SET else nxt - 1
             self.ticks_in_c += done - tick
             alg.last_tick = done
-            _tell_observers(alg.observers, tick, done)
+            self._tell_observers(tick, done)
+            read = phase == _DONE  # C read tick nxt's outputs
             if phase == _READ and struct.status > 1:
-                self.step.read_failed(struct.status)
+                step.read_failed(struct.status)
             elif phase == _SET:
-                self.step.set_failed(struct.status)
+                step.set_failed(struct.status)
             elif phase == _STEP:
-                t = alg.times[nxt]
                 try:
-                    self.step.step_failed(struct.status, t, self.plant.period)
+                    step.step_failed(struct.status, alg.times[nxt], self.plant.period)
                 except SimulationEnded as ended:
                     alg._end_at(nxt, self.period_ticks, ended)
                 nxt += 1
             tick = nxt
 
-    def _head(self, tick: int) -> bool:
-        """Steps 1-3 of ``FixedStepAlgorithm.step`` (the plants read from the FMU and the
-        tables); at the last tick also its row, and the end. True when the run is over."""
+    def _head(self, tick: int, read: bool) -> bool:
+        """Steps 1-3 of ``FixedStepAlgorithm.step`` (step 1 only if C has not ``read`` the
+        plants: the FMU, then the tables); at the last tick also its row and the end. True
+        when the run is over."""
         alg = self.algorithm
         bus, t = alg.bus, alg.times[tick]
-        if tick % self.period_ticks == 0:
-            out = self.plant.get_outputs()
-            if not math.isfinite(sum(out.tolist())):
-                alg.not_finite(self.plant, out, t)
-            bus[self.out_idx] = out
-        for rows, idx, period_ticks in self.tables:
-            if tick % period_ticks == 0:
-                bus[idx] = rows[tick // period_ticks]
+        if not read:
+            if tick % self.period_ticks == 0:
+                out = self.plant.get_outputs()
+                if not math.isfinite(sum(out.tolist())):
+                    alg.not_finite(self.plant, out, t)
+                bus[self.out_idx] = out
+            for rows, idx, period_ticks in self.tables:
+                if tick % period_ticks == 0:
+                    bus[idx] = rows[tick // period_ticks]
         if alg.pending:
             alg._deliver(tick)
         if tick != alg.final_tick:
@@ -172,22 +174,21 @@ class CompiledLoop:
         """The next tick where Python must act: a block due, a delayed output, the end."""
         alg = self.algorithm
         stop = alg.final_tick
-        for port in alg._block_ports:
-            stop = min(stop, (tick // port.period_ticks + 1) * port.period_ticks)
+        for period in self._block_periods:
+            stop = min(stop, (tick // period + 1) * period)
         for due, _, _ in alg.pending:
             stop = min(stop, due)
         return stop
 
-
-def _tell_observers(observers: list, first: int, last: int) -> None:
-    """Rows first..last are complete."""
-    for observer in observers:
-        batch = getattr(observer, "steps_complete", None)
-        if batch is not None:
-            batch(first, last)
-        else:
-            for tick in range(first, last + 1):
-                observer.step_complete(tick)
+    def _tell_observers(self, first: int, last: int) -> None:
+        """Rows first..last are complete: ``steps_complete`` once, else ``step_complete`` for
+        each row in order."""
+        for observer, batch in self._observers:
+            if batch is not None:
+                batch(first, last)
+            else:
+                for tick in range(first, last + 1):
+                    observer.step_complete(tick)
 
 
 def compiled_loop(algorithm: FixedStepAlgorithm) -> CompiledLoop | None:
