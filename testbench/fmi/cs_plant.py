@@ -114,14 +114,16 @@ class FmuPlant(FmuInstance):
 
     def _build_buffers(self) -> None:
         self._build_io_buffers()
-        self._flags = [ctypes.c_bool() for _ in range(3)]
+        self._flags = (ctypes.c_bool * 3)()  # one array: a C loop writes them by one pointer
         self._last_time = ctypes.c_double()
         self._t = ctypes.c_double()
         self._dt = ctypes.c_double()
         self._true = ctypes.c_bool(True) if self._v3 else ctypes.c_int(1)
         # Prebuilt c_void_p arguments: the cheapest way to pass pointers through ctypes.
-        (self._p_event, self._p_terminate, self._p_early, self._p_last) = (
-            ctypes.c_void_p(ctypes.addressof(f)) for f in (*self._flags, self._last_time))
+        flags, size = ctypes.addressof(self._flags), ctypes.sizeof(ctypes.c_bool)
+        (self._p_event, self._p_terminate, self._p_early) = (
+            ctypes.c_void_p(flags + i * size) for i in range(3))
+        self._p_last = ctypes.c_void_p(ctypes.addressof(self._last_time))
 
     def _bind(self, fmi: FmiBinding) -> None:
         self._fmi_set, self._fmi_step = fmi.set_real, fmi.do_step
@@ -185,7 +187,7 @@ class FmuPlant(FmuInstance):
               (fmi.set_real, fmi.get_real, fmi.do_step)),
             ctypes.addressof(self._in_vr), ctypes.addressof(self._in_buf), len(self._in_vrs),
             ctypes.addressof(self._out_vr), ctypes.addressof(self._out_buf),
-            len(self._out_vrs), ctypes.addressof(self._flags[0]),
+            len(self._out_vrs), ctypes.addressof(self._flags),
             ctypes.addressof(self._last_time), self._read_failed, self._set_failed,
             self._step_failed)
 
