@@ -12,6 +12,8 @@ repeat by repeat, for:
 - the floor in C: the compiled loop with one block call at t = 0 and no lead car (then one
   C call for the whole run: set + doStep + get + the trace row per tick).
 
+The two PID cases are also timed inside the master alone (``simulate``: the tick loop, the
+controller calls, the trace), without the setup and the summary of the run around it.
 Prints median, p95 and max per tick (us) and the ratios of the medians.
 
     python benchmarks/bench_tick.py [--repeats N] [--all-cores]
@@ -33,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _stats import machine, pin_to_one_core, row, stats  # noqa: E402
 
 import testbench  # noqa: E402
+from testbench.assembly import runner  # noqa: E402
 from testbench.fmi.build import cached_fmu  # noqa: E402
 from testbench.fmi.cs_plant import FmuPlant  # noqa: E402
 from testbench.master.algorithm import simulate  # noqa: E402
@@ -42,8 +45,28 @@ SHORT, LONG, DT = 12.0, 120.0, 0.01
 TICKS = round((LONG - SHORT) / DT)
 
 
-def pid_run(python_loop: bool) -> Callable[[float], object]:
-    def run(duration: float) -> object:
+class MasterClock:
+    """Time spent in the master (``simulate``) during the last ``testbench.run``: wraps the
+    runner's reference to it, so the rest of the run (setup, summary) can be told apart."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._simulate = runner.simulate
+        runner.simulate = self._timed
+
+    def _timed(self, *args: object, **kwargs: object) -> object:
+        start = time.perf_counter()
+        try:
+            return self._simulate(*args, **kwargs)
+        finally:
+            self.seconds = time.perf_counter() - start
+
+
+def pid_run(python_loop: bool, clock: MasterClock | None = None,
+            master_only: bool = False) -> Callable[[float], object]:
+    """The PID overtake for ``duration`` s; with ``master_only`` the time to report is the
+    master's alone (``clock``), else the whole run's."""
+    def run(duration: float) -> float | None:
         if python_loop:
             os.environ[OFF_VARIABLE] = "1"
         try:
@@ -52,7 +75,7 @@ def pid_run(python_loop: bool) -> Callable[[float], object]:
             os.environ.pop(OFF_VARIABLE, None)
         if not result.ok:
             raise SystemExit(f"the run failed: {result.failure}")
-        return result
+        return clock.seconds if master_only else None
     return run
 
 
@@ -91,14 +114,15 @@ def c_loop(plant: FmuPlant) -> Callable[[float], object]:
     return run
 
 
-def marginal(fn: Callable[[float], object]) -> float:
-    """Seconds per tick: (t_long - t_short) / ticks."""
-    start = time.perf_counter()
-    fn(SHORT)
-    short = time.perf_counter() - start
-    start = time.perf_counter()
-    fn(LONG)
-    return (time.perf_counter() - start - short) / TICKS
+def marginal(fn: Callable[[float], float | None]) -> float:
+    """Seconds per tick: (t_long - t_short) / ticks; the time is the wall time of ``fn``
+    unless it returns its own."""
+    spans = []
+    for duration in (SHORT, LONG):
+        start = time.perf_counter()
+        own = fn(duration)
+        spans.append(own if own is not None else time.perf_counter() - start)
+    return (spans[1] - spans[0]) / TICKS
 
 
 def main() -> None:
@@ -110,9 +134,12 @@ def main() -> None:
     if not args.all_cores:
         pin_to_one_core()
     with FmuPlant(cached_fmu("kinematic-bicycle", 3)) as plant:
+        clock = MasterClock()
         cases = {
             "compiled loop (default)": pid_run(False),
             "Python path (TESTBENCH_PYTHON_LOOP=1)": pid_run(True),
+            "  of which the master, compiled loop": pid_run(False, clock, True),
+            "  of which the master, Python path": pid_run(True, clock, True),
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
             "floor: bare C loop (one block call)": c_loop(plant),
         }
@@ -127,7 +154,7 @@ def main() -> None:
     for name, values in times.items():
         print(row(name, np.array(values), 1e6, "us"))
     medians = {name: stats(np.array(values))[0] for name, values in times.items()}
-    compiled, python, bare_py, bare_c = medians.values()
+    compiled, python, _, _, bare_py, bare_c = medians.values()
     print(f"\nratios of the medians: Python path / compiled {python / compiled:.2f}; "
           f"compiled / ctypes floor {compiled / bare_py:.2f}; "
           f"compiled / C floor {compiled / bare_c:.2f}; ctypes floor / C floor "

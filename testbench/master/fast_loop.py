@@ -23,16 +23,13 @@ import math
 import os
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import ModelError
 from testbench.core.native import cached_library
-
-if TYPE_CHECKING:
-    from testbench.master.algorithm import FixedStepAlgorithm
 
 SOURCE = Path(__file__).with_name("fast_loop.c")
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
@@ -86,7 +83,7 @@ def python_loop_requested() -> bool:
 class CompiledLoop:
     """The C loop bound to one initialized run; ``run`` replaces the master's tick loop."""
 
-    def __init__(self, algorithm: FixedStepAlgorithm, function: Any, plant: Any, step: Any,
+    def __init__(self, algorithm: Any, function: Any, plant: Any, step: Any,
                  period_ticks: int, out_idx: np.ndarray, in_idx: np.ndarray,
                  tables: list[tuple[np.ndarray, np.ndarray, int]]) -> None:
         self.algorithm = algorithm
@@ -191,7 +188,7 @@ class CompiledLoop:
                     observer.step_complete(tick)
 
 
-def compiled_loop(algorithm: FixedStepAlgorithm) -> CompiledLoop | None:
+def compiled_loop(algorithm: Any) -> CompiledLoop | None:
     """The compiled loop for an initialized run, or None when the run does not qualify (see
     the module) or the loop is turned off or cannot be built."""
     if python_loop_requested() or algorithm.manipulators or algorithm._feeds:
@@ -216,7 +213,7 @@ def compiled_loop(algorithm: FixedStepAlgorithm) -> CompiledLoop | None:
     return CompiledLoop(algorithm, function, plant, step, period_ticks, out_idx, in_idx, tables)
 
 
-def _prescribed_rows(algorithm: FixedStepAlgorithm, plant: Any, period_ticks: int
+def _prescribed_rows(algorithm: Any, plant: Any, period_ticks: int
                      ) -> np.ndarray | None:
     """Row j: the plant's outputs at tick j * period_ticks (row 0 as reset left them), or
     None if it cannot say or a value is not finite (the Python path then words that)."""
