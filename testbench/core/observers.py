@@ -49,7 +49,11 @@ class RunInfo:
 
 
 class Observer(Protocol):
-    """Reads a run as it goes. All methods are called by the scheduler, in this order."""
+    """Reads a run as it goes. All methods are called by the scheduler, in this order.
+
+    An observer may also have ``steps_complete(first, last)``: the master's compiled loop
+    then tells it of rows first..last at once, instead of calling ``step_complete`` for each.
+    """
 
     def start(self, info: RunInfo) -> None:
         """The run begins; ``info`` stays valid (and is filled further) until ``finish``."""

@@ -34,6 +34,10 @@ the model stopped short of it, the tick the step started from), ``step`` raises 
 exception once that row is complete, and ``run`` ends there normally (``Trace.ended``).
 A plant input reads the bus signal of its own name, or the one its ``PlantConnection`` names.
 The scheduler knows nothing of Rerun or of any one controller.
+
+``run`` steps the ticks between block calls in C when the run allows it (one FMU, no faults,
+no feedthrough: ``testbench.master.fast_loop``, chosen in ``initialize``), with the same
+values as ``step``; ``step`` itself is always the Python path.
 """
 
 from __future__ import annotations

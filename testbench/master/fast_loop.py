@@ -11,7 +11,8 @@ and with the same floating-point values, writing straight into the trace. Anythi
 in C (a failed FMI call, a non-finite output, an FMU that asks to end) is handed back, and
 Python words the error or ends the run as its own path does.
 
-Observers hear of the rows C completed after each stretch: ``steps_complete(first, last)``
+The prescribed plants are not stepped (their rows are read), so after the run they are as
+``reset`` left them. Observers hear of the rows C completed after each stretch: ``steps_complete(first, last)``
 if they have it, else ``step_complete`` once per tick, in order. ``TESTBENCH_PYTHON_LOOP=1``
 turns the loop off (for debugging); without a C compiler the Python path runs.
 """
@@ -90,21 +91,21 @@ class CompiledLoop:
         self.plant, self.step, self.period_ticks = plant, step, period_ticks
         self.out_idx = out_idx
         self.tables = tables
-        self.ticks_in_c = 0
-        """Ticks stepped wholly in C (for tests and the benchmark)."""
-        self._keep = [np.ascontiguousarray(a, dtype=np.int64) for a in (in_idx, out_idx)]
-        self._keep += [np.ascontiguousarray(i, dtype=np.int64) for _, i, _ in tables]
-        c_tables = (_Table * max(len(tables), 1))(*(
-            _Table(_address(rows), _address(self._keep[2 + n]), rows.shape[1], pt)
-            for n, (rows, _, pt) in enumerate(tables)))
-        self._c_tables = c_tables
+        # C reads these arrays by address: kept here for as long as the loop lives
+        self._in_idx, self._out_idx, *table_idx = (
+            np.ascontiguousarray(i, dtype=np.int64)
+            for i in (in_idx, out_idx, *(i for _, i, _ in tables)))
+        self._c_tables = (_Table * max(len(tables), 1))(*(
+            _Table(_address(rows), _address(idx), rows.shape[1], pt)
+            for (rows, _, pt), idx in zip(tables, table_idx)))
+        self._table_idx = table_idx
         values = algorithm.values
         self._struct = _Loop(
             step.component, step.set_real, step.get_real, step.do_step, int(step.fmi3),
-            step.in_vr, step.in_buf, _address(self._keep[0]), step.n_in,
-            step.out_vr, step.out_buf, _address(self._keep[1]), step.n_out,
+            step.in_vr, step.in_buf, _address(self._in_idx), step.n_in,
+            step.out_vr, step.out_buf, _address(self._out_idx), step.n_out,
             step.flags, step.last_time, period_ticks, plant.period,
-            ctypes.addressof(c_tables), len(tables),
+            ctypes.addressof(self._c_tables), len(tables),
             _address(algorithm.bus), len(algorithm.bus), _address(values), values.shape[1],
             _address(algorithm.times), _DONE, 0)
         self._function = function
@@ -121,7 +122,6 @@ class CompiledLoop:
             nxt = function(pointer, tick, self._next_stop(tick))
             phase = struct.phase
             done = nxt if phase >= _SET else nxt - 1
-            self.ticks_in_c += done - tick
             alg.last_tick = done
             self._tell_observers(tick, done)
             read = phase == _DONE  # C read tick nxt's outputs
