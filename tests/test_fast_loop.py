@@ -10,7 +10,6 @@ the corpus of ``tests/fmu_corpus.py`` (a doStep error, a discard, a NaN output).
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -30,20 +29,21 @@ from testbench.fmi.build import build_fmu, find_c_compiler
 from testbench.fmi.cs_plant import FmuPlant
 from testbench.master import fast_loop
 from testbench.master.algorithm import FixedStepAlgorithm
-from testbench.recording import read_recording
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
 
 
 class Events:
-    """An observer that writes down every call, in order; with ``batches`` it also takes
-    the compiled loop's ``steps_complete`` (else the master calls step_complete per row)."""
+    """An observer that writes down every call, in order; it takes rows in stretches from
+    the compiled loop (``steps_complete``, written down as its rows and as a stretch)."""
 
-    def __init__(self, batches: bool = False) -> None:
+    def __init__(self) -> None:
         self.calls: list[tuple] = []
         self.batches: list[tuple[int, int]] = []
-        if batches:
-            self.steps_complete = lambda first, last: self.batches.append((first, last))
+
+    def steps_complete(self, first: int, last: int) -> None:
+        self.batches.append((first, last))
+        self.calls.extend(("row", tick) for tick in range(first, last + 1))
 
     def start(self, info) -> None:
         self.calls.append(("start", info.n_ticks))
@@ -66,9 +66,9 @@ def run_both(monkeypatch: pytest.MonkeyPatch, *args, **kwargs) -> tuple[dict, di
             monkeypatch.setenv(fast_loop.OFF_VARIABLE, "1")
         else:
             monkeypatch.delenv(fast_loop.OFF_VARIABLE, raising=False)
-        plain, batched = Events(), Events(batches=True)
-        result = testbench.run(*args, observers=[plain, batched], **kwargs)
-        out[path] = {"result": result, "events": plain.calls, "batches": batched.batches}
+        events = Events()
+        result = testbench.run(*args, observers=[events], **kwargs)
+        out[path] = {"result": result, "events": events.calls, "batches": events.batches}
     monkeypatch.delenv(fast_loop.OFF_VARIABLE, raising=False)
     return out["compiled"], out["python"]
 
@@ -90,7 +90,7 @@ def assert_same_run(compiled: dict, python: dict) -> None:
     assert a.failure == b.failure
     assert str(a.error) == str(b.error) and type(a.error) is type(b.error)
     assert (a.summary.ended_by, a.summary.ended_at) == (b.summary.ended_by, b.summary.ended_at)
-    # a plain observer hears the same calls in the same order (blocks, rows, the finish)
+    # an observer hears of the same blocks and rows in the same order, and the same finish
     assert compiled["events"] == python["events"]
     assert python["batches"] == []
 
@@ -147,25 +147,18 @@ def test_a_failing_fmu_ends_the_run_as_on_the_python_path(monkeypatch, tmp_path,
     assert_compiled_ran(compiled)
 
 
-def test_a_failure_keeps_the_same_recording_and_summary(monkeypatch, tmp_path):
-    runs = {}
-    for path in ("compiled", "python"):
-        monkeypatch.setenv(fast_loop.OFF_VARIABLE, "1" if path == "python" else "")
-        out = tmp_path / f"{path}.rrd"
-        result = testbench.run(None, "pid", "overtake", overrides=["plant.fail_at_time=2.0"],
-                               out=out)
-        assert not result.ok
-        summary = json.loads(out.with_name(f"{path}.summary.json").read_text())
+def test_a_failure_keeps_the_same_summary(monkeypatch):
+    compiled, python = run_both(monkeypatch, None, "pid", "overtake",
+                                overrides=["plant.fail_at_time=2.0"], record=False)
+    assert_compiled_ran(compiled)
+    summaries = []
+    for run in (compiled, python):
+        summary = run["result"].summary.to_dict()
         summary.pop("controller_timing")  # wall-clock figures
-        runs[path] = (read_recording(out), summary)
-    (rec_a, sum_a), (rec_b, sum_b) = runs["compiled"], runs["python"]
-    assert sum_a == sum_b and sum_a["simulated_time"] == 2.0 and "t = 2 s" in sum_a["failure"]
-    assert sorted(rec_a) == sorted(rec_b)
-    for key in rec_a:
-        if key.startswith("signals/"):
-            for got, want in zip(rec_a[key], rec_b[key]):
-                assert np.array_equal(np.asarray(got, dtype=float),
-                                      np.asarray(want, dtype=float)), key
+        summaries.append(summary)
+    assert summaries[0] == summaries[1]
+    assert summaries[0]["simulated_time"] == 2.0 and "t = 2 s" in summaries[0]["failure"]
+    assert compiled["events"][-1] == ("finish", 200, summaries[0]["failure"])
 
 
 @pytest.fixture(scope="module")
@@ -233,9 +226,36 @@ def test_faults_go_the_python_path(monkeypatch):
     monkeypatch.delenv(fast_loop.OFF_VARIABLE, raising=False)
     spec = load_scenario("lane-change", values={
         "faults": [{"kind": "noise", "signal": "y", "std": 0.2, "seed": 7}]})
-    events = Events(batches=True)
+    events = Events()
     assert testbench.run(scenario=spec, record=False, observers=[events]).ok
     assert events.batches == []
+
+
+class RowByRow:
+    """An observer that needs each row as it comes (no ``steps_complete``)."""
+
+    def __init__(self) -> None:
+        self.rows: list[int] = []
+
+    def start(self, info) -> None:
+        pass
+
+    def step_complete(self, tick: int) -> None:
+        self.rows.append(tick)
+
+    def block_stepped(self, tick, block, wall_time) -> None:
+        pass
+
+    def finish(self, last_tick, failure) -> None:
+        pass
+
+
+def test_an_observer_that_needs_each_row_keeps_the_python_path(monkeypatch):
+    monkeypatch.delenv(fast_loop.OFF_VARIABLE, raising=False)
+    events, rows = Events(), RowByRow()
+    assert testbench.run(None, "pid", "lane-change", record=False,
+                         observers=[events, rows]).ok
+    assert events.batches == [] and rows.rows == list(range(151))
 
 
 def test_without_a_compiler_the_python_path_runs(monkeypatch, tmp_path):

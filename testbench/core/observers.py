@@ -51,8 +51,10 @@ class RunInfo:
 class Observer(Protocol):
     """Reads a run as it goes. All methods are called by the scheduler, in this order.
 
-    An observer may also have ``steps_complete(first, last)``: the master's compiled loop
-    then tells it of rows first..last at once, instead of calling ``step_complete`` for each.
+    An observer that has ``steps_complete(first, last)`` takes rows in stretches: the
+    master's compiled loop (``testbench.master.fast_loop``) tells it of rows first..last at
+    once instead of calling ``step_complete`` for each. One without it keeps a run on the
+    Python path, where ``step_complete`` comes as each row is done.
     """
 
     def start(self, info: RunInfo) -> None:

@@ -11,10 +11,12 @@ and with the same floating-point values, writing straight into the trace. Anythi
 in C (a failed FMI call, a non-finite output, an FMU that asks to end) is handed back, and
 Python words the error or ends the run as its own path does.
 
-The prescribed plants are not stepped (their rows are read), so after the run they are as
-``reset`` left them. Observers hear of the rows C completed after each stretch: ``steps_complete(first, last)``
-if they have it, else ``step_complete`` once per tick, in order. ``TESTBENCH_PYTHON_LOOP=1``
-turns the loop off (for debugging); without a C compiler the Python path runs.
+Every observer must take rows in stretches (``steps_complete(first, last)``, called after
+each stretch C completed): one that needs each row as it comes (``step_complete`` only, e.g.
+to stop the run at a tick) keeps the run on the Python path. The prescribed plants are not
+stepped (their rows are read), so after the run they are as ``reset`` left them.
+``TESTBENCH_PYTHON_LOOP=1`` turns the loop off (for debugging); without a C compiler the
+Python path runs.
 """
 
 from __future__ import annotations
@@ -111,7 +113,7 @@ class CompiledLoop:
         self._function = function
         self._pointer = ctypes.addressof(self._struct)
         self._block_periods = sorted({port.period_ticks for port in algorithm._block_ports})
-        self._observers = [(o, getattr(o, "steps_complete", None)) for o in algorithm.observers]
+        self._steps_complete = [o.steps_complete for o in algorithm.observers]
 
     def run(self) -> None:
         """Every tick of the run: Python where something acts, C in between."""
@@ -178,20 +180,16 @@ class CompiledLoop:
         return stop
 
     def _tell_observers(self, first: int, last: int) -> None:
-        """Rows first..last are complete: ``steps_complete`` once, else ``step_complete`` for
-        each row in order."""
-        for observer, batch in self._observers:
-            if batch is not None:
-                batch(first, last)
-            else:
-                for tick in range(first, last + 1):
-                    observer.step_complete(tick)
+        """Rows first..last are complete."""
+        for steps_complete in self._steps_complete:
+            steps_complete(first, last)
 
 
 def compiled_loop(algorithm: Any) -> CompiledLoop | None:
     """The compiled loop for an initialized run, or None when the run does not qualify (see
     the module) or the loop is turned off or cannot be built."""
-    if python_loop_requested() or algorithm.manipulators or algorithm._feeds:
+    if (python_loop_requested() or algorithm.manipulators or algorithm._feeds
+            or not all(hasattr(o, "steps_complete") for o in algorithm.observers)):
         return None
     stepped = [(plant, pt, out_idx) for plant, pt, out_idx in algorithm._reads
                if plant.inputs or not hasattr(plant, "outputs_after_steps")]
