@@ -217,13 +217,12 @@ def _prescribed_rows(algorithm: Any, plant: Any, period_ticks: int
     None if it cannot say or a value is not finite (the Python path then words that)."""
     starts = algorithm.times[0:algorithm.n_ticks:period_ticks]
     after = plant.outputs_after_steps(starts, plant.period)
-    if after is None:
+    first = np.asarray(plant.get_outputs(), dtype=float)
+    n_out = len(plant.outputs)
+    if after is None or np.shape(after) != (len(starts), n_out) or first.shape != (n_out,):
         return None
-    rows = np.vstack([np.asarray(plant.get_outputs(), dtype=float)[None, :],
-                      np.asarray(after, dtype=float)])
-    if rows.shape[1] != len(plant.outputs) or not np.isfinite(rows).all():
-        return None
-    return np.ascontiguousarray(rows)
+    rows = np.vstack([first[None, :], np.asarray(after, dtype=float)])
+    return np.ascontiguousarray(rows) if np.isfinite(rows).all() else None
 
 
 __all__ = ["CompiledLoop", "OFF_VARIABLE", "compiled_loop", "python_loop_requested"]
