@@ -10,6 +10,7 @@ the corpus of ``tests/fmu_corpus.py`` (a doStep error, a discard, a NaN output).
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -344,3 +345,66 @@ def test_the_python_loop_variable(monkeypatch):
     for value, off in (("1", True), ("yes", True), ("0", False), ("", False)):
         monkeypatch.setenv(fast_loop.OFF_VARIABLE, value)
         assert fast_loop.python_loop_requested() is off
+
+
+class Clock:
+    """A prescribed plant of your own: output ``clock`` = the end time of its last step."""
+
+    inputs, outputs, name = (), ("clock",), "clock"
+
+    def __init__(self, period: float, rows_short_by: int = 0) -> None:
+        self.period, self.short = period, rows_short_by
+
+    def reset(self) -> None:
+        self.value = 0.0
+
+    def set_inputs(self, values: np.ndarray) -> None:
+        pass
+
+    def do_step(self, t: float, dt: float) -> None:
+        self.value = t + dt
+
+    def get_outputs(self) -> np.ndarray:
+        return np.array([self.value])
+
+    def outputs_after_steps(self, starts: np.ndarray, dt: float) -> np.ndarray:
+        return (starts + dt)[self.short:, None]
+
+    def close(self) -> None:
+        pass
+
+
+class Steer:
+    """delta = 0.01 sin(t), every 0.1 s."""
+
+    name, inputs, outputs, period, diagnostics = "steer", (), ("delta",), 0.1, None
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t: float, inputs: np.ndarray) -> np.ndarray:
+        return np.array([0.01 * math.sin(t)])
+
+
+@pytest.mark.parametrize("short, compiled", [(0, True), (1, False)])
+def test_a_prescribed_plant_of_your_own(monkeypatch, tmp_path, short, compiled):
+    """Its rows stand in for its steps in C; rows of the wrong shape keep the Python path
+    (C would read past them)."""
+    fmu = build_fmu("kinematic-bicycle", 3, tmp_path)
+    values = {}
+    for path in ("compiled", "python"):
+        monkeypatch.setenv(fast_loop.OFF_VARIABLE, "1" if path == "python" else "")
+        with FmuPlant(fmu) as plant:
+            algorithm = FixedStepAlgorithm([Clock(0.02, short), plant], [Steer()], 0.01)
+            algorithm.setup(3.0)
+            algorithm.initialize()
+            used = algorithm.compiled is not None
+            trace = algorithm.run()
+        assert trace.failure is None and trace.last_tick == 300
+        assert used == (compiled and path == "compiled")
+        values[path] = trace.values
+        clock = trace.signal("clock")
+    assert np.array_equal(values["compiled"], values["python"])
+    # stepped every 0.02 s, held in between, read at the end of each step
+    assert clock[0] == clock[1] == 0.0 and clock[2] == clock[3] == 0.02
+    assert clock[-1] == pytest.approx(3.0)
