@@ -292,6 +292,9 @@ class DiagnosticsLog:
     def step_complete(self, tick: int) -> None:
         pass
 
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows first..last at once (the master's compiled loop): nothing to do per row."""
+
     def block_stepped(self, tick: int, block: DiscreteBlock, wall_time: float) -> None:
         self.times[block.name].append(float(self._info.times[tick]))
         diagnostics = block.diagnostics
@@ -301,8 +304,11 @@ class DiagnosticsLog:
         columns = self.scalars[block.name]
         n = len(self.times[block.name]) - 1
         for key, value in diagnostics.scalars.items():
-            column = columns.setdefault(key, [np.nan] * n)
-            column.extend([np.nan] * (n - len(column)))
+            column = columns.get(key)
+            if column is None:  # a new key: NaN for the calls before (not built every call)
+                column = columns[key] = [np.nan] * n
+            elif len(column) < n:
+                column.extend([np.nan] * (n - len(column)))
             column.append(float(value))
 
     def finish(self, last_tick: int, failure: str | None) -> None:

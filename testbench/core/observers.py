@@ -49,7 +49,13 @@ class RunInfo:
 
 
 class Observer(Protocol):
-    """Reads a run as it goes. All methods are called by the scheduler, in this order."""
+    """Reads a run as it goes. All methods are called by the scheduler, in this order.
+
+    An observer that has ``steps_complete(first, last)`` takes rows in stretches: the
+    master's compiled loop (``testbench.master.fast_loop``) tells it of rows first..last at
+    once instead of calling ``step_complete`` for each. One without it keeps a run on the
+    Python path, where ``step_complete`` comes as each row is done.
+    """
 
     def start(self, info: RunInfo) -> None:
         """The run begins; ``info`` stays valid (and is filled further) until ``finish``."""

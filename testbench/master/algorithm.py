@@ -34,6 +34,10 @@ the model stopped short of it, the tick the step started from), ``step`` raises 
 exception once that row is complete, and ``run`` ends there normally (``Trace.ended``).
 A plant input reads the bus signal of its own name, or the one its ``PlantConnection`` names.
 The scheduler knows nothing of Rerun or of any one controller.
+
+``run`` steps the ticks between block calls in C when the run allows it (one FMU, no faults,
+no feedthrough: ``testbench.master.fast_loop``, chosen in ``initialize``), with the same
+values as ``step``; ``step`` itself is always the Python path.
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ from testbench.core.latency import Latency
 from testbench.core.observers import Geometry, Observer, RunInfo
 from testbench.core.timebase import TimeBase
 from testbench.master.connections import NO_WIRING, Wiring, bus_layout, input_signals
+from testbench.master.fast_loop import CompiledLoop, compiled_loop
 from testbench.master.fault_stages import FaultStages, stage_faults
 from testbench.master.feedthrough import feedthrough_order
 from testbench.master.trace import BlockCalls, Trace
@@ -90,6 +95,11 @@ class FixedStepAlgorithm:
         self.clock = TimeBase.from_seconds(base_step)
         self.last_tick = -1
         """The last tick whose row is complete."""
+
+    @staticmethod
+    def not_finite(plant: Plant, out: np.ndarray, t: float) -> None:
+        """Raise the RunError for a plant output that is not finite."""
+        _not_finite(plant, out, t)
 
     # --- setup: everything that can be refused before the run ---------------------------
 
@@ -152,6 +162,8 @@ class FixedStepAlgorithm:
                        geometry)
         for part in (*self.plants, *self.blocks, *self.manipulators):
             part.reset()
+        self.compiled: CompiledLoop | None = compiled_loop(self)
+        """The C loop ``run`` steps the quiet ticks with, None for the Python path."""
         for observer in self.observers:
             observer.start(info)
         return info
@@ -283,9 +295,12 @@ class FixedStepAlgorithm:
         failure: str | None = None
         error: BaseException | None = None
         try:
-            step = self.step
-            for tick in range(self.n_ticks + 1):
-                step(tick)
+            if self.compiled is not None:
+                self.compiled.run()
+            else:
+                step = self.step
+                for tick in range(self.n_ticks + 1):
+                    step(tick)
         except SimulationEnded:  # the normal end, before the duration (step set self.ended)
             pass
         except TestbenchError as caught:
