@@ -149,6 +149,21 @@ def test_side_by_side_far_down_the_road_ties_and_near_ties():
         x, y, theta, lead_x, lead_y)
 
 
+def test_near_ties_of_straight_and_slightly_turned_cars():
+    """Thousands of rows whose clearances lie within 1e-7 m of 1.7 m, half of them turned a
+    little (their box bound is loose), half straight (tight): a bound that overestimates
+    by 1e-7 m prunes the row of the minimum."""
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        n = 2000
+        theta = np.where(rng.random(n) < 0.5, 0.0, rng.uniform(-0.02, 0.02, n))
+        x, lead_x, lead_y = rng.uniform(-8, 8, n), np.zeros(n), np.full(n, 1.75)
+        reach = 0.5 * L * np.abs(np.sin(theta)) + 0.5 * W * np.cos(theta)
+        y = 1.75 + 3.5 + reach - 0.5 * W + rng.uniform(-5e-8, 5e-8, n)
+        assert min_car_clearance(x, y, theta, lead_x, lead_y, L, W) == oracle_clearance(
+            x, y, theta, lead_x, lead_y)
+
+
 def test_random_passes_overlaps_and_turned_cars():
     rng = np.random.default_rng(7)
     for _ in range(60):
