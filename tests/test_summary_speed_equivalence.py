@@ -77,6 +77,11 @@ def _same(got: float, expected: float) -> bool:
     return got == expected or (np.isnan(got) and np.isnan(expected))
 
 
+def _bits(value: float | None) -> bytes | None:
+    """The float's bytes: == takes -0.0 for 0.0, the JSON summary does not."""
+    return None if value is None else np.float64(value).tobytes()
+
+
 # --- the golden runs --------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -111,14 +116,15 @@ def test_golden_summary_equals_the_straightforward_formulas(name, golden):
     if "lead_x" in signals:
         expected = oracle_clearance(x, y, theta, signals["lead_x"], signals["lead_y"],
                                     geometry.car_length, geometry.car_width)
-        assert summary.min_clearance == expected
+        assert _bits(summary.min_clearance) == _bits(expected)
         assert summary.collision is (expected <= 0.0)
     else:
         assert summary.min_clearance is None and summary.collision is None
     if "ay" in signals:
-        assert summary.max_lateral_acceleration == float(np.nanmax(np.abs(signals["ay"])))
+        expected = float(np.nanmax(np.abs(signals["ay"])))
     else:
-        assert summary.max_lateral_acceleration == oracle_lateral(t, x, y, theta)
+        expected = oracle_lateral(t, x, y, theta)
+    assert _bits(summary.max_lateral_acceleration) == _bits(expected)
     reached = np.flatnonzero(np.abs(y - spec.reference.passing_y)
                              <= 0.05 * spec.road.lane_width)
     assert summary.lane_change_time == (float(t[reached[0]]) if len(reached) else None)
@@ -206,3 +212,21 @@ def test_no_rows_no_clearance():
                         lane_width=3.5, geometry=Geometry(), wall_times=[], overruns=0,
                         statuses=[], fallbacks=0, failure="x")
     assert summary.min_clearance is None and summary.simulated_time == 0.0
+
+
+def test_largest_lateral_acceleration_of_zeros_and_nans():
+    """|a| of -0.0 is 0.0, and NaN rows (a failed plant) are skipped, as np.nanmax of
+    np.abs does; only NaN gives none."""
+    t = np.arange(5) * 0.01
+    base = {"time": t, "x": 30.0 * t, "y": np.full(5, 1.75), "theta": np.zeros(5),
+            "delta": np.zeros(5)}
+
+    def largest(ay):
+        return summarize({**base, "ay": ay}, scenario="s", controller="c", plant="p",
+                         passing_y=5.25, lane_width=3.5, geometry=Geometry(), wall_times=[],
+                         overruns=0, statuses=[], fallbacks=0,
+                         failure=None).max_lateral_acceleration
+
+    assert _bits(largest(np.full(5, -0.0))) == _bits(0.0)
+    assert largest(np.array([np.nan, -3.0, 2.0, np.nan, -0.5])) == 3.0
+    assert largest(np.full(5, np.nan)) is None

@@ -8,7 +8,8 @@ the road or lost control is ``testbench.assembly.off_road``'s.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections import Counter
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -374,7 +375,7 @@ def summarize(
     passing_y: float,
     lane_width: float,
     geometry: Geometry,
-    wall_times: list[float],
+    wall_times: Sequence[float] | np.ndarray,
     overruns: int,
     statuses: list[str],
     fallbacks: int,
@@ -406,7 +407,7 @@ def summarize(
                                           geometry.car_length, geometry.car_width)
         collision = bool(min_clearance <= 0.0)
     timing = None
-    if wall_times:
+    if len(wall_times):
         ms = np.asarray(wall_times) * 1e3
         timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
                                   float(ms.max()), float(ms.sum()), overruns)
@@ -416,9 +417,7 @@ def summarize(
     beta = signals.get("beta")
     peak_slip = peak_slip if beta is not None else None
     loss = lost_control(t, signals["theta"], beta, peak_slip)
-    counts: dict[str, int] = {}
-    for status in statuses:
-        counts[status] = counts.get(status, 0) + 1
+    counts = dict(Counter(statuses))  # in the order first seen
     return Summary(
         scenario=scenario,
         controller=controller,
@@ -443,7 +442,7 @@ def summarize(
         lateral_acceleration_source=lateral_source,
         max_slack=max_slack(scalars) if scalars is not None else None,
         max_slack_at_start=slack_at_start(scalars) if scalars is not None else None,
-        failed_solves=failed_solves(statuses),
+        failed_solves=sum(n for status, n in counts.items() if _failed(status)),
         ended_by=None if ended is None else f"{ended.plant}: {ended.reason}",
         ended_at=None if ended is None else float(ended.time),
         left_road=off.happened,
@@ -458,7 +457,7 @@ def summarize(
 
 def _without_vehicle(signals: dict[str, np.ndarray], scenario: str, controller: str,
                      plant: str, failure: str | None, ended: SimulationEnded | None,
-                     wall_times: list[float], overruns: int, statuses: list[str],
+                     wall_times: Sequence[float] | np.ndarray, overruns: int, statuses: list[str],
                      fallbacks: int, errors: int, last_error: str | None) -> Summary:
     """The summary of a run whose plant is no vehicle: time, controller and end only."""
     t = signals["time"]
@@ -500,10 +499,12 @@ def lateral_acceleration(t: np.ndarray, x: np.ndarray, y: np.ndarray,
     """
     if len(t) < 3:
         return np.empty(0)
-    h1, h2 = np.diff(t)[:-1], np.diff(t)[1:]
+    dt = np.diff(t)
+    h1, h2 = dt[:-1], dt[1:]
+    h = h1 + h2
 
     def second(v: np.ndarray) -> np.ndarray:
-        return 2.0 * ((v[2:] - v[1:-1]) / h2 - (v[1:-1] - v[:-2]) / h1) / (h1 + h2)
+        return 2.0 * ((v[2:] - v[1:-1]) / h2 - (v[1:-1] - v[:-2]) / h1) / h
 
     th = theta[1:-1]
     return -second(x) * np.sin(th) + second(y) * np.cos(th)
@@ -513,12 +514,20 @@ def max_lateral_acceleration(signals: Mapping[str, np.ndarray]) -> tuple[float |
     """Largest |lateral acceleration| and its source: the plant's ``ay`` if it has one
     (a dynamic model knows its own, with tyre slip), else ``lateral_acceleration``."""
     if "ay" in signals:
-        ay = np.abs(np.asarray(signals["ay"], dtype=float))
-        return (float(np.nanmax(ay)) if len(ay) and not np.isnan(ay).all() else None), "ay"
+        return _largest_magnitude(np.asarray(signals["ay"], dtype=float)), "ay"
     if not all(k in signals for k in ("time", "x", "y", "theta")):
         return None, ""
-    a = np.abs(lateral_acceleration(signals["time"], signals["x"], signals["y"], signals["theta"]))
-    return (float(np.nanmax(a)) if len(a) and not np.isnan(a).all() else None), "trace"
+    a = lateral_acceleration(signals["time"], signals["x"], signals["y"], signals["theta"])
+    return _largest_magnitude(a), "trace"
+
+
+def _largest_magnitude(values: np.ndarray) -> float | None:
+    """max |values| over the rows that are not NaN (None if none is): one pass each way,
+    no temporary (the largest of max and -min is the largest |value|, bit for bit)."""
+    if not len(values):
+        return None
+    largest = max(np.fmax.reduce(values), -np.fmin.reduce(values))  # fmax/fmin skip NaN
+    return None if np.isnan(largest) else float(abs(largest))  # -0.0 as np.abs gives it: 0.0
 
 
 def max_slack(scalars: Mapping[str, np.ndarray]) -> float | None:
@@ -539,4 +548,8 @@ def slack_at_start(scalars: Mapping[str, np.ndarray]) -> bool | None:
 
 def failed_solves(statuses: list[str]) -> int:
     """Calls that fell back (MPC statuses 'fallback-...') or raised (status 'error')."""
-    return sum(1 for s in statuses if s.startswith("fallback") or s == "error")
+    return sum(1 for s in statuses if _failed(s))
+
+
+def _failed(status: str) -> bool:
+    return status.startswith("fallback") or status == "error"

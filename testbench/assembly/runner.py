@@ -316,7 +316,7 @@ def _summary(trace, spec: Scenario, controller: str, label: str, geometry: Geome
         signals,
         scenario=spec.name, controller=controller, plant=label,
         passing_y=spec.reference.passing_y, lane_width=spec.road.lane_width, geometry=geometry,
-        wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
+        wall_times=main.wall_times, overruns=main.overruns, statuses=main.statuses,
         fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
         failure=trace.failure,
         ended=trace.ended,
