@@ -13,18 +13,24 @@ repeat by repeat, for:
   C call for the whole run: set + doStep + get + the trace row per tick).
 
 The two PID cases are also timed inside the master alone (``simulate``: the tick loop, the
-controller calls, the trace), without the setup and the summary of the run around it.
+controller calls, the trace) and inside the summary alone (``summarize``: clearance, lateral
+acceleration, the road), the two parts of the run that grow with its length. With
+``--summary-of REV`` the whole run and its summary are also timed with the summary of git
+revision REV (its ``testbench/assembly/metrics.py``, e.g. ``main``), interleaved: the
+baseline of the same run; the bench checks that both summaries of the 120 s run are equal.
 Prints median, p95 and max per tick (us) and the ratios of the medians.
 
-    python benchmarks/bench_tick.py [--repeats N] [--all-cores]
+    python benchmarks/bench_tick.py [--repeats N] [--all-cores] [--summary-of REV]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import time
+import types
 from collections.abc import Callable
 from pathlib import Path
 
@@ -45,38 +51,77 @@ SHORT, LONG, DT = 12.0, 120.0, 0.01
 TICKS = round((LONG - SHORT) / DT)
 
 
-class MasterClock:
-    """Time spent in the master (``simulate``) during the last ``testbench.run``: wraps the
-    runner's reference to it, so the rest of the run (setup, summary) can be told apart."""
+class Clock:
+    """Time spent in one function the runner calls (``runner.<name>``: ``simulate``, the
+    master; ``summarize``, the summary) during the last ``testbench.run``; wraps the
+    runner's reference to it. ``inner`` is the function called (swapped for a baseline)."""
 
-    def __init__(self) -> None:
+    def __init__(self, name: str) -> None:
         self.seconds = 0.0
-        self._simulate = runner.simulate
-        runner.simulate = self._timed
+        self.inner = self.own = getattr(runner, name)
+        setattr(runner, name, self._timed)
 
     def _timed(self, *args: object, **kwargs: object) -> object:
         start = time.perf_counter()
         try:
-            return self._simulate(*args, **kwargs)
+            return self.inner(*args, **kwargs)
         finally:
             self.seconds = time.perf_counter() - start
 
 
-def pid_run(python_loop: bool, clock: MasterClock | None = None,
-            master_only: bool = False) -> Callable[[float], object]:
-    """The PID overtake for ``duration`` s; with ``master_only`` the time to report is the
-    master's alone (``clock``), else the whole run's."""
+def pid_run(python_loop: bool, clock: Clock | None = None, summary: Clock | None = None,
+            summarize: Callable | None = None) -> Callable[[float], object]:
+    """The PID overtake for ``duration`` s, summarised by ``summarize`` (default: this
+    tree's) through the clock ``summary``; the time to report is ``clock``'s alone if given
+    (the master's or the summary's), else the whole run's."""
     def run(duration: float) -> float | None:
         if python_loop:
             os.environ[OFF_VARIABLE] = "1"
+        if summary is not None:
+            summary.inner = summarize or summary.own
         try:
             result = testbench.run(None, "pid", "overtake", duration=duration, record=False)
         finally:
             os.environ.pop(OFF_VARIABLE, None)
+            if summary is not None:
+                summary.inner = summary.own
         if not result.ok:
             raise SystemExit(f"the run failed: {result.failure}")
-        return clock.seconds if master_only else None
+        return clock.seconds if clock is not None else None
     return run
+
+
+def summarize_of(revision: str) -> Callable:
+    """``summarize`` of ``testbench/assembly/metrics.py`` at a git revision, loaded beside
+    this tree's (its imports are this tree's modules)."""
+    root = Path(__file__).resolve().parents[1]
+    source = subprocess.run(["git", "-C", str(root), "show",
+                             f"{revision}:testbench/assembly/metrics.py"],
+                            capture_output=True, text=True, check=True).stdout
+    module = types.ModuleType(f"metrics_at_{revision}")
+    sys.modules[module.__name__] = module  # dataclasses look their module up
+    exec(compile(source, f"{revision}:testbench/assembly/metrics.py", "exec"), module.__dict__)
+
+    def summarize(signals: dict, **settings: object) -> object:
+        # as main's runner called it: the wall times as a list (an array has no truth value)
+        return module.summarize(signals, **{**settings,
+                                            "wall_times": list(settings["wall_times"])})
+    return summarize
+
+
+def same_summaries(summary: Clock, baseline: Callable) -> bool:
+    """Whether this tree's summary of the 120 s run equals the baseline's, field by field."""
+    results = []
+    for summarize in (None, baseline):
+        summary.inner = summarize or summary.own
+        try:
+            results.append(testbench.run(None, "pid", "overtake", duration=LONG,
+                                         record=False).summary.to_dict())
+        finally:
+            summary.inner = summary.own
+    timing = "controller_timing"  # wall-clock figures differ run by run
+    return [{k: v for k, v in r.items() if k != timing} for r in results][0] == {
+        k: v for k, v in results[1].items() if k != timing}
 
 
 def ctypes_loop(plant: FmuPlant) -> Callable[[float], object]:
@@ -129,20 +174,34 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--all-cores", action="store_true", help="do not pin to one core")
+    parser.add_argument("--summary-of", metavar="REV",
+                        help="also time the run with the summary of git revision REV")
     args = parser.parse_args()
+    baseline = summarize_of(args.summary_of) if args.summary_of else None
     print(f"machine: {machine()}" + ("" if args.all_cores else "; pinned to one core"))
     if not args.all_cores:
         pin_to_one_core()
     with FmuPlant(cached_fmu("kinematic-bicycle", 3)) as plant:
-        clock = MasterClock()
+        master, summary = Clock("simulate"), Clock("summarize")
         cases = {
             "compiled loop (default)": pid_run(False),
             "Python path (TESTBENCH_PYTHON_LOOP=1)": pid_run(True),
-            "  of which the master, compiled loop": pid_run(False, clock, True),
-            "  of which the master, Python path": pid_run(True, clock, True),
+            "  of which the master, compiled loop": pid_run(False, master),
+            "  of which the master, Python path": pid_run(True, master),
+            "  of which the summary, compiled loop": pid_run(False, summary),
+            "  of which the summary, Python path": pid_run(True, summary),
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
             "floor: bare C loop (one block call)": c_loop(plant),
         }
+        if baseline is not None:
+            rev = args.summary_of
+            cases.update({
+                f"compiled loop, summary of {rev}": pid_run(False, None, summary, baseline),
+                f"Python path, summary of {rev}": pid_run(True, None, summary, baseline),
+                f"  of which the summary of {rev}": pid_run(False, summary, summary, baseline),
+            })
+            print(f"summaries of the 120 s run equal to {rev}'s: "
+                  f"{'yes' if same_summaries(summary, baseline) else 'NO'}")
         for fn in cases.values():  # warm up: builds, caches, first-call costs
             marginal(fn)
         times: dict[str, list[float]] = {name: [] for name in cases}
@@ -153,12 +212,20 @@ def main() -> None:
           f"{args.repeats} interleaved repeats")
     for name, values in times.items():
         print(row(name, np.array(values), 1e6, "us"))
-    medians = {name: stats(np.array(values))[0] for name, values in times.items()}
-    compiled, python, _, _, bare_py, bare_c = medians.values()
+    medians = [stats(np.array(values))[0] for values in times.values()]
+    compiled, python, _, _, summary_c, summary_py, bare_py, bare_c = medians[:8]
     print(f"\nratios of the medians: Python path / compiled {python / compiled:.2f}; "
           f"compiled / ctypes floor {compiled / bare_py:.2f}; "
           f"compiled / C floor {compiled / bare_c:.2f}; ctypes floor / C floor "
           f"{bare_py / bare_c:.2f}")
+    print(f"the summary's share of the whole run's tick: compiled loop "
+          f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}")
+    if baseline is not None:
+        old_c, old_py, old_summary = medians[8:]
+        print(f"against the summary of {args.summary_of}: whole run, compiled loop "
+              f"{compiled / old_c:.2f}x, Python path {python / old_py:.2f}x; the summary "
+              f"alone {summary_c / old_summary:.3f}x (its share then: compiled loop "
+              f"{old_summary / old_c:.1%})")
 
 
 if __name__ == "__main__":
