@@ -1,7 +1,8 @@
 """The fast summary gives the numbers of the straightforward one, bit for bit.
 
 ``summarize`` computes the cars' clearance exactly only at the rows that can hold the
-minimum (``min_car_clearance``) and the 32 corner-to-edge distances in one broadcast call.
+minimum (``testbench.assembly.clearance.min_car_clearance``), the 32 corner-to-edge
+distances in one broadcast call.
 The oracle here is the formula as it was before, written out in the test: corners of every
 row, one point-to-segment distance per corner and edge, the separating-axis test, the
 minimum over all rows. It is compared with ``==`` on the golden traces (the 29 runs of
@@ -17,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from testbench.assembly.metrics import min_car_clearance, summarize
+from testbench.assembly.clearance import min_car_clearance
+from testbench.assembly.metrics import summarize
 from testbench.assembly.runner import scene_geometry
 from testbench.config.scenario import load_scenario
 from testbench.core.observers import Geometry
