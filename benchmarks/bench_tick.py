@@ -109,6 +109,35 @@ def summarize_of(revision: str) -> Callable:
     return summarize
 
 
+def summary_inputs(summary: Clock) -> dict[float, tuple[dict, dict]]:
+    """The arguments ``summarize`` gets at the end of the 12 s and the 120 s run."""
+    inputs: dict[float, tuple[dict, dict]] = {}
+    for duration in (SHORT, LONG):
+        def keep(signals: dict, **settings: object) -> object:
+            inputs[duration] = (signals, settings)
+            return summary.own(signals, **settings)
+        summary.inner = keep
+        try:
+            pid_run(False)(duration)
+        finally:
+            summary.inner = summary.own
+    return inputs
+
+
+def summary_alone(summarize: Callable, inputs: dict[float, tuple[dict, dict]]
+                  ) -> Callable[[float], float]:
+    """``summarize`` on a run's own trace, without the run: the median of 5 calls (s)."""
+    def run(duration: float) -> float:
+        signals, settings = inputs[duration]
+        spans = []
+        for _ in range(5):
+            start = time.perf_counter()
+            summarize(signals, **settings)
+            spans.append(time.perf_counter() - start)
+        return float(np.median(spans))
+    return run
+
+
 def same_summaries(summary: Clock, baseline: Callable) -> bool:
     """Whether this tree's summary of the 120 s run equals the baseline's, field by field."""
     results = []
@@ -190,6 +219,8 @@ def main() -> None:
             "  of which the master, Python path": pid_run(True, master),
             "  of which the summary, compiled loop": pid_run(False, summary),
             "  of which the summary, Python path": pid_run(True, summary),
+            "summary alone, on the run's trace": summary_alone(summary.own,
+                                                                summary_inputs(summary)),
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
             "floor: bare C loop (one block call)": c_loop(plant),
         }
@@ -199,6 +230,8 @@ def main() -> None:
                 f"compiled loop, summary of {rev}": pid_run(False, None, summary, baseline),
                 f"Python path, summary of {rev}": pid_run(True, None, summary, baseline),
                 f"  of which the summary of {rev}": pid_run(False, summary, summary, baseline),
+                f"summary of {rev} alone, on the run's trace": summary_alone(
+                    baseline, summary_inputs(summary)),
             })
             print(f"summaries of the 120 s run equal to {rev}'s: "
                   f"{'yes' if same_summaries(summary, baseline) else 'NO'}")
@@ -213,7 +246,7 @@ def main() -> None:
     for name, values in times.items():
         print(row(name, np.array(values), 1e6, "us"))
     medians = [stats(np.array(values))[0] for values in times.values()]
-    compiled, python, _, _, summary_c, summary_py, bare_py, bare_c = medians[:8]
+    compiled, python, _, _, summary_c, summary_py, alone, bare_py, bare_c = medians[:9]
     print(f"\nratios of the medians: Python path / compiled {python / compiled:.2f}; "
           f"compiled / ctypes floor {compiled / bare_py:.2f}; "
           f"compiled / C floor {compiled / bare_c:.2f}; ctypes floor / C floor "
@@ -221,11 +254,11 @@ def main() -> None:
     print(f"the summary's share of the whole run's tick: compiled loop "
           f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}")
     if baseline is not None:
-        old_c, old_py, old_summary = medians[8:]
+        old_c, old_py, old_summary, old_alone = medians[9:]
         print(f"against the summary of {args.summary_of}: whole run, compiled loop "
               f"{compiled / old_c:.2f}x, Python path {python / old_py:.2f}x; the summary "
-              f"alone {summary_c / old_summary:.3f}x (its share then: compiled loop "
-              f"{old_summary / old_c:.1%})")
+              f"in the run {summary_c / old_summary:.3f}x (its share then: compiled loop "
+              f"{old_summary / old_c:.1%}); alone on the trace {alone / old_alone:.3f}x")
 
 
 if __name__ == "__main__":

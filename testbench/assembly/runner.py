@@ -280,10 +280,15 @@ def _recording_path(record: bool, out: str | Path | None, scenario: str,
 
 
 def _signals(trace) -> dict[str, np.ndarray]:
-    """The trace's valid rows as one array per signal, "time" first."""
+    """The trace's valid rows as one array per signal, "time" first.
+
+    Each signal is a contiguous copy of its column (one transposing pass over the trace):
+    the summary and the user read each signal several times, and a column of the row-major
+    trace puts each of its values on another cache line; as views they cost the summary
+    ~4x. The trace itself is then free to go."""
     n = trace.last_tick + 1
     signals = {"time": trace.times[:n]}
-    signals.update({s: trace.values[:n, i] for i, s in enumerate(trace.signal_names)})
+    signals.update(zip(trace.signal_names, trace.values[:n].T.copy()))
     return signals
 
 
