@@ -13,11 +13,13 @@ repeat by repeat, for:
   C call for the whole run: set + doStep + get + the trace row per tick).
 
 The two PID cases are also timed inside the master alone (``simulate``: the tick loop, the
-controller calls, the trace) and inside the summary alone (``summarize``: clearance, lateral
-acceleration, the road), the two parts of the run that grow with its length. With
-``--summary-of REV`` the whole run and its summary are also timed with the summary of git
-revision REV (its ``testbench/assembly/metrics.py``, e.g. ``main``), interleaved: the
-baseline of the same run; the bench checks that both summaries of the 120 s run are equal.
+controller calls, the trace) and inside the summary alone (the runner's ``_signals``, the
+trace's columns, and ``summarize``: clearance, lateral acceleration, the road), the two
+parts of the run that grow with its length; and ``summarize`` alone, called on a run's own
+trace outside the run. With ``--summary-of REV`` these are also timed with the summary of
+git revision REV (its ``metrics.summarize`` and its runner's ``_signals``, e.g. ``main``),
+interleaved: the baseline of the same run; the bench checks that both summaries of the
+120 s run are equal.
 Prints median, p95 and max per tick (us) and the ratios of the medians.
 
     python benchmarks/bench_tick.py [--repeats N] [--all-cores] [--summary-of REV]
@@ -26,6 +28,7 @@ Prints median, p95 and max per tick (us) and the ratios of the medians.
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import subprocess
 import sys
@@ -69,35 +72,55 @@ class Clock:
             self.seconds = time.perf_counter() - start
 
 
-def pid_run(python_loop: bool, clock: Clock | None = None, summary: Clock | None = None,
+SIGNALS = Clock("_signals")
+"""The runner's ``_signals``: the trace's columns, the summary's input."""
+
+
+def pid_run(python_loop: bool, clock: tuple[Clock, ...] = (), summary: Clock | None = None,
             summarize: Callable | None = None) -> Callable[[float], object]:
     """The PID overtake for ``duration`` s, summarised by ``summarize`` (default: this
-    tree's) through the clock ``summary``; the time to report is ``clock``'s alone if given
-    (the master's or the summary's), else the whole run's."""
+    tree's) through the clock ``summary``; the time to report is the sum of ``clock``'s
+    if given (the master's, or the summary's with its signals'), else the whole run's."""
     def run(duration: float) -> float | None:
         if python_loop:
             os.environ[OFF_VARIABLE] = "1"
         if summary is not None:
             summary.inner = summarize or summary.own
+        if summarize is not None:
+            SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
         try:
             result = testbench.run(None, "pid", "overtake", duration=duration, record=False)
         finally:
             os.environ.pop(OFF_VARIABLE, None)
+            SIGNALS.inner = SIGNALS.own
             if summary is not None:
                 summary.inner = summary.own
         if not result.ok:
             raise SystemExit(f"the run failed: {result.failure}")
-        return clock.seconds if clock is not None else None
+        return sum(c.seconds for c in clock) if clock else None
     return run
+
+
+def source_at(revision: str, path: str) -> str:
+    root = Path(__file__).resolve().parents[1]
+    return subprocess.run(["git", "-C", str(root), "show", f"{revision}:{path}"],
+                          capture_output=True, text=True, check=True).stdout
+
+
+def signals_of(revision: str) -> Callable:
+    """The runner's ``_signals`` (the trace's columns for the summary) at a git revision."""
+    tree = ast.parse(source_at(revision, "testbench/assembly/runner.py"))
+    function = next(node for node in tree.body
+                    if isinstance(node, ast.FunctionDef) and node.name == "_signals")
+    namespace: dict = {"np": np}
+    exec(compile(ast.Module([function], []), f"{revision}:runner._signals", "exec"), namespace)
+    return namespace["_signals"]
 
 
 def summarize_of(revision: str) -> Callable:
     """``summarize`` of ``testbench/assembly/metrics.py`` at a git revision, loaded beside
     this tree's (its imports are this tree's modules)."""
-    root = Path(__file__).resolve().parents[1]
-    source = subprocess.run(["git", "-C", str(root), "show",
-                             f"{revision}:testbench/assembly/metrics.py"],
-                            capture_output=True, text=True, check=True).stdout
+    source = source_at(revision, "testbench/assembly/metrics.py")
     module = types.ModuleType(f"metrics_at_{revision}")
     sys.modules[module.__name__] = module  # dataclasses look their module up
     exec(compile(source, f"{revision}:testbench/assembly/metrics.py", "exec"), module.__dict__)
@@ -106,21 +129,24 @@ def summarize_of(revision: str) -> Callable:
         # as main's runner called it: the wall times as a list (an array has no truth value)
         return module.summarize(signals, **{**settings,
                                             "wall_times": list(settings["wall_times"])})
+    summarize.signals = signals_of(revision)  # the run gives it the signals as REV did
     return summarize
 
 
-def summary_inputs(summary: Clock) -> dict[float, tuple[dict, dict]]:
-    """The arguments ``summarize`` gets at the end of the 12 s and the 120 s run."""
+def summary_inputs(summary: Clock, signals: Callable = SIGNALS.own
+                   ) -> dict[float, tuple[dict, dict]]:
+    """The arguments ``summarize`` gets at the end of the 12 s and the 120 s run, the
+    trace's columns taken by ``signals`` (the runner's ``_signals`` of a revision)."""
     inputs: dict[float, tuple[dict, dict]] = {}
     for duration in (SHORT, LONG):
-        def keep(signals: dict, **settings: object) -> object:
-            inputs[duration] = (signals, settings)
-            return summary.own(signals, **settings)
-        summary.inner = keep
+        def keep(columns: dict, **settings: object) -> object:
+            inputs[duration] = (columns, settings)
+            return summary.own(columns, **settings)
+        summary.inner, SIGNALS.inner = keep, signals
         try:
             pid_run(False)(duration)
         finally:
-            summary.inner = summary.own
+            summary.inner, SIGNALS.inner = summary.own, SIGNALS.own
     return inputs
 
 
@@ -143,11 +169,12 @@ def same_summaries(summary: Clock, baseline: Callable) -> bool:
     results = []
     for summarize in (None, baseline):
         summary.inner = summarize or summary.own
+        SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
         try:
             results.append(testbench.run(None, "pid", "overtake", duration=LONG,
                                          record=False).summary.to_dict())
         finally:
-            summary.inner = summary.own
+            summary.inner, SIGNALS.inner = summary.own, SIGNALS.own
     timing = "controller_timing"  # wall-clock figures differ run by run
     return [{k: v for k, v in r.items() if k != timing} for r in results][0] == {
         k: v for k, v in results[1].items() if k != timing}
@@ -215,10 +242,10 @@ def main() -> None:
         cases = {
             "compiled loop (default)": pid_run(False),
             "Python path (TESTBENCH_PYTHON_LOOP=1)": pid_run(True),
-            "  of which the master, compiled loop": pid_run(False, master),
-            "  of which the master, Python path": pid_run(True, master),
-            "  of which the summary, compiled loop": pid_run(False, summary),
-            "  of which the summary, Python path": pid_run(True, summary),
+            "  of which the master, compiled loop": pid_run(False, (master,)),
+            "  of which the master, Python path": pid_run(True, (master,)),
+            "  of which the summary, compiled loop": pid_run(False, (summary, SIGNALS)),
+            "  of which the summary, Python path": pid_run(True, (summary, SIGNALS)),
             "summary alone, on the run's trace": summary_alone(summary.own,
                                                                 summary_inputs(summary)),
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
@@ -227,11 +254,12 @@ def main() -> None:
         if baseline is not None:
             rev = args.summary_of
             cases.update({
-                f"compiled loop, summary of {rev}": pid_run(False, None, summary, baseline),
-                f"Python path, summary of {rev}": pid_run(True, None, summary, baseline),
-                f"  of which the summary of {rev}": pid_run(False, summary, summary, baseline),
+                f"compiled loop, summary of {rev}": pid_run(False, (), summary, baseline),
+                f"Python path, summary of {rev}": pid_run(True, (), summary, baseline),
+                f"  of which the summary of {rev}": pid_run(False, (summary, SIGNALS), summary,
+                                                            baseline),
                 f"summary of {rev} alone, on the run's trace": summary_alone(
-                    baseline, summary_inputs(summary)),
+                    baseline, summary_inputs(summary, baseline.signals)),
             })
             print(f"summaries of the 120 s run equal to {rev}'s: "
                   f"{'yes' if same_summaries(summary, baseline) else 'NO'}")
