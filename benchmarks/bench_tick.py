@@ -175,9 +175,9 @@ def same_summaries(summary: Clock, baseline: Callable) -> bool:
                                          record=False).summary.to_dict())
         finally:
             summary.inner, SIGNALS.inner = summary.own, SIGNALS.own
-    timing = "controller_timing"  # wall-clock figures differ run by run
-    return [{k: v for k, v in r.items() if k != timing} for r in results][0] == {
-        k: v for k, v in results[1].items() if k != timing}
+    own, base = ({k: v for k, v in r.items() if k != "controller_timing"}  # wall clock
+                 for r in results)
+    return own == base
 
 
 def ctypes_loop(plant: FmuPlant) -> Callable[[float], object]:
