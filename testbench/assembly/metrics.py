@@ -18,6 +18,18 @@ from testbench.core.blocks import DiscreteBlock, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
 
 
+def quantile(ascending: np.ndarray, q: float) -> float:
+    """The ``q`` quantile of sorted values, interpolated linearly as ``np.percentile`` does.
+
+    Not ``np.median``/``np.percentile``: their first call imports ``numpy.ma`` (10-40 ms),
+    a third of what a plain ``testbench run`` imports beyond numpy and fmpy.
+    """
+    position = q * (len(ascending) - 1)
+    low = int(position)
+    high = min(low + 1, len(ascending) - 1)
+    return float(ascending[low] + (ascending[high] - ascending[low]) * (position - low))
+
+
 def rectangle_corners(x: np.ndarray, y: np.ndarray, heading: np.ndarray,
                       length: float, width: float) -> np.ndarray:
     """Corners of centred, turned rectangles: shape (n, 4, 2), counter-clockwise."""
@@ -326,9 +338,9 @@ def summarize(
         collision = bool(min_clearance <= 0.0)
     timing = None
     if wall_times:
-        ms = np.asarray(wall_times) * 1e3
-        timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
-                                  float(ms.max()), float(ms.sum()), overruns)
+        ms = np.sort(np.asarray(wall_times) * 1e3)
+        timing = ControllerTiming(len(ms), quantile(ms, 0.5), quantile(ms, 0.95),
+                                  float(ms[-1]), float(ms.sum()), overruns)
     lateral, lateral_source = max_lateral_acceleration(signals)
     off = left_road(t, y, signals["theta"], geometry.n_lanes * geometry.lane_width,
                     geometry.car_length, geometry.car_width)

@@ -13,6 +13,7 @@ import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,8 +37,10 @@ from testbench.assembly.user_code import is_class_spec
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
 from testbench.master.algorithm import simulate
-from testbench.config.ssp import SspSystem, ssp_scenario
 from testbench.assembly.system import build_system
+
+if TYPE_CHECKING:
+    from testbench.config.ssp import SspSystem
 
 
 @dataclass
@@ -263,6 +266,8 @@ def _scenario_of_run(scenario: str | Path | Scenario, plant: str | Path | None,
                              controller=controller, own_tables=own_tables)
     if not _is_ssp(plant):
         return spec, None
+    from testbench.config.ssp import ssp_scenario  # SSP's XML reader: only for an .ssp
+
     spec, ssp = ssp_scenario(spec, plant)
     return resolve_defaults(spec), ssp  # the SSP's plant parameters: the MPC's v and l
 

@@ -15,13 +15,16 @@ from __future__ import annotations
 import dataclasses
 import functools
 from collections.abc import Callable
-from importlib import metadata
+from typing import TYPE_CHECKING
 
 from testbench.assembly.user_code import entry_points, is_class_spec, load_class, load_entry_point
 from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
 from testbench.core.settings import PeriodicSettings
 from testbench.core.tables import fill_dataclass
+
+if TYPE_CHECKING:
+    from importlib import metadata
 from testbench.config.scenario import Scenario
 
 WHAT = "controller"

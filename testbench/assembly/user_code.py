@@ -15,12 +15,15 @@ import importlib.util
 import re
 import sys
 import traceback
-from importlib import metadata
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
+
+if TYPE_CHECKING:  # importlib.metadata costs 10-15 ms; only the entry points need it
+    from importlib import metadata
 
 ENTRY_POINT_GROUP = "testbench.controllers"
 """The entry-point group an installed package declares its controllers in."""
@@ -61,6 +64,8 @@ def load_class(spec: str, what: str) -> type:
 
 def entry_points() -> dict[str, metadata.EntryPoint]:
     """The installed controllers: entry-point name -> entry point (group ``testbench.controllers``)."""
+    from importlib import metadata
+
     return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
 

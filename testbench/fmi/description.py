@@ -92,9 +92,32 @@ def _archive(path: Path) -> tuple[tuple[str, ...], bytes]:
                          f"again") from None
 
 
+_READ: dict[tuple[str, int, int], tuple[Any, tuple[str, ...]]] = {}
+"""Parsed model descriptions by (path, mtime, size): a run reads its FMU two to four times
+(roles, plant, controller checks) and a sweep worker once per point; each parse is 1-5 ms."""
+
+
 def read_fmu(path: str | Path) -> FmuFile:
-    """Open an FMU's model description; one-line ModelError when it is not a usable FMU file."""
+    """Open an FMU's model description; one-line ModelError when it is not a usable FMU file.
+    An unchanged file (same path, mtime and size) is parsed once per process."""
     path = Path(path)
+    try:
+        stat = path.stat()
+        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    except OSError:
+        key = None
+    if key in _READ:
+        description, names = _READ[key]
+        return FmuFile(path, description, names)
+    info = _read_fmu(path)
+    if key is not None:  # _read_fmu raised for anything but a readable FMU
+        if len(_READ) >= 64:
+            _READ.clear()
+        _READ[key] = (info.description, info.names)
+    return info
+
+
+def _read_fmu(path: Path) -> FmuFile:
     if path.is_dir():
         raise ModelError(f"{path}: is a directory, not an FMU file; give the path of the .fmu "
                          f"(zip) file")

@@ -1,0 +1,67 @@
+"""What a plain ``testbench run --no-record`` loads (issue 15): only what the subcommand
+and its controller use. The start of the command is most of a short run's cost, and one
+careless top-level import (python-control, scipy, rerun, ...) adds 50-150 ms to every run
+of every sweep and script; this catches it without timing anything."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+NOT_FOR_A_PLAIN_RUN = (
+    "control", "scipy", "casadi", "matplotlib", "pyarrow", "pandas", "dask", "distributed",
+    "rerun", "numpy.ma", "importlib.metadata", "testbench.recording", "testbench.config.ssp",
+)
+"""Packages and modules a run without recording, with a built-in controller, never needs
+(numpy.ma comes with np.median/np.percentile; importlib.metadata with the entry points)."""
+
+STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand",
+                 "testbench.studies.reproduce.targets"} | {
+    f"testbench.studies.{study}{part}" for study in ("tuning", "sweep", "reproduce")
+    for part in ("", ".cli")}
+"""What of the studies the parser may load: their subcommands' arguments, nothing else."""
+
+
+def modules_after(*argv: str) -> tuple[int, set[str]]:
+    """The exit code of ``testbench ARGV`` run in a fresh interpreter, and every module
+    loaded by the time it returned."""
+    code = ("import contextlib, io, json, sys\n"
+            "from testbench.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    code = main({list(argv)!r})\n"
+            "print(json.dumps([code, sorted(sys.modules)]))\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env=env, check=True).stdout
+    exit_code, modules = json.loads(out.splitlines()[-1])
+    return exit_code, set(modules)
+
+
+def unwanted(modules: set[str]) -> list[str]:
+    return sorted(m for m in modules
+                  if any(m == name or m.startswith(name + ".") for name in NOT_FOR_A_PLAIN_RUN)
+                  or (m.startswith("testbench.studies") and m not in STUDY_PARSERS))
+
+
+@pytest.mark.parametrize("controller", ["pid", "mpc-sloped"])
+def test_a_plain_run_loads_neither_studies_nor_recording_nor_other_solvers(controller):
+    exit_code, modules = modules_after("run", "--no-record", "--ctrl", controller)
+    assert exit_code == 0
+    assert "testbench.master.algorithm" in modules  # it did run
+    assert ("daqp" in modules) == (controller == "mpc-sloped")  # the QP solver: MPC only
+    assert unwanted(modules) == []
+
+
+def test_a_recorded_run_does_load_rerun(tmp_path):
+    """The other side: the check above would pass vacuously if recording never loaded rerun."""
+    exit_code, modules = modules_after("run", "--duration", "0.5", "--out",
+                                       str(tmp_path / "run.rrd"))
+    assert exit_code == 0
+    assert "rerun" in modules and "testbench.recording" in modules
