@@ -456,3 +456,28 @@ def test_driven_paths_are_static_and_end_at_the_last_row(tmp_path):
     (points,) = strips[0]
     ticks = list(range(0, 348, 5)) + [347]
     np.testing.assert_allclose(points, info.trace[ticks][:, [0, 1]], rtol=1e-6, atol=1e-4)
+
+
+def test_a_run_kept_in_memory_writes_the_same_recording_as_one_streamed_to_the_file(tmp_path):
+    """A fast run stays in memory and is written at finish (no file sink thread); a slow one
+    switches to the file sink at its first chunk. Both files hold the same rows, texts,
+    stores and blueprint (issue 15: the cheaper path must not lose or change anything)."""
+    fast, slow = tmp_path / "fast.rrd", tmp_path / "slow.rrd"
+    record(fast, min_flush_wall=60.0)
+    record(slow, min_flush_wall=0.0)
+    assert chunk_count(fast, "signals/y") == 1 and chunk_count(slow, "signals/y") == 13
+    a, b = read_recording(fast), read_recording(slow)
+    assert a.keys() == b.keys() and len(a) > 10
+    for entity in a:
+        np.testing.assert_array_equal(a[entity][0], b[entity][0])
+        if not entity.endswith("/wall_time"):  # measured, so different in each run
+            np.testing.assert_array_equal(a[entity][1], b[entity][1])
+    assert read_texts(fast) == read_texts(slow)
+    for path in (fast, slow):
+        reader = RrdReader(path)
+        assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+    for entity in ("map/ego", "map/mpc/keep_out", "map/trajectory/ego"):
+        assert rows(fast, entity, "LineStrips2D:strips") == rows(slow, entity, "LineStrips2D:strips")
+    # The static road is lengthened chunk by chunk: the last (the one shown) is the same.
+    assert rows(fast, "map/road", "LineStrips2D:strips")[1][-1] == \
+        rows(slow, "map/road", "LineStrips2D:strips")[1][-1]

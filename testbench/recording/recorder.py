@@ -207,14 +207,20 @@ class RerunRecorder:
         self._next_flush = self._rows_per_flush - 1
         self._last_flush_wall = time.perf_counter()
 
-        rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
-        sinks: list[rr.FileSink | rr.GrpcSink] = []
+        # Every time-varying row goes out as a ready column chunk; the batcher would only
+        # re-batch the few rr.log rows (recording name, properties) on its own thread.
+        rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4(),
+                                 batcher_config=rr.ChunkBatcherConfig.NEVER())
+        self._memory: rr.MemoryRecording | None = None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(self.path))
         if self.live:
-            sinks.append(self._viewer_sink(rec))
-        rec.set_sinks(*sinks)
+            sinks: list[rr.FileSink | rr.GrpcSink] = [self._viewer_sink(rec)]
+            if self.path is not None:
+                sinks.insert(0, rr.FileSink(self.path))
+            rec.set_sinks(*sinks)
+        else:
+            self._memory = rec.memory_recording()
         self._rec = rec
         rec.send_recording_name(f"{info.scenario} / {info.controller}")
         block_names = [rr.escape_entity_path_part(b.name) for b in info.blocks]
@@ -225,6 +231,7 @@ class RerunRecorder:
         """Send the rows gathered so far once ``flush_interval`` of them are final."""
         if tick >= self._next_flush:
             if time.perf_counter() - self._last_flush_wall >= self.min_flush_wall:
+                self._to_file()
                 self._flush(tick + 1)
             else:
                 self._next_flush = tick + self._rows_per_flush
@@ -258,14 +265,28 @@ class RerunRecorder:
         rr.spawn(port=VIEWER_PORT, connect=False, recording=rec)
         return rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")
 
+    def _to_file(self) -> None:
+        """From memory to the file sink, which takes what memory holds: a run slow enough
+        to send chunks while it runs gets them on disk as they come (a crash loses little)."""
+        if self._memory is not None:
+            self._rec.set_sinks(rr.FileSink(self.path))
+            self._memory = None
+
     def _close(self, rec: rr.RecordingStream) -> None:
-        """Flush every sink and close them; the file gets its footer here."""
-        if self.live:
-            try:
-                rec.flush(timeout_sec=LIVE_FLUSH_TIMEOUT)
-            except RuntimeError as exc:  # rerun's "Flush timed out"; the file sink is flushed anyway
-                _log.warning("live viewer did not take all data within %.0f s: %s", LIVE_FLUSH_TIMEOUT, exc)
-        rec.disconnect()
+        """Flush every sink and close them; the file gets its footer here. A run that
+        stayed in memory is written in one go: a file sink's encoder thread, its start and
+        its join at close cost 3-4 ms a recording, a quarter of a short run."""
+        memory, self._memory = self._memory, None
+        try:
+            if memory is not None:
+                self.path.write_bytes(memory.drain_as_bytes())
+            if self.live:
+                try:
+                    rec.flush(timeout_sec=LIVE_FLUSH_TIMEOUT)
+                except RuntimeError as exc:  # rerun's "Flush timed out"; the file sink is flushed anyway
+                    _log.warning("live viewer did not take all data within %.0f s: %s", LIVE_FLUSH_TIMEOUT, exc)
+        finally:
+            rec.disconnect()
 
     # --- sending ---------------------------------------------------------------------------
 
