@@ -1,6 +1,7 @@
 """Sweep figures: runs per second on 1 and 2 workers, local process pool and Dask.
 
-Run: python benchmarks/bench_sweep.py [--repeats N] [--lead-speeds N]
+Run: python benchmarks/bench_sweep.py [--repeats N] [--lead-speeds N] [--controllers A,B]
+     [--executors inline,local,dask] [--keep-rrd] [--vs OTHER_CHECKOUT]
 
 The fixed set: the 12 s overtake under PID and mpc-sloped, lead speed x gap grid (64 runs
 by default), through ``testbench.studies.sweep.run_study`` into a fresh table each time, exactly
@@ -13,6 +14,10 @@ per-run wall time inside the worker (median / p95 / max), the bound those per-ru
 set on the speedup, the cost of a full check of one point in the parent and of a table
 rewrite, and a free-core check (how many cores two busy processes got) before each round.
 
+``--controllers mpc-sloped --executors local,dask --vs /tmp/main`` compares this checkout
+with another (issue 15: runs/s at least 2 x main's), one child process per checkout and
+round, in turn; ``--keep-rrd`` records every run, for the cost of a recording in a sweep.
+
 Goal (issue 5): 2 workers at least 1.8 x the runs/s of 1 worker. The machine has 2 cores
 and is shared: the parent process (and Dask's scheduler in it) competes with 2 workers.
 """
@@ -20,6 +25,10 @@ and is shared: the parent process (and Dask's scheduler in it) competes with 2 w
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -41,21 +50,25 @@ FREE = 1.85
 """Free-core check from which a round counts as run with both cores free."""
 
 
-def study_file(directory: Path, lead_speeds: int) -> Path:
+def study_file(directory: Path, lead_speeds: int, controllers: list[str]) -> Path:
     speeds = ", ".join(f"{v:.1f}" for v in np.linspace(14.0, 24.0, lead_speeds))
     path = directory / "bench.toml"
-    path.write_text(f'scenario = "overtake"\ncontrollers = ["pid", "mpc-sloped"]\n'
+    names = ", ".join(f'"{c}"' for c in controllers)
+    path.write_text(f'scenario = "overtake"\ncontrollers = [{names}]\n'
                     f'[grid]\n"lead.v" = [{speeds}]\n"lead.gap" = [35.0, 45.0, 55.0, 65.0]\n')
     return path
 
 
-def timed_sweep(executor, study: Path, table: Path) -> tuple[float, list[float], int, float]:
+def timed_sweep(executor, study: Path, table: Path, keep_rrd: bool = False
+                ) -> tuple[float, list[float], int, float]:
     """One sweep into a fresh table: runs/s, per-run seconds, table writes and their time."""
-    result = run_study(study, SweepSettings(table=table, progress=False), executor=executor)
+    result = run_study(study, SweepSettings(table=table, progress=False, keep_rrd=keep_rrd),
+                       executor=executor)
     if result.failed:
         raise SystemExit(f"{len(result.failed)} runs failed: the benchmark needs all")
     per_run = [r["elapsed_s"] for r in read_table(table).to_pylist()]
     table.unlink()
+    shutil.rmtree(table.with_name(f"{table.stem}-runs"), ignore_errors=True)
     return result.runs_per_second, per_run, result.writes, result.write_time
 
 
@@ -96,83 +109,155 @@ def free_cores(seconds: float = 0.5) -> float:
     return two / one
 
 
+EXECUTORS = ("inline", "local", "dask")
+
+
+def make_executors(kinds: list[str]) -> dict:
+    configs: dict = {}
+    if "inline" in kinds:
+        configs["in-process", 0] = InlineExecutor()
+    if "local" in kinds:
+        configs.update({("local pool", n): LocalExecutor(n) for n in (1, 2)})
+    if "dask" in kinds:
+        configs.update({("dask", n): DaskExecutor("local", n) for n in (1, 2)})
+    return configs
+
+
+def measure(args, directory: Path, study: Path, report: bool = True) -> dict:
+    """Start and warm up every executor, then ``args.repeats`` interleaved timed rounds."""
+    configs = make_executors(args.executors)
+    results: dict = {key: {"rates": [], "per_run": [], "writes": []} for key in configs}
+    cores = []
+    try:
+        for key, executor in configs.items():  # start and warm up every executor
+            started = time.perf_counter()
+            executor.start()
+            results[key]["startup"] = time.perf_counter() - started
+            warm = directory / f"warm-{key[0]}-{key[1]}.parquet"
+            run_study(study, SweepSettings(table=warm, progress=False), executor=executor)
+            results[key]["template"] = read_table(warm).to_pylist()[0]
+        for k in range(args.repeats):  # interleaved, so a busy spell hits all alike
+            if report:
+                cores.append(free_cores(0.3))
+            for key, executor in configs.items():
+                rate, per_run, writes, write_time = timed_sweep(
+                    executor, study, directory / f"timed-{k}.parquet", args.keep_rrd)
+                results[key]["rates"].append(rate)
+                results[key]["per_run"].extend(per_run)
+                results[key]["writes"].append((writes, write_time))
+    finally:
+        for executor in configs.values():
+            executor.close()
+    results["cores"] = cores
+    return results
+
+
+def report(results: dict, args, directory: Path, study: Path, check_ms: float) -> None:
+    cores = results.pop("cores")
+    template = next(iter(results.values()))["template"]
+    for (name, n), r in results.items():
+        rates = np.array(r["rates"])
+        med, p95, mx = stats(np.array(r["per_run"]), 1e3)
+        writes = np.mean([w for w, _ in r["writes"]])
+        write_ms = np.mean([t for _, t in r["writes"]]) * 1e3
+        print(f"{name:<10} {n} worker(s): {np.median(rates):6.1f} runs/s "
+              f"(min {rates.min():.1f}, max {rates.max():.1f}); start-up "
+              f"{r['startup']:.2f} s; per run median {med:.1f} p95 {p95:.1f} max "
+              f"{mx:.1f} ms; table {writes:.0f} writes, {write_ms:.1f} ms per sweep")
+    print()
+    clean = np.array(cores) >= FREE
+    for name in ("local pool", "dask"):
+        if (name, 1) not in results:
+            continue
+        one, two = (np.array(results[name, n]["rates"]) for n in (1, 2))
+        ratio = np.median(two) / np.median(one)
+        per_round = two / one
+        print(f"{name:<10} speedup 2 vs 1 workers: {ratio:.2f} x of the medians (rounds: "
+              f"{', '.join(f'{x:.2f}' for x in per_round)})")
+        # Two runs side by side each take longer than one alone (shared caches and
+        # memory, the other tenants): no executor can beat 2 x that ratio.
+        bound = 2 * np.median(results[name, 1]["per_run"]) / np.median(
+            results[name, 2]["per_run"])
+        print(f"{'':<10} bound from the per-run times, 2 x median(1 worker) / median(2 "
+              f"workers): {bound:.2f} x; the executor reaches {ratio / bound:.0%} of it")
+        if clean.any():
+            calm = float(np.median(per_round[clean]))
+            verdict = "meets" if calm >= 1.8 else "misses"
+            print(f"{'':<10} in the {clean.sum()} round(s) that began with both cores free: "
+                  f"{calm:.2f} x ({verdict} the 1.8 x goal)")
+    print(f"free cores before each round: {', '.join(f'{c:.2f}' for c in cores)} "
+          f"(a round counts as free from {FREE})")
+    print(f"free-core check after: {free_cores():.2f} cores")
+    print(f"\nfull check of a point in the parent (--dry-run does it for every point; a "
+          f"sweep for one per controller and plant): {check_ms:.2f} ms")
+    print(f"table rewrite, 1000 rows: {table_rewrite_ms(study, directory, template):.1f} ms")
+
+
+def versus(args) -> None:
+    """This checkout against ``args.vs``, round by round: each round one ``--one-round``
+    child per checkout (in turn, its own executors warmed up), runs/s of each executor."""
+    trees = {"this": Path(__file__).resolve().parent.parent, "vs": args.vs.resolve()}
+    rates: dict = {}
+    for k in range(args.repeats):
+        for tree_name, tree in (trees.items() if k % 2 == 0 else reversed(trees.items())):
+            env = {**os.environ, "PYTHONPATH": str(tree)}
+            command = [sys.executable, __file__, "--one-round", "--lead-speeds",
+                       str(args.lead_speeds), "--controllers", ",".join(args.controllers),
+                       "--executors", ",".join(args.executors)] + (
+                ["--keep-rrd"] if args.keep_rrd else [])
+            out = subprocess.run(command, env=env, cwd=tree, capture_output=True, text=True)
+            if out.returncode != 0:
+                raise SystemExit(f"{tree}: {out.stderr}")
+            for key, rate in json.loads(out.stdout.splitlines()[-1]).items():
+                rates.setdefault(key, {}).setdefault(tree_name, []).append(rate)
+    runs = 4 * args.lead_speeds * len(args.controllers)
+    print(f"sweep throughput, this checkout vs {args.vs}: {runs} runs (12 s overtake, "
+          f"{', '.join(args.controllers)}){', --keep-rrd' if args.keep_rrd else ''}, "
+          f"{args.repeats} rounds in turn; {machine()}")
+    for key, by_tree in rates.items():
+        this, vs = np.array(by_tree["this"]), np.array(by_tree["vs"])
+        print(f"{key:<14} this {np.median(this):6.1f} runs/s (min {this.min():.1f}, max "
+              f"{this.max():.1f}), vs {np.median(vs):6.1f} (min {vs.min():.1f}, max "
+              f"{vs.max():.1f}); ratio of medians {np.median(this) / np.median(vs):.2f}, "
+              f"round by round {', '.join(f'{x:.2f}' for x in this / vs)}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=8, help="timed rounds")
     parser.add_argument("--lead-speeds", type=int, default=8,
-                        help="lead speeds of the grid (runs = 2 x 4 x this)")
+                        help="lead speeds of the grid (runs = 4 x this x controllers)")
+    parser.add_argument("--controllers", default="pid,mpc-sloped",
+                        type=lambda text: text.split(","), help="comma-separated (pid,mpc-sloped)")
+    parser.add_argument("--executors", default=",".join(EXECUTORS),
+                        type=lambda text: text.split(","), help="of inline,local,dask (all)")
+    parser.add_argument("--keep-rrd", action="store_true", help="record every run (--keep-rrd)")
+    parser.add_argument("--vs", type=Path, help="another checkout to compare, round by round")
+    parser.add_argument("--one-round", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.vs is not None:
+        return versus(args)
 
     with tempfile.TemporaryDirectory() as tmp:
         directory = Path(tmp)
-        study = study_file(directory, args.lead_speeds)
+        study = study_file(directory, args.lead_speeds, args.controllers)
+        if args.one_round:  # a child of --vs: one warmed-up round, runs/s as JSON
+            args.repeats = 1
+            results = measure(args, directory, study, report=False)
+            results.pop("cores")
+            print(json.dumps({f"{name} {n}": r["rates"][0] for (name, n), r in results.items()}))
+            return
         points = load_study(study).points()
         start = time.perf_counter()
         check_points(load_study(study), points)
         check_ms = (time.perf_counter() - start) / len(points) * 1e3
 
-        print(f"sweep benchmark: {len(points)} runs (12 s overtake, PID and mpc-sloped), "
+        print(f"sweep benchmark: {len(points)} runs (12 s overtake, "
+              f"{', '.join(args.controllers)}){', --keep-rrd' if args.keep_rrd else ''}, "
               f"{args.repeats} rounds; {machine()}")
         print(f"the machine is shared and noisy; free-core check before: two busy processes "
               f"got {free_cores():.2f} cores (2.00 = both free)\n")
-        configs = {("in-process", 0): InlineExecutor()}
-        configs.update({("local pool", n): LocalExecutor(n) for n in (1, 2)})
-        configs.update({("dask", n): DaskExecutor("local", n) for n in (1, 2)})
-        results: dict = {key: {"rates": [], "per_run": [], "writes": []} for key in configs}
-        try:
-            for key, executor in configs.items():  # start and warm up every executor
-                started = time.perf_counter()
-                executor.start()
-                results[key]["startup"] = time.perf_counter() - started
-                warm = directory / f"warm-{key[0]}-{key[1]}.parquet"
-                run_study(study, SweepSettings(table=warm, progress=False), executor=executor)
-                template = read_table(warm).to_pylist()[0]
-            cores = []
-            for k in range(args.repeats):  # interleaved, so a busy spell hits all alike
-                cores.append(free_cores(0.3))
-                for key, executor in configs.items():
-                    rate, per_run, writes, write_time = timed_sweep(
-                        executor, study, directory / f"timed-{k}.parquet")
-                    results[key]["rates"].append(rate)
-                    results[key]["per_run"].extend(per_run)
-                    results[key]["writes"].append((writes, write_time))
-        finally:
-            for executor in configs.values():
-                executor.close()
-        for (name, n), r in results.items():
-            rates = np.array(r["rates"])
-            med, p95, mx = stats(np.array(r["per_run"]), 1e3)
-            writes = np.mean([w for w, _ in r["writes"]])
-            write_ms = np.mean([t for _, t in r["writes"]]) * 1e3
-            print(f"{name:<10} {n} worker(s): {np.median(rates):6.1f} runs/s "
-                  f"(min {rates.min():.1f}, max {rates.max():.1f}); start-up "
-                  f"{r['startup']:.2f} s; per run median {med:.1f} p95 {p95:.1f} max "
-                  f"{mx:.1f} ms; table {writes:.0f} writes, {write_ms:.1f} ms per sweep")
-        print()
-        clean = np.array(cores) >= FREE
-        for name in ("local pool", "dask"):
-            one, two = (np.array(results[name, n]["rates"]) for n in (1, 2))
-            ratio = np.median(two) / np.median(one)
-            per_round = two / one
-            print(f"{name:<10} speedup 2 vs 1 workers: {ratio:.2f} x of the medians (rounds: "
-                  f"{', '.join(f'{x:.2f}' for x in per_round)})")
-            # Two runs side by side each take longer than one alone (shared caches and
-            # memory, the other tenants): no executor can beat 2 x that ratio.
-            bound = 2 * np.median(results[name, 1]["per_run"]) / np.median(
-                results[name, 2]["per_run"])
-            print(f"{'':<10} bound from the per-run times, 2 x median(1 worker) / median(2 "
-                  f"workers): {bound:.2f} x; the executor reaches {ratio / bound:.0%} of it")
-            if clean.any():
-                calm = float(np.median(per_round[clean]))
-                verdict = "meets" if calm >= 1.8 else "misses"
-                print(f"{'':<10} in the {clean.sum()} round(s) that began with both cores free: "
-                      f"{calm:.2f} x ({verdict} the 1.8 x goal)")
-        print(f"free cores before each round: {', '.join(f'{c:.2f}' for c in cores)} "
-              f"(a round counts as free from {FREE})")
-        print(f"free-core check after: {free_cores():.2f} cores")
-        print(f"\nfull check of a point in the parent (--dry-run does it for every point; a "
-              f"sweep for one per controller and plant): {check_ms:.2f} ms")
-        print(f"table rewrite, 1000 rows: {table_rewrite_ms(study, directory, template):.1f} ms")
+        report(measure(args, directory, study), args, directory, study, check_ms)
 
 
 if __name__ == "__main__":

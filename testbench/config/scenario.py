@@ -13,6 +13,7 @@ car's outline) is resolved in one place, ``resolve_defaults``, from the study's 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import math
@@ -178,6 +179,23 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
+_FILES: dict[tuple[str, int, int], dict[str, Any]] = {}
+"""Parsed scenario files by (path, mtime, size): a sweep worker loads the same file for
+every point, and parsing it is a few ms of a ~30 ms run."""
+
+
+def _read_scenario_file(path: Path, source: str) -> dict[str, Any]:
+    """The file's tables (a fresh copy: overrides are applied to it), parsed once per
+    unchanged file."""
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    if key not in _FILES:
+        if len(_FILES) >= 32:
+            _FILES.clear()
+        _FILES[key] = read_toml(path, source)
+    return copy.deepcopy(_FILES[key])
+
+
 def load_scenario(
     name_or_path: str | Path,
     overrides: typing.Iterable[str] = (),
@@ -204,7 +222,7 @@ def load_scenario(
             f"scenario '{name_or_path}': no such built-in scenario or file (built-in: {known})"
         )
     source = str(name_or_path) if path.parent == SCENARIO_DIR else str(path)
-    data = read_toml(path, source)
+    data = _read_scenario_file(path, source)
     for item in overrides:
         apply_override(data, item)
     for key, value in (values or {}).items():

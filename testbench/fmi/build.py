@@ -164,6 +164,18 @@ def build_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3,
     return target
 
 
+_HASHES: dict[tuple, str] = {}
+"""Source hashes by model, version and the stat of every file they may come from: hashing
+parses the model description and reads every source (5-10 ms), once per point of a sweep."""
+
+
+def _source_stamp(spec) -> tuple:
+    """(name, mtime, size) of the files a build of ``spec`` may read: a change to any of
+    them (or a file added) hashes the sources again."""
+    files = sorted([*spec.source_dir.iterdir(), *models.FMI_COMMON_DIR.iterdir()])
+    return tuple((str(p), st.st_mtime_ns, st.st_size) for p in files for st in [p.stat()])
+
+
 def cached_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3) -> Path:
     """The built FMU of a built-in model, compiled on first use into the cache directory.
 
@@ -173,7 +185,10 @@ def cached_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3) -> Path:
     """
     spec = _model_spec(model)
     fmi_version = _check_version(spec, fmi_version)
-    key = source_hash(model, fmi_version)[:16]
+    stamp = (spec.name, fmi_version, _source_stamp(spec))
+    key = _HASHES.get(stamp)
+    if key is None:
+        key = _HASHES[stamp] = source_hash(model, fmi_version)[:16]
     target = cache_dir() / "fmu" / f"{spec.name}-fmi{fmi_version}-{key}.fmu"
     if not target.is_file():
         _build_builtin(spec, fmi_version, target)
