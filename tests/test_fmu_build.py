@@ -195,3 +195,18 @@ def test_build_is_written_atomically(built):
     """No temporary files are left next to the result."""
     leftovers = [p for p in built[3].parent.iterdir() if p.suffix == ".tmp"]
     assert leftovers == [] and os.path.getsize(built[3]) > 0
+
+
+def test_cache_rebuilds_after_an_edit_in_place_in_the_same_process(cache, monkeypatch, tmp_path):
+    """The source hash is remembered per process (a sweep asks for it at every point): an
+    edit of a source the process has already hashed must still build a new FMU."""
+    copy = tmp_path / "src"
+    shutil.copytree(SOURCE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    _with_sources(monkeypatch, copy)
+    before = cached_fmu("kinematic-bicycle", 2)
+    assert cached_fmu("kinematic-bicycle", 2) == before
+    with open(copy / "model.h", "a") as handle:
+        handle.write("\n/* an edit */\n")
+    after = cached_fmu("kinematic-bicycle", 2)
+    assert after != before and after.is_file()
+    assert after.name.split("-")[-1] == source_hash("kinematic-bicycle", 2)[:16] + ".fmu"

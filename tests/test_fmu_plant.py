@@ -242,3 +242,20 @@ def test_a_closed_plant_refuses_to_step_instead_of_crashing(tmp_path):
     with pytest.raises(RunError, match="plant 'plant' is closed"):
         plant.reset()
     plant.close()  # closing twice is harmless
+
+
+@needs_cc
+def test_an_fmu_replaced_at_the_same_path_is_read_anew(fmus, tmp_path):
+    """Model descriptions are parsed once per file and process: another FMU written to the
+    same path (a rebuild, an export) must be read as itself, not as the one before."""
+    from testbench.fmi.description import read_fmu
+
+    path = tmp_path / "plant.fmu"
+    path.write_bytes(fmus[3].read_bytes())
+    assert read_fmu(path).fmi_major == 3
+    path.write_bytes(fmus[2].read_bytes())
+    assert read_fmu(path).fmi_major == 2
+    path.write_bytes(_edited(fmus[2], tmp_path / "edited.fmu",
+                             lambda xml: xml.replace('name="delta"', 'name="steer"')).read_bytes())
+    names = {v.name for v in read_fmu(path).description.modelVariables}
+    assert "steer" in names and "delta" not in names

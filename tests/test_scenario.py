@@ -101,3 +101,14 @@ def test_lead_manoeuvres_are_part_of_the_lead_settings_and_typed_values_go_in_di
     assert s.lead.manoeuvres.brake.at == 2.0 and s.lead.manoeuvres.lane_change is None
     assert s.plant.map == {"delta": "steer"} and s.latency == 0.02
     assert not load_scenario("overtake").lead.manoeuvres.any
+
+
+def test_a_scenario_file_edited_between_loads_and_overrides_of_one_load_stay_in_it(tmp_path):
+    """Scenario files are parsed once per text (a sweep loads one per point): an edit must
+    be seen at the next load, and one load's --set must not reach the next load."""
+    path = tmp_path / "mine.toml"
+    path.write_text('name = "mine"\n[plant]\nv = 20.0\n')
+    assert load_scenario(path, ["plant.v=25"]).plant.parameters["v"] == 25.0
+    assert load_scenario(path).plant.parameters["v"] == 20.0
+    path.write_text('name = "mine"\n[plant]\nv = 21.0\n')  # same size, likely same mtime
+    assert load_scenario(path).plant.parameters["v"] == 21.0

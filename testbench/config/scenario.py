@@ -179,21 +179,22 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
-_FILES: dict[tuple[str, int, int], dict[str, Any]] = {}
-"""Parsed scenario files by (path, mtime, size): a sweep worker loads the same file for
-every point, and parsing it is a few ms of a ~30 ms run."""
+_FILES: dict[str, dict[str, Any]] = {}
+"""Parsed scenario files by their text: a sweep worker loads the same file for every point,
+and reading it is cheap where parsing it is a few ms of a ~30 ms run."""
 
 
 def _read_scenario_file(path: Path, source: str) -> dict[str, Any]:
-    """The file's tables (a fresh copy: overrides are applied to it), parsed once per
-    unchanged file."""
-    stat = path.stat()
-    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
-    if key not in _FILES:
+    """The file's tables (a fresh copy: overrides are applied to it), parsed once per text."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return read_toml(path, source)  # its one-line error
+    if text not in _FILES:
         if len(_FILES) >= 32:
             _FILES.clear()
-        _FILES[key] = read_toml(path, source)
-    return copy.deepcopy(_FILES[key])
+        _FILES[text] = read_toml(path, source)
+    return copy.deepcopy(_FILES[text])
 
 
 def load_scenario(

@@ -92,18 +92,18 @@ def _archive(path: Path) -> tuple[tuple[str, ...], bytes]:
                          f"again") from None
 
 
-_READ: dict[tuple[str, int, int], tuple[Any, tuple[str, ...]]] = {}
-"""Parsed model descriptions by (path, mtime, size): a run reads its FMU two to four times
+_READ: dict[tuple, tuple[Any, tuple[str, ...]]] = {}
+"""Parsed model descriptions by path and stat (inode, mtime, ctime, size): a run reads its FMU two to four times
 (roles, plant, controller checks) and a sweep worker once per point; each parse is 1-5 ms."""
 
 
 def read_fmu(path: str | Path) -> FmuFile:
     """Open an FMU's model description; one-line ModelError when it is not a usable FMU file.
-    An unchanged file (same path, mtime and size) is parsed once per process."""
+    An unchanged file (same path and stat) is parsed once per process."""
     path = Path(path)
     try:
         stat = path.stat()
-        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+        key = (str(path.resolve()), stat.st_ino, stat.st_mtime_ns, stat.st_ctime_ns, stat.st_size)
     except OSError:
         key = None
     if key in _READ:
