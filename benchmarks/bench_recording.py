@@ -17,20 +17,33 @@ the CPU time (all threads) the steadiest figure of the work done.
 ``--per-second`` records with a chunk every simulated second whatever the wall clock
 (``min_flush_wall=0``), to show what the wall-clock gate saves.
 
-    python benchmarks/bench_recording.py [-n 50] [--per-second]
+``--real`` (issue 15, goal 3) times the real 12 s PID overtake through ``testbench.run``
+without and with recording, interleaved, beside Rerun's own floor: an empty recording with
+the same sink and blueprint (a memory sink written at the end, as a fast run is now; and the
+file sink every run used before). ``--vs OTHER_CHECKOUT`` adds that checkout's recorder as
+an observer of the same runs (its module loaded from the file), for a same-run baseline.
+
+    python benchmarks/bench_recording.py [-n 50] [--per-second] [--real [--vs /tmp/main]]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import statistics
+import sys
 import tempfile
 import time
+import uuid
 from pathlib import Path
 
 import numpy as np
+import rerun as rr
 
-from testbench.recording import RerunRecorder
+import testbench
+from testbench.core.observers import Geometry
+from testbench.recording import APP_ID, RerunRecorder
+from testbench.recording.blueprint import send_blueprint
 from testbench.recording.demo import drive, make_run, overtaking_trace
 
 REAL_RUN_MS = 35.0
@@ -84,11 +97,85 @@ def _stats(ms: list[float]) -> str:
             f"  (min {a.min():6.2f}) ms")
 
 
+def _recorder_of(checkout: Path) -> type:
+    """The ``RerunRecorder`` class of another checkout, loaded from its file."""
+    file = checkout / "testbench" / "recording" / "recorder.py"
+    spec = importlib.util.spec_from_file_location("baseline_recorder", file)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up here
+    spec.loader.exec_module(module)
+    return module.RerunRecorder
+
+
+def _empty_recording(path: Path, memory: bool, names: list[str], blocks: list[str]) -> None:
+    """Rerun's floor: a stream, its sink, the recording name and the blueprint, closed."""
+    rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4(),
+                             batcher_config=rr.ChunkBatcherConfig.NEVER())
+    stored = rec.memory_recording() if memory else None
+    if not memory:
+        rec.set_sinks(rr.FileSink(path))
+    rec.send_recording_name("overtake / pid")
+    send_blueprint(rec, names, blocks, Geometry())
+    if stored is not None:
+        path.write_bytes(stored.drain_as_bytes())
+    rec.disconnect()
+
+
+def real_runs(n: int, vs: Path | None) -> None:
+    """The 12 s PID overtake without and with recording, and the floor, interleaved."""
+    folder = Path(tempfile.mkdtemp())
+    result = testbench.run(controller="pid", scenario="overtake", out=folder / "w.rrd")
+    names, blocks = list(result.signals)[1:], list(result.blocks)
+
+    def plain() -> None:
+        testbench.run(controller="pid", scenario="overtake", record=False)
+
+    def recorded() -> None:
+        testbench.run(controller="pid", scenario="overtake", out=folder / "r.rrd")
+
+    variants = {"without recording": plain, "with recording": recorded,
+                "floor: empty recording, memory sink":
+                    lambda: _empty_recording(folder / "m.rrd", True, names, blocks),
+                "floor: empty recording, file sink":
+                    lambda: _empty_recording(folder / "f.rrd", False, names, blocks)}
+    if vs is not None:
+        baseline = _recorder_of(vs)
+        variants[f"with {vs}'s recorder"] = lambda: testbench.run(
+            controller="pid", scenario="overtake", record=False,
+            observers=[baseline(folder / "b.rrd")])
+    for fn in variants.values():  # warm-up: rerun's one-time start, the reused blueprint
+        fn(), fn()
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    cpu: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(n):
+        for name, fn in variants.items():
+            c0, start = time.process_time(), time.perf_counter()
+            fn()
+            times[name].append((time.perf_counter() - start) * 1e3)
+            cpu[name].append((time.process_time() - c0) * 1e3)
+    print(f"real 12 s PID overtake, testbench.run in-process, {n} rounds interleaved")
+    for name, ms in times.items():
+        print(f"  {name:<40} {_stats(ms)}; CPU (all threads) median {np.median(cpu[name]):.2f}")
+    plain_ms, loud_ms = (float(np.median(times[k])) for k in ("without recording", "with recording"))
+    added = [r - p for r, p in zip(times["with recording"], times["without recording"])]
+    print(f"  recording adds {_stats(added)} (pair by pair)")
+    print(f"  ratio with / without: {loud_ms / plain_ms:.2f} (goal 1.30)")
+    floor = float(np.median(times["floor: empty recording, memory sink"]))
+    print(f"  floor + 2 ms = {floor + 2:.2f} ms against {loud_ms - plain_ms:.2f} ms added")
+    if vs is not None:
+        old = float(np.median(times[f"with {vs}'s recorder"]))
+        print(f"  {vs}'s recorder adds {old - plain_ms:.2f} ms (ratio {old / plain_ms:.2f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-n", type=int, default=50, help="repeats (default 50)")
     parser.add_argument("--per-second", action="store_true", help="a chunk every simulated second")
+    parser.add_argument("--real", action="store_true", help="the real 12 s PID run and the floor")
+    parser.add_argument("--vs", type=Path, help="with --real: another checkout's recorder too")
     args = parser.parse_args()
+    if args.real:
+        return real_runs(args.n, args.vs)
     global _RECORDER_OPTIONS
     _RECORDER_OPTIONS = {"min_flush_wall": 0.0} if args.per_second else {}
     overtaking_trace(make_run().times)  # warm numpy
