@@ -23,7 +23,9 @@ from testbench.fmi.build import (
     find_c_compiler,
     source_hash,
 )
+from testbench.fmi import build, description
 from testbench.fmi.cs_plant import FmuPlant
+from testbench.fmi.description import read_fmu
 from testbench.assembly.plants import load_plant
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
@@ -210,3 +212,21 @@ def test_cache_rebuilds_after_an_edit_in_place_in_the_same_process(cache, monkey
     after = cached_fmu("kinematic-bicycle", 2)
     assert after != before and after.is_file()
     assert after.name.split("-")[-1] == source_hash("kinematic-bicycle", 2)[:16] + ".fmu"
+
+
+def test_a_damaged_or_stale_kept_description_or_stamp_is_not_believed(cache):
+    """A built FMU's parsed description and its source stamp are kept beside it for the
+    next process; garbage there, or a description of another FMU, must not be used."""
+    target = cached_fmu("steering-actuator", 3)
+    kept = target.with_name(target.name + ".description")
+    stamps = target.parent / "steering-actuator-fmi3.stamps"
+    assert kept.is_file() and stamps.is_file()
+    truth = {v.name for v in read_fmu(target).description.modelVariables}
+    other = cached_fmu("kinematic-bicycle", 3)
+    for garbage in (b"not a pickle", other.with_name(other.name + ".description").read_bytes()):
+        kept.write_bytes(garbage)
+        stamps.write_text('["not", "a", "dict"]')
+        description._READ.clear()
+        build._HASHES.clear()
+        assert cached_fmu("steering-actuator", 3) == target
+        assert {v.name for v in read_fmu(target).description.modelVariables} == truth

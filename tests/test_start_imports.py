@@ -18,9 +18,11 @@ ROOT = Path(__file__).resolve().parent.parent
 NOT_FOR_A_PLAIN_RUN = (
     "control", "scipy", "casadi", "matplotlib", "pyarrow", "pandas", "dask", "distributed",
     "rerun", "numpy.ma", "importlib.metadata", "testbench.recording", "testbench.config.ssp",
+    "lxml",
 )
 """Packages and modules a run without recording, with a built-in controller, never needs
-(numpy.ma comes with np.median/np.percentile; importlib.metadata with the entry points)."""
+(numpy.ma comes with np.median/np.percentile; importlib.metadata with the entry points;
+lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its build)."""
 
 STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand",
                  "testbench.studies.reproduce.targets"} | {
@@ -52,6 +54,7 @@ def unwanted(modules: set[str]) -> list[str]:
 
 @pytest.mark.parametrize("controller", ["pid", "mpc-sloped"])
 def test_a_plain_run_loads_neither_studies_nor_recording_nor_other_solvers(controller):
+    modules_after("run", "--no-record", "--duration", "0.1")  # builds and keeps the FMU
     exit_code, modules = modules_after("run", "--no-record", "--ctrl", controller)
     assert exit_code == 0
     assert "testbench.master.algorithm" in modules  # it did run

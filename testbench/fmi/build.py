@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import json
 import os
 import re
 import shutil
@@ -34,7 +35,7 @@ from fmpy.model_description import read_build_description, read_model_descriptio
 import models
 from testbench.core.errors import ModelError, ScenarioError
 from testbench.core.suggest import did_you_mean
-from testbench.fmi.description import read_fmu
+from testbench.fmi.description import read_fmu, read_fmu_kept
 
 CFLAGS: tuple[str, ...] = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
 LIBS: tuple[str, ...] = ("-lm",)
@@ -164,9 +165,9 @@ def build_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3,
     return target
 
 
-_HASHES: dict[tuple, str] = {}
-"""Source hashes by model, version and the stat of every file they may come from: hashing
-parses the model description and reads every source (5-10 ms), once per point of a sweep."""
+_HASHES: dict[str, str] = {}
+"""Source hashes by the digest of the stat of every file they may come from and the build
+settings (see ``_known_hash``)."""
 
 
 def _source_stamp(spec) -> tuple:
@@ -185,14 +186,35 @@ def cached_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3) -> Path:
     """
     spec = _model_spec(model)
     fmi_version = _check_version(spec, fmi_version)
-    stamp = (spec.name, fmi_version, _source_stamp(spec))
-    key = _HASHES.get(stamp)
-    if key is None:
-        key = _HASHES[stamp] = source_hash(model, fmi_version)[:16]
-    target = cache_dir() / "fmu" / f"{spec.name}-fmi{fmi_version}-{key}.fmu"
+    folder = cache_dir() / "fmu"
+    key = _known_hash(spec, fmi_version, folder / f"{spec.name}-fmi{fmi_version}.stamps")
+    target = folder / f"{spec.name}-fmi{fmi_version}-{key}.fmu"
     if not target.is_file():
         _build_builtin(spec, fmi_version, target)
+    read_fmu_kept(target, target.with_name(target.name + ".description"))
     return target
+
+
+def _known_hash(spec, fmi_version: int, stamps: Path) -> str:
+    """The source hash (16 digits) of ``spec``'s build, remembered by the stat of its files
+    in this process and in ``stamps`` for the next: hashing parses the model description
+    and reads every source, 5-10 ms of a run's start and of every point of a sweep."""
+    stamp = hashlib.sha256(repr((_source_stamp(spec), fmi_version, _BUILD_FORMAT, CFLAGS, LIBS,
+                                 fmpy.__version__, sys.platform)).encode()).hexdigest()
+    key = _HASHES.get(stamp)
+    if key is not None:
+        return key
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        key = json.loads(stamps.read_text()).get(stamp)
+    if not isinstance(key, str):
+        key = source_hash(spec.name, fmi_version)[:16]
+        with contextlib.suppress(OSError):
+            stamps.parent.mkdir(parents=True, exist_ok=True)
+            temporary = stamps.with_name(f".{stamps.name}.{os.getpid()}")
+            temporary.write_text(json.dumps({stamp: key}))
+            os.replace(temporary, stamps)  # atomic: sweep workers may write it at once
+    _HASHES[stamp] = key
+    return key
 
 
 def _require_compiler() -> str:

@@ -8,7 +8,10 @@ messages the scenario author sees. ``describe_fmu`` is ``testbench inspect``'s s
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import pickle
 import xml.etree.ElementTree as ET
 import zipfile
 import zlib
@@ -97,15 +100,19 @@ _READ: dict[tuple, tuple[Any, tuple[str, ...]]] = {}
 (roles, plant, controller checks) and a sweep worker once per point; each parse is 1-5 ms."""
 
 
+def _memo_key(path: Path) -> tuple | None:
+    try:
+        stat = path.stat()
+    except OSError:
+        return None
+    return str(path.resolve()), stat.st_ino, stat.st_mtime_ns, stat.st_ctime_ns, stat.st_size
+
+
 def read_fmu(path: str | Path) -> FmuFile:
     """Open an FMU's model description; one-line ModelError when it is not a usable FMU file.
     An unchanged file (same path and stat) is parsed once per process."""
     path = Path(path)
-    try:
-        stat = path.stat()
-        key = (str(path.resolve()), stat.st_ino, stat.st_mtime_ns, stat.st_ctime_ns, stat.st_size)
-    except OSError:
-        key = None
+    key = _memo_key(path)
     if key in _READ:
         description, names = _READ[key]
         return FmuFile(path, description, names)
@@ -114,6 +121,29 @@ def read_fmu(path: str | Path) -> FmuFile:
         if len(_READ) >= 64:
             _READ.clear()
         _READ[key] = (info.description, info.names)
+    return info
+
+
+def read_fmu_kept(path: Path, store: Path) -> FmuFile:
+    """``read_fmu`` of an FMU only this program writes (a built-in model's cached build),
+    its parsed description kept in ``store`` for the next process: a run's start then needs
+    neither the zip nor the XML parsers (lxml alone is 10 ms). ``store`` is used only while
+    the FMU's stat and fmpy's version are those it was written for."""
+    key = _memo_key(path)
+    if key is not None and key not in _READ:
+        with contextlib.suppress(OSError, EOFError, pickle.UnpicklingError, AttributeError,
+                                 ImportError, TypeError, ValueError):
+            stamp, description, names = pickle.loads(store.read_bytes())
+            if stamp == (key[1:], fmpy.__version__):
+                _READ[key] = (description, names)
+    if key in _READ:
+        return FmuFile(path, *_READ[key])
+    info = read_fmu(path)
+    temporary = store.with_name(f".{store.name}.{os.getpid()}")
+    with contextlib.suppress(OSError, pickle.PicklingError, TypeError, AttributeError):
+        temporary.write_bytes(pickle.dumps(((key[1:], fmpy.__version__), info.description,
+                                            info.names)))
+        os.replace(temporary, store)  # atomic: several sweep workers may write it at once
     return info
 
 
