@@ -9,7 +9,6 @@ again when it changes), so a scenario and a run see the same class. Every failur
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import importlib.util
 import re
@@ -92,6 +91,8 @@ def _import_file(where: str, what: str) -> ModuleType:
     cached = _FILES.get(path)
     if cached is not None and cached[0] == mtime:
         return cached[1]
+    import hashlib  # OpenSSL's 2-3 ms, for your own files only
+
     digest = hashlib.sha1(str(path).encode()).hexdigest()[:10]
     stem = re.sub(r"\W", "_", path.stem)
     name = f"testbench_user_{stem}_{digest}"

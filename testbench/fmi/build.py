@@ -16,7 +16,6 @@ the compiler from fusing multiply-adds, so the binary rounds exactly like the Py
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 import re
@@ -132,6 +131,8 @@ def _source_files(spec, fmi_version: int) -> dict[str, Path]:
 
 def source_hash(model: str = "kinematic-bicycle", fmi_version: int = 3) -> str:
     """Hash of everything a build depends on: sources, model description, flags, platform."""
+    import hashlib  # OpenSSL's 2-3 ms: a run whose sources are stamped needs no hashing
+
     spec = _model_spec(model)
     fmi_version = _check_version(spec, fmi_version)
     digest = hashlib.sha256()
@@ -166,8 +167,8 @@ def build_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3,
 
 
 _HASHES: dict[str, str] = {}
-"""Source hashes by the digest of the stat of every file they may come from and the build
-settings (see ``_known_hash``)."""
+"""Source hashes by the stat of every file they may come from and the build settings (see
+``_known_hash``)."""
 
 
 def _source_stamp(spec) -> tuple:
@@ -199,8 +200,8 @@ def _known_hash(spec, fmi_version: int, stamps: Path) -> str:
     """The source hash (16 digits) of ``spec``'s build, remembered by the stat of its files
     in this process and in ``stamps`` for the next: hashing parses the model description
     and reads every source, 5-10 ms of a run's start and of every point of a sweep."""
-    stamp = hashlib.sha256(repr((_source_stamp(spec), fmi_version, _BUILD_FORMAT, CFLAGS, LIBS,
-                                 fmpy.__version__, sys.platform)).encode()).hexdigest()
+    stamp = repr((_source_stamp(spec), fmi_version, _BUILD_FORMAT, CFLAGS, LIBS,
+                  fmpy.__version__, sys.platform))
     key = _HASHES.get(stamp)
     if key is not None:
         return key

@@ -12,7 +12,6 @@ import contextlib
 import math
 import os
 import pickle
-import xml.etree.ElementTree as ET
 import zipfile
 import zlib
 from collections.abc import Mapping
@@ -148,6 +147,8 @@ def read_fmu_kept(path: Path, store: Path) -> FmuFile:
 
 
 def _read_fmu(path: Path) -> FmuFile:
+    import xml.etree.ElementTree as ET  # not loaded by a run whose description is kept
+
     if path.is_dir():
         raise ModelError(f"{path}: is a directory, not an FMU file; give the path of the .fmu "
                          f"(zip) file")
