@@ -34,6 +34,19 @@ def test_overlap_is_a_collision_with_zero_clearance():
     assert rectangle_clearance(turned, _rect(0.0, 2.5))[0] == 0.0
 
 
+def test_clearances_of_many_pairs_at_once_are_each_pairs_own():
+    """The summary computes all candidate rows in one broadcast: each row's clearance must
+    be its own pair's hand-computed distance, not mixed up with another row's."""
+    x = np.array([0.0, -10.0, 10.0, 0.0, 3.0])
+    y = np.array([7.5, 2.5, 7.5, 2.5 + 2.35 + 0.9 + 1.0, 3.0])
+    heading = np.array([0.0, 0.0, 0.0, math.pi / 2, 0.0])  # row 3 stands across the road
+    ego = rectangle_corners(x, y, heading, 4.7, 1.8)
+    lead = rectangle_corners(np.zeros(5), np.full(5, 2.5), np.zeros(5), 4.7, 1.8)
+    expected = [5.0 - 1.8, 10.0 - 4.7, math.hypot(10.0 - 4.7, 5.0 - 1.8), 1.0, 0.0]
+    np.testing.assert_allclose(rectangle_clearance(ego, lead), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rectangle_clearance(lead, ego), expected, rtol=0, atol=1e-12)
+
+
 def test_greibe_distance_takes_kmh():
     assert math.isclose(greibe_distance(30.0, 0.8), 108.0**2 / 200.0)
     assert math.isclose(greibe_distance(30.0, 0.1), 8 * greibe_distance(30.0, 0.8))
