@@ -22,10 +22,10 @@ from testbench.core.blocks import DiscreteBlock
 from testbench.core.errors import ScenarioError
 from testbench.core.settings import PeriodicSettings
 from testbench.core.tables import fill_dataclass
+from testbench.config.scenario import Scenario
 
 if TYPE_CHECKING:
     from importlib import metadata
-from testbench.config.scenario import Scenario
 
 WHAT = "controller"
 """How errors name what the user gave (``--ctrl`` or the scenario's ``controller``)."""

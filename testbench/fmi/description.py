@@ -95,8 +95,9 @@ def _archive(path: Path) -> tuple[tuple[str, ...], bytes]:
 
 
 _READ: dict[tuple, tuple[Any, tuple[str, ...]]] = {}
-"""Parsed model descriptions by path and stat (inode, mtime, ctime, size): a run reads its FMU two to four times
-(roles, plant, controller checks) and a sweep worker once per point; each parse is 1-5 ms."""
+"""Parsed model descriptions by path and stat (inode, mtime, ctime, size): a run reads its
+FMU two to four times (roles, plant, controller checks), a sweep worker once per point;
+each parse is 1-5 ms."""
 
 
 def _memo_key(path: Path) -> tuple | None:
