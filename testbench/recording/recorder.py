@@ -156,7 +156,10 @@ class RerunRecorder:
     entity in rerun (about 1 ms for the ~20 entities of a run), so a run much faster than
     real time (12 s in ~35 ms) goes out as one chunk per entity at ``finish``, while a run
     slow enough to watch, or to crash on, is sent about every simulated second.
-    ``min_flush_wall=0`` always sends every ``flush_interval``.
+    ``min_flush_wall=0`` always sends every ``flush_interval``. Its default is 0.1 s live
+    (the viewer sees the run progress) and 1 s for a file alone: until its first chunk a
+    recording is held in memory, and a run that ends within a second (any 12 s run, every
+    point of a sweep) is written in one go, without a file sink's thread.
 
     Signals and controller calls are recorded at every tick and call. The car outlines and
     the follow frame are drawn every ``map_step`` seconds (default 0.05 s: every 5th tick at
@@ -173,7 +176,7 @@ class RerunRecorder:
         *,
         viewer_url: str | None = None,
         flush_interval: float = 1.0,
-        min_flush_wall: float = 0.1,
+        min_flush_wall: float | None = None,
         map_step: float = 0.05,
     ) -> None:
         if path is None and not live:
@@ -184,7 +187,7 @@ class RerunRecorder:
         self.live = live
         self.viewer_url = viewer_url
         self.flush_interval = flush_interval
-        self.min_flush_wall = min_flush_wall
+        self.min_flush_wall = (0.1 if live else 1.0) if min_flush_wall is None else min_flush_wall
         self.map_step = map_step
         self._rec: rr.RecordingStream | None = None
 
