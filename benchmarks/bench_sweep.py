@@ -134,7 +134,9 @@ def measure(args, directory: Path, study: Path, report: bool = True) -> dict:
             executor.start()
             results[key]["startup"] = time.perf_counter() - started
             warm = directory / f"warm-{key[0]}-{key[1]}.parquet"
-            run_study(study, SweepSettings(table=warm, progress=False), executor=executor)
+            # With --keep-rrd too: the first recording in a worker imports rerun (~0.1-0.3 s).
+            run_study(study, SweepSettings(table=warm, progress=False, keep_rrd=args.keep_rrd),
+                      executor=executor)
             results[key]["template"] = read_table(warm).to_pylist()[0]
         for k in range(args.repeats):  # interleaved, so a busy spell hits all alike
             if report:
