@@ -2,10 +2,11 @@
 
 Everything time-varying is sent in columns (``send_columns``) on the ``sim_time`` duration
 timeline, in chunks of about one simulated second (but at most every 0.1 s of wall-clock
-time): a live viewer sees the run progress, a crash loses little, and a 12 s run costs a few
-dozen sends instead of thousands of ``rr.log`` calls. Controller calls are buffered the same
-way and sent with the chunk they fall into. ``finish`` sends the rest and closes the file,
-also after a failure.
+time live, every second to a file alone): a live viewer sees the run progress, a crash loses
+little, and a 12 s run costs a few dozen sends instead of thousands of ``rr.log`` calls.
+Controller calls are buffered the same way and sent with the chunk they fall into.
+``finish`` sends the rest and closes the file, also after a failure; a run that finished
+before its first chunk was held in memory until then and is written in one go.
 
 Entity layout (paths as logged; the viewer shows them with a leading ``/``):
 
