@@ -25,12 +25,14 @@ ALLOWED = {
     "master": {"core"},
     "recording": {"core"},
     "fmi": {"core", "models"},
-    "config": {"core", "controllers", "models", "fmi"},
-    "assembly": {"core", "controllers", "models", "master", "fmi", "config", "recording"},
+    "requirements": {"core"},
+    "config": {"core", "controllers", "models", "fmi", "requirements"},
+    "assembly": {"core", "controllers", "models", "master", "fmi", "config", "recording",
+                 "requirements"},
     "studies": {"core", "controllers", "models", "master", "fmi", "config", "recording",
-                "assembly"},
+                "assembly", "requirements"},
     "cli": {"core", "controllers", "models", "master", "fmi", "config", "recording",
-            "assembly", "studies"},
+            "assembly", "studies", "requirements"},
 }
 
 

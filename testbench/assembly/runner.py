@@ -36,6 +36,7 @@ from testbench.assembly.user_code import is_class_spec
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
 from testbench.master.algorithm import simulate
+from testbench.requirements import Verdict
 from testbench.config.ssp import SspSystem, ssp_scenario
 from testbench.assembly.system import build_system
 
@@ -69,6 +70,8 @@ class RunResult:
     summary_path: Path | None = None
     failure: str | None = None
     error: BaseException | None = field(default=None, repr=False)
+    verdicts: list[Verdict] = field(default_factory=list)
+    """One per requirement (the scenario's, or ``require``), in their order."""
 
     @property
     def ok(self) -> bool:

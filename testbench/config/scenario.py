@@ -33,6 +33,7 @@ from testbench.core.latency import Latency
 from testbench.core.tables import apply_override, fill_dataclass, read_toml, set_value
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
+from testbench.requirements.requirement import Requirement, parse_requirements
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -141,6 +142,9 @@ class Scenario:
     faults: list[Any] = field(default_factory=list)
     """The ``[[faults]]`` list as written: sensor and actuator faults become manipulators;
     the lead-car entries are also in ``lead.manoeuvres``, where the lead car reads them."""
+    requirements: tuple[Requirement, ...] = ()
+    """The ``[[requirements]]`` list: STL formulas judged on the run's trace
+    (``testbench.requirements``)."""
     source: str = "<defaults>"
     """Where the scenario came from (file path or built-in name), for error messages."""
     # Resolved by resolve_defaults from the tables above (not keys of the file):
@@ -165,7 +169,7 @@ MAX_TICKS = 10_000_000
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
 _RESOLVED = ("ego_speed", "vehicle", "mpc_settings", "controller_settings")
-_SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)} | {"faults", "system"}
+_SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)}
 
 OwnTables = Callable[[str], Mapping[str, type]]
 """For a controller name, the settings tables of its own: table name -> settings dataclass
@@ -237,8 +241,10 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
 
     raw_faults = data.pop("faults", [])
     raw_system = data.pop("system", None)
+    raw_requirements = data.pop("requirements", None)
     scenario = fill_dataclass(Scenario, data, source, "",
-                              skip={"source", "faults", "system", *_TABLES, *_RESOLVED})
+                              skip={"source", "faults", "system", "requirements", *_TABLES,
+                                    *_RESOLVED})
     scenario.faults = parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
@@ -253,6 +259,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
     scenario.mpc = tables["mpc"]
     scenario.source = source
     scenario.system = parse_system(raw_system, source)
+    scenario.requirements = parse_requirements(raw_requirements, source)
     scenario.controller_settings = controller_settings
     _check(scenario)
     scenario = resolve_defaults(scenario)

@@ -1,0 +1,189 @@
+"""STL formulas parsed and judged by rtamt, in discrete time at the trace's sampling period.
+
+The trace is sampled at the base step (0.01 s), so rtamt's discrete-time monitor reads it
+sample by sample, and a time bound in seconds (``eventually[0:12]``, ``always[0:1.5]``)
+covers the samples within it, both ends included: ``[0:1]`` is 101 samples at 0.01 s. A
+bound must be a whole number of samples. A bounded window that runs past the end of the
+trace is cut there (``always`` judges what is left, ``eventually`` fails unless it happened).
+
+rtamt (and its ANTLR runtime) is imported on first use, never when no requirement is set.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import re
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from testbench.core.errors import ScenarioError
+from testbench.core.suggest import did_you_mean
+from testbench.requirements.requirement import HOLDS_AT, Requirement, Verdict
+
+NS_PER_S = 1_000_000_000
+OPERATORS = ("always", "eventually", "historically", "once", "since", "until", "and", "or",
+             "not", "implies", "iff", "xor", "rise", "fall", "prev", "next", "abs", "sqrt",
+             "exp", "pow")
+"""rtamt's words, so that a misspelt operator gets its suggestion too."""
+
+
+def check(requirements: Sequence[Requirement], names: Iterable[str],
+          period: float | None = None) -> None:
+    """Parse every formula before the run: a syntax error, a signal not in ``names`` or a
+    time bound that is not a whole number of ``period`` (s) is a ``ScenarioError``."""
+    known = set(names)
+    for requirement in requirements:
+        _compile(requirement, known, period)
+
+
+def evaluate(requirements: Sequence[Requirement],
+             signals: Mapping[str, np.ndarray]) -> list[Verdict]:
+    """One verdict per requirement, on ``signals`` (the run's, with the time as ``"t"``)."""
+    if not requirements:
+        return []
+    t = np.asarray(signals["t"], dtype=float)
+    period = sampling_period(t)
+    verdicts = []
+    for requirement in requirements:
+        spec = _compile(requirement, set(signals), period)
+        verdicts.append(_judge(requirement, spec, t, signals))
+    return verdicts
+
+
+def sampling_period(t: np.ndarray) -> float:
+    """The trace's (uniform) sampling period in s; 1 for a trace of fewer than 2 rows."""
+    if len(t) < 2:
+        return 1.0
+    steps = np.diff(t)
+    period = float(np.median(steps))
+    if not np.allclose(steps, period, rtol=1e-6, atol=1e-12):
+        raise ScenarioError("requirements: the trace is not sampled uniformly "
+                            f"(steps from {steps.min():g} to {steps.max():g} s)")
+    return period
+
+
+def identifiers(formula: str) -> list[str]:
+    """The signal names a formula uses, in order (keywords and units are not names)."""
+    with _quiet():
+        from antlr4 import InputStream  # rtamt's parser runtime
+        from rtamt.antlr.parser.stl.StlLexer import StlLexer
+
+        lexer = StlLexer(InputStream(formula))
+    lexer.removeErrorListeners()  # a bad character is the parser's error, with its place
+    names = []
+    for token in lexer.getAllTokens():
+        if token.type == StlLexer.Identifier and token.text not in names:
+            names.append(token.text)
+    return names
+
+
+def _compile(requirement: Requirement, known: set[str], period: float | None) -> Any:
+    """The parsed rtamt specification, its sampling period set (when known)."""
+    used = identifiers(requirement.formula)
+    for name in used:
+        if name not in known:
+            signals = ", ".join(sorted(n for n in known if n.isidentifier()))
+            raise ScenarioError(f"{requirement.source}: unknown signal {name!r}"
+                                f"{did_you_mean(name, [*known, *OPERATORS])}; signals: {signals}")
+    with _quiet():
+        import rtamt
+
+        spec = rtamt.StlDiscreteTimeSpecification()
+        for name in used:
+            spec.declare_var(name, "float")
+        spec.spec = requirement.formula
+        try:
+            spec.parse()
+        except rtamt.RTAMTException as error:
+            raise ScenarioError(f"{requirement.source}: {_message(error)}") from None
+    if period is not None:
+        step = Fraction(round(period * NS_PER_S))
+        for node in _nodes(spec.ast.specs[0]):
+            if hasattr(node, "begin") and hasattr(node, "end"):
+                for bound, unit in ((node.begin, node.begin_unit), (node.end, node.end_unit)):
+                    ns = Fraction(bound) * spec.ast.U[unit or spec.ast.unit]
+                    if (ns / step).denominator != 1:
+                        raise ScenarioError(
+                            f"{requirement.source}: time bound {float(bound):g} "
+                            f"{unit or 's'} is not a whole number of samples "
+                            f"(the trace is sampled every {period:g} s)")
+        spec.set_sampling_period(int(step), "ns", 0.1)
+    return spec
+
+
+def _judge(requirement: Requirement, spec: Any, t: np.ndarray,
+           signals: Mapping[str, np.ndarray]) -> Verdict:
+    """Robustness, verdict and time of violation of one parsed formula on the trace."""
+    from rtamt.syntax.node.ltl.always import Always
+    from rtamt.syntax.node.ltl.eventually import Eventually
+    from rtamt.syntax.node.stl.timed_always import TimedAlways
+    from rtamt.syntax.node.stl.timed_eventually import TimedEventually
+
+    n = len(t)
+    if n == 0:
+        return Verdict(requirement.name, requirement.formula, float("nan"), False, None,
+                       t, np.empty(0))
+    dataset: dict[str, list[float]] = {"time": t.tolist()}
+    for name in identifiers(requirement.formula):
+        dataset[name] = np.asarray(signals[name], dtype=float).tolist()
+    with _quiet():
+        whole = np.array([value for _, value in spec.evaluate(dataset)], dtype=float)
+        root = spec.ast.specs[0]
+        robustness = float(whole[0])
+        first, last = 0, n - 1
+        if isinstance(root, (Always, TimedAlways)):
+            rho = np.array(spec.offline_interpreter.visit(root.children[0], n), dtype=float)
+            if isinstance(root, TimedAlways):
+                begin, end = spec.offline_interpreter.time_unit_transformer(root)
+                first, last = begin, min(end, n - 1)
+        else:
+            rho = whole
+    holds = bool(robustness >= HOLDS_AT)
+    violated_at = None
+    if not holds:
+        if isinstance(root, (Eventually, TimedEventually)):
+            end = n - 1
+            if isinstance(root, TimedEventually):
+                end = min(spec.offline_interpreter.time_unit_transformer(root)[1], n - 1)
+            violated_at = float(t[end])
+        else:
+            window = rho[first:last + 1]
+            bad = np.flatnonzero(~(window >= HOLDS_AT))  # NaN counts as violated
+            violated_at = float(t[first + bad[0]]) if len(bad) else float(t[first])
+    return Verdict(requirement.name, requirement.formula, robustness, holds, violated_at,
+                   t, rho)
+
+
+def _nodes(node: Any) -> Iterable[Any]:
+    yield node
+    for child in node.children:
+        yield from _nodes(child)
+
+
+def _message(error: Exception) -> str:
+    """rtamt's message, one line, without its prefix and the token list of ANTLR."""
+    text = str(error).replace("RTAMT Exception:", "").strip().splitlines()[0]
+    text = text.split(" expecting ")[0]
+    place = re.match(r"(\d+):(\d+): Syntax ERROR, (.*)", text)
+    return f"syntax error at column {int(place[2]) + 1}: {place[3]}" if place else text
+
+
+@contextlib.contextmanager
+def _quiet():
+    """rtamt prints a version note of its ANTLR code, logs implicit declarations, and its
+    ANTLR code imports the deprecated typing.io."""
+    logger = logging.getLogger()
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            yield
+    finally:
+        logger.setLevel(level)

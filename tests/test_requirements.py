@@ -1,0 +1,89 @@
+"""STL requirements judged by rtamt on synthetic traces, against hand-computed robustness."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from testbench.core.errors import ScenarioError
+from testbench.requirements import Requirement, check, evaluate, from_command_line
+
+T = np.round(np.arange(1201) * 0.01, 10)  # 12 s at the plant step
+
+
+def verdict(formula: str, **signals: np.ndarray):
+    (v,) = evaluate([Requirement("r", formula, "test")], {"t": T, **signals})
+    return v
+
+
+def test_always_robustness_is_the_smallest_margin_and_violation_its_first_crossing() -> None:
+    x = 1.0 + np.sin(T)
+    v = verdict("always (x > 0.5)", x=x)
+    assert v.robustness == pytest.approx(x.min() - 0.5, abs=1e-12)
+    assert not v.holds
+    # sin t = -0.5 first at t = 7 pi / 6; the first sample beyond it
+    assert v.violated_at == pytest.approx(T[T > 7 * np.pi / 6][0], abs=1e-9)
+    np.testing.assert_allclose(v.rho, x - 0.5, atol=1e-12)  # the margin at every instant
+
+
+def test_a_bounded_always_looks_only_inside_its_window_both_ends_included() -> None:
+    for t_bad, holds in ((1.0, False), (1.01, True), (0.0, False)):
+        x = np.where(np.isclose(T, t_bad), -1.0, 2.0)
+        v = verdict("always[0:1] (x > 0)", x=x)
+        assert v.holds is holds, t_bad
+        assert v.robustness == (-1.0 if not holds else 2.0)
+        assert v.violated_at == (t_bad if not holds else None)
+
+
+def test_eventually_bounded_by_hand() -> None:
+    # x = t: eventually[0:2] (x > 5) at time s is max over [s, s+2] of t - 5 = min(s + 2, 12) - 5
+    v = verdict("eventually[0:2] (x > 5)", x=T.copy())
+    assert v.robustness == pytest.approx(-3.0)
+    assert not v.holds
+    assert v.violated_at == pytest.approx(2.0)  # its chance ran out at the window's end
+    np.testing.assert_allclose(v.rho, np.minimum(T + 2, 12) - 5, atol=1e-9)
+    assert verdict("eventually[0:6] (x > 5)", x=T.copy()).robustness == pytest.approx(1.0)
+
+
+def test_return_to_the_lane_after_the_pass() -> None:
+    # left lane until 5 s, back by a ramp over 2 s, then settled 0.2 m off the lane centre
+    y = np.where(T < 5, 7.5, np.where(T < 7, 7.5 - 2.6 * (T - 5), 2.3))
+    v = verdict("eventually[0:12] (always[0:1] (abs(y - 2.5) < 0.5))", y=y)
+    assert v.holds and v.robustness == pytest.approx(0.5 - 0.2)
+    late = np.where(T < 11.5, 7.5, 2.5)  # back too late to stay there for a whole second
+    w = verdict("eventually[0:10] (always[0:1] (abs(y - 2.5) < 0.5))", y=late)
+    assert not w.holds and w.violated_at == pytest.approx(10.0)
+
+
+def test_lane_bounds_and_lateral_acceleration() -> None:
+    y = 5.0 + 3.2 * np.sin(T)
+    v = verdict("always (y >= 1.5 and y <= 8.5)", y=y)
+    assert v.robustness == pytest.approx(min(y.min() - 1.5, 8.5 - y.max()), abs=1e-12)
+    ay = 3.0 * np.cos(2 * T)
+    assert verdict("always (abs(ay) < 4.0)", ay=ay).robustness == pytest.approx(1.0)
+
+
+def test_robustness_zero_is_on_the_limit_and_holds() -> None:
+    x = np.full_like(T, 2.0)
+    x[500] = 0.5
+    v = verdict("always (x >= 0.5)", x=x)
+    assert v.robustness == 0.0 and v.holds and v.violated_at is None
+
+
+@pytest.mark.parametrize("formula, message", [
+    ("always (clearence > 0.5)", "unknown signal 'clearence' (did you mean 'clearance'?)"),
+    ("alwayz (x > 0)", "unknown signal 'alwayz' (did you mean 'always'?)"),
+    ("always (x >", "syntax error at column 12: mismatched input '<EOF>'"),
+    ("always[0:0.005] (x > 0)", "not a whole number of samples"),
+])
+def test_bad_formulas_are_one_line_naming_the_option(formula: str, message: str) -> None:
+    with pytest.raises(ScenarioError) as error:
+        check(from_command_line([formula]), {"t", "x", "clearance"}, 0.01)
+    text = str(error.value)
+    assert text.startswith(f"--require {formula!r}: ") and message in text
+    assert "\n" not in text
+
+
+def test_command_line_requirements_are_numbered() -> None:
+    names = [r.name for r in from_command_line(["always (x > 0)", "always (x < 9)"])]
+    assert names == ["require-1", "require-2"]
