@@ -161,6 +161,8 @@ class Summary:
     tyre_peak_slip: float | None = None
     """The slip angle (rad) where the plant's Pacejka tyre force peaks, from its B, C, E;
     None when the plant reports no beta or has no such tyre (then only theta counts)."""
+    requirements: list[dict] = field(default_factory=list)
+    """Each requirement's verdict: name, formula, robustness, holds, violated_at (s)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -219,6 +221,7 @@ class Summary:
             rows += [("controller errors", fmt(self.controller_errors)),
                      ("last error", self.last_controller_error)]
         rows += [(f"role {role}", role_row(entry)) for role, entry in self.roles.items()]
+        rows += [(f"requirement {r['name']}", requirement_row(r)) for r in self.requirements]
         width = max(len(name) for name, _ in rows)
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
@@ -228,6 +231,14 @@ def _when(happened: bool | None, time: float | None, why: str | None) -> str:
     if happened is None:
         return "-"
     return f"yes, at t = {time:.4g} s ({why})" if happened else "no"
+
+
+def requirement_row(verdict: Mapping[str, object]) -> str:
+    """``holds, robustness 0.52 (always (clearance > 0.5))`` or ``VIOLATED at t = 3.1 s, ...``."""
+    state = ("holds" if verdict["holds"] else
+             "VIOLATED" + ("" if verdict["violated_at"] is None
+                           else f" at t = {verdict['violated_at']:.4g} s"))
+    return f"{state}, robustness {verdict['robustness']:.4g}  ({verdict['formula']})"
 
 
 def role_row(entry: Mapping[str, object]) -> str:

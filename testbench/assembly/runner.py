@@ -10,7 +10,7 @@ from __future__ import annotations
 import datetime
 import json
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,7 +36,8 @@ from testbench.assembly.user_code import is_class_spec
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
 from testbench.master.algorithm import simulate
-from testbench.requirements import Verdict
+from testbench.assembly.requirement_signals import RequirementMonitor
+from testbench.requirements import Requirement, Verdict
 from testbench.config.ssp import SspSystem, ssp_scenario
 from testbench.assembly.system import build_system
 
@@ -166,6 +167,7 @@ def run(
     controller_map: Mapping[str, str] | None = None,
     controller_period: float | None = None,
     controller_parameters: Mapping[str, float] | None = None,
+    requirements: Sequence[Requirement] | None = None,
 ) -> RunResult:
     """Run one closed loop and return its arrays and summary.
 
@@ -178,6 +180,8 @@ def run(
     (signal -> its variable), ``controller_period`` (s) and ``controller_parameters``.
     With ``record`` the run goes to ``out`` (default: a new file under runs/)
     with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer.
+    ``requirements`` replace the scenario's (``[[requirements]]``); each is checked before
+    the run and judged on its trace (``RunResult.verdicts``, the summary, the recording).
     """
     spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency,
                                   controller)
@@ -191,13 +195,18 @@ def run(
     geometry = scene_geometry(spec)
 
     diagnostics = DiagnosticsLog()
+    monitor = RequirementMonitor(spec.requirements if requirements is None else requirements,
+                                 geometry, blocks[-1].period if blocks else None)
     all_observers: list[Observer] = [diagnostics, *observers]
+    if monitor.requirements:  # first: a bad formula stops the run before anything starts
+        all_observers.insert(0, monitor)
     recording = _recording_path(record, view, out, spec.name,
                                  Path(name).stem if is_controller_fmu(name) else name)
     if recording is not None:
         from testbench.recording import RerunRecorder  # rerun loads only when recording
 
-        all_observers.append(RerunRecorder(recording, live=view))
+        all_observers.append(RerunRecorder(recording, live=view,
+                                           verdicts=lambda: monitor.verdicts))
     try:
         _check_steered(plants[0], name)
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
@@ -215,13 +224,14 @@ def run(
     summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name,
                        tyre_peak_slip(plants[0], binding.parameters))
     summary.roles = role_summary(binding, controller_roles(name, spec))
+    summary.requirements = [v.to_dict() for v in monitor.verdicts]
     summary_file = None
     if recording is not None:
         summary_file = summary_path_for(recording)
         summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
     result = RunResult(spec, name, label, signals["time"], signals, records, summary,
                        tuple(p.name for p in plants), recording, summary_file, trace.failure,
-                       trace.error)
+                       trace.error, monitor.verdicts)
     if isinstance(trace.error, KeyboardInterrupt):
         trace.error.result = result  # the CLI still shows what was kept
         raise trace.error

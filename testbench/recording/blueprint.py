@@ -83,10 +83,13 @@ def build_blueprint(
         )
     if rest:
         tabs.append(rrb.TimeSeriesView(name="Other signals", origin="/signals", contents=rest))
+    # Robustness over time of each requirement (none logged: the tab stays empty).
+    tabs.append(rrb.TimeSeriesView(name="Requirements (robustness)", origin="/requirements",
+                                   contents=["$origin/**", "- /requirements/log"]))
     if tabs:
         controllers.append(rrb.Tabs(*tabs))
     controllers.append(
-        rrb.TextLogView(name="Controller status, run log", origin="/", contents=["/controllers/**", "/run/**"])
+        rrb.TextLogView(name="Controller status, run log", origin="/", contents=["/controllers/**", "/run/**", "/requirements/log"])
     )
     lower = rrb.Horizontal(rrb.Vertical(*series), rrb.Vertical(*controllers)) if series else rrb.Vertical(*controllers)
     # Panels collapsed: the views get the screen; the simplified time panel still scrubs.

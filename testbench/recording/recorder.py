@@ -22,6 +22,9 @@ Entity layout (paths as logged; the viewer shows them with a leading ``/``):
   a view with that origin follows the car while showing the same ``map`` entities.
 - ``run/status`` (static TextDocument) and ``run/log`` (TextLog at the last time): how the
   run ended, with the failure text if it failed.
+- ``requirements/<name>``: a requirement's robustness over time (written at the end);
+  ``requirements/log``: a TextLog row per requirement, at its time of violation (ERROR) or
+  at the start (INFO, it holds).
 """
 
 from __future__ import annotations
@@ -29,8 +32,10 @@ from __future__ import annotations
 import logging
 import time
 import uuid
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -175,6 +180,7 @@ class RerunRecorder:
         flush_interval: float = 1.0,
         min_flush_wall: float = 0.1,
         map_step: float = 0.05,
+        verdicts: Callable[[], Sequence[Any]] = tuple,
     ) -> None:
         if path is None and not live:
             raise ValueError("RerunRecorder needs a file path, live=True, or both")
@@ -186,6 +192,9 @@ class RerunRecorder:
         self.flush_interval = flush_interval
         self.min_flush_wall = min_flush_wall
         self.map_step = map_step
+        self.verdicts = verdicts
+        """The requirements' verdicts to log when the run finishes (``Verdict``s: name,
+        formula, t, rho, robustness, violated_at), asked for in ``finish``."""
         self._rec: rr.RecordingStream | None = None
 
     # --- Observer protocol -------------------------------------------------------------
@@ -245,6 +254,7 @@ class RerunRecorder:
             self._flush(last_tick + 1, final=True)
             self._log_trajectories(last_tick + 1)
             self._log_outcome(last_tick, failure)
+            self._log_verdicts()
         finally:
             self._rec = None
             self._close(rec)
@@ -436,3 +446,18 @@ class RerunRecorder:
             col.texts(col.TEXT, [summary]),
             col.texts(col.LEVEL, [level]),
         )
+
+    def _log_verdicts(self) -> None:
+        """Each requirement's robustness over time, and its verdict on the run log."""
+        for v in self.verdicts():
+            path = f"requirements/{rr.escape_entity_path_part(v.name)}"
+            if len(v.t):
+                self._send(path, col.TimeCol(np.asarray(v.t, dtype=float)), col.scalars(v.rho))
+            if v.violated_at is None:
+                when, text, level = 0.0, f"{v.name} holds: {v.formula} (robustness {v.robustness:.4g})", "INFO"
+            else:
+                when, level = v.violated_at, "ERROR"
+                text = (f"{v.name} violated at t = {v.violated_at:.4g} s: {v.formula} "
+                        f"(robustness {v.robustness:.4g})")
+            self._send("requirements/log", col.TimeCol(np.array([when])), col.texts(col.TEXT, [text]),
+                       col.texts(col.LEVEL, [level]))

@@ -1,0 +1,154 @@
+"""The signals a requirement may name: the run's bus and what is derived from it.
+
+Derived, where the bus has what they need (names in ``DERIVED``):
+
+- ``clearance_<car>``: distance (m) between the ego car's rectangle and a car whose
+  position is on the bus as ``<car>_x``, ``<car>_y`` (the lead car: ``clearance_lead``),
+  as the summary's clearance; where they overlap, minus the depth of the overlap, so that
+  a collision has a negative robustness. ``clearance``: the smallest over the cars.
+- ``ay``: lateral acceleration (m/s^2), the plant's own if it has one, else from the path
+  as the summary's ``max lateral accel``.
+- ``lane``: the lane index the car's centre is in (0 the right lane; below 0 or from
+  ``lanes`` on it is off the road).
+- ``off_road``: how far (m) the car's turned rectangle reaches beyond the nearer road
+  edge; negative while on the road (minus the margin to that edge).
+- ``delta_rate``: the steering change over one controller period, divided by it (rad/s),
+  eq. (25c)'s (delta(k) - delta(k - 1)) / T on the bus: the last step of a held input.
+- ``t``: the time (s).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from testbench.assembly.metrics import lateral_acceleration, rectangle_clearance, rectangle_corners
+from testbench.assembly.off_road import lateral_reach
+from testbench.core.observers import Geometry, RunInfo
+from testbench.requirements import Requirement, Verdict, check, evaluate
+
+DERIVED = ("t", "clearance", "ay", "lane", "off_road", "delta_rate")
+
+
+def cars(names: Iterable[str]) -> list[str]:
+    """The other cars on the bus: prefixes with both ``<car>_x`` and ``<car>_y``."""
+    names = set(names)
+    return sorted(n[:-2] for n in names if n.endswith("_x") and n[:-2] + "_y" in names)
+
+
+def derived_names(names: Iterable[str]) -> list[str]:
+    """The derived signals a bus with ``names`` has (see the module's list)."""
+    names = set(names)
+    found = ["t"]
+    if {"x", "y", "theta"} <= names:
+        others = cars(names)
+        found += [f"clearance_{car}" for car in others] + (["clearance"] if others else [])
+        found += ["ay", "lane", "off_road"]
+    if "delta" in names:
+        found.append("delta_rate")
+    return found
+
+
+def requirement_signals(signals: Mapping[str, np.ndarray], geometry: Geometry,
+                        control_period: float | None = None) -> dict[str, np.ndarray]:
+    """The run's signals (``"time"`` among them) with the derived ones and ``"t"``."""
+    out = dict(signals)
+    t = np.asarray(signals["time"], dtype=float)
+    out["t"] = t
+    if {"x", "y", "theta"} <= set(signals):
+        x, y, theta = signals["x"], signals["y"], signals["theta"]
+        ego = rectangle_corners(x, y, theta, geometry.car_length, geometry.car_width)
+        clearances = []
+        for car in cars(signals):
+            heading = signals.get(f"{car}_theta", np.zeros_like(t))
+            other = rectangle_corners(signals[f"{car}_x"], signals[f"{car}_y"], heading,
+                                      geometry.car_length, geometry.car_width)
+            out[f"clearance_{car}"] = signed_clearance(ego, other)
+            clearances.append(out[f"clearance_{car}"])
+        if clearances:
+            out["clearance"] = np.min(clearances, axis=0)
+        if "ay" not in signals:
+            out["ay"] = _padded(lateral_acceleration(t, x, y, theta), len(t))
+        out["lane"] = np.floor(y / geometry.lane_width)
+        reach = lateral_reach(theta, geometry.car_length, geometry.car_width)
+        out["off_road"] = np.maximum(reach - y, y + reach - geometry.n_lanes * geometry.lane_width)
+    if "delta" in signals:
+        out["delta_rate"] = rate_over(t, signals["delta"], control_period)
+    return out
+
+
+def signed_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``rectangle_clearance`` where the rectangles are apart; where they overlap, minus the
+    depth of the overlap (the least overlap of their projections on the four edge normals,
+    the separating axes of two rectangles)."""
+    clearance = rectangle_clearance(a, b)
+    inside = clearance <= 0.0
+    if not inside.any():
+        return clearance
+    a, b = a[inside], b[inside]
+    depth = np.full(len(a), np.inf)
+    for poly in (a, b):
+        for i in range(2):
+            edge = poly[:, i + 1] - poly[:, i]
+            axis = np.stack([-edge[:, 1], edge[:, 0]], axis=-1)
+            axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+            pa = np.einsum("nkd,nd->nk", a, axis)
+            pb = np.einsum("nkd,nd->nk", b, axis)
+            overlap = np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1))
+            depth = np.minimum(depth, overlap)
+    clearance = clearance.copy()
+    clearance[inside] = -np.maximum(depth, 0.0)
+    return clearance
+
+
+def rate_over(t: np.ndarray, delta: np.ndarray, period: float | None) -> np.ndarray:
+    """(delta(t) - delta(t - period)) / period; before the first period, against delta(0).
+    For an input held over each period this is the step it made at its last update."""
+    if period is None or period <= 0 or len(t) < 2:
+        return np.zeros_like(delta)
+    lag = int(round(period / (t[1] - t[0])))
+    earlier = np.concatenate([np.full(min(lag, len(delta)), delta[0]), delta[:-lag]])
+    return (delta - earlier[: len(delta)]) / period
+
+
+def _padded(values: np.ndarray, n: int) -> np.ndarray:
+    """Interior values (rows 1..n-2) extended by their neighbours to all n rows."""
+    if n < 3:
+        return np.zeros(n)
+    return np.concatenate([values[:1], values, values[-1:]])
+
+
+class RequirementMonitor:
+    """An observer that checks the formulas against the bus when the run starts (an
+    unknown signal or a bad formula stops the run before its first step) and judges them
+    on the trace when it finishes: on every row there is, also of a run that failed
+    midway. ``verdicts`` holds the result from then on (before the recorder's ``finish``,
+    which logs them, when it comes after this observer)."""
+
+    def __init__(self, requirements: Sequence[Requirement], geometry: Geometry,
+                 control_period: float | None) -> None:
+        self.requirements = requirements
+        self.geometry = geometry
+        self.control_period = control_period
+        self.verdicts: list[Verdict] = []
+        self._info: RunInfo | None = None
+
+    def start(self, info: RunInfo) -> None:
+        names = [*info.signal_names, *derived_names(info.signal_names)]
+        check(self.requirements, names, info.base_step)
+        self._info = info
+
+    def step_complete(self, tick: int) -> None:
+        pass
+
+    def block_stepped(self, tick, block, wall_time: float) -> None:
+        pass
+
+    def finish(self, last_tick: int, failure: str | None) -> None:
+        info = self._info
+        n = last_tick + 1
+        signals = {"time": info.times[:n]}
+        signals.update({name: info.trace[:n, i] for i, name in enumerate(info.signal_names)})
+        self.verdicts = evaluate(self.requirements, requirement_signals(
+            signals, self.geometry, self.control_period))
