@@ -1,7 +1,7 @@
 """The ``testbench`` command. Errors are one line and an exit code; ``--debug`` shows tracebacks.
 
 Exit codes: 0 success, 2 usage or scenario/model error (before the run), 1 failure during
-the run, 130 interrupted.
+the run, 3 a requirement violated (``testbench run``), 130 interrupted.
 
 Every subcommand is one entry of ``SUBCOMMANDS`` (name, help, how to add its arguments,
 the function that runs it); a subcommand's modules are imported only when it runs.
@@ -43,6 +43,11 @@ def add_run_arguments(run: argparse.ArgumentParser) -> None:
                      help="FMU interface: co-simulation, model exchange, or auto (default: CS if present)")
     run.add_argument("--view", action="store_true", help="also stream to a live Rerun viewer")
     run.add_argument("--no-record", action="store_true", help="write no recording")
+    run.add_argument("--require", action="append", default=[], metavar="FORMULA",
+                     help="an STL requirement, e.g. --require 'always (clearance > 0.5)' "
+                     "(repeatable; replaces the scenario's [[requirements]]); exit 3 if violated")
+    run.add_argument("--junit", metavar="FILE", help="write the requirements' verdicts as a "
+                     "JUnit XML report")
 
 
 def add_inspect_arguments(inspect: argparse.ArgumentParser) -> None:

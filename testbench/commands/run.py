@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Sequence
 
 from testbench.assembly.runner import run
@@ -49,20 +50,41 @@ def controller_options(args: argparse.Namespace) -> dict:
             "controller_parameters": parameters}
 
 
+REQUIREMENT_VIOLATED = 3
+"""Exit code of a run that completed but violated a requirement (1: the run failed)."""
+
+
 def run_command(args: argparse.Namespace) -> int:
     overrides = list(args.set)
     if args.interface:
         overrides.append(f'plant.interface="{args.interface}"')
+    requirements = None
+    if args.require:
+        from testbench.requirements import from_command_line
+
+        requirements = from_command_line(args.require)
+    started = time.perf_counter()
     result = run(
         args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=overrides,
         mapping=mapping_pairs(args.map, "--map"), latency=args.latency,
-        out=args.out, record=not args.no_record, view=args.view, **controller_options(args),
+        out=args.out, record=not args.no_record, view=args.view, requirements=requirements,
+        **controller_options(args),
     )
     print(result.summary.table())
     if result.recording is not None:
         print(f"recording: {result.recording}")
         print(f"summary:   {result.summary_path}")
+    if args.junit:
+        from testbench.requirements.junit import SuiteRun, write_junit
+
+        suite = f"{result.scenario.name}/{result.summary.controller}"
+        report = SuiteRun(suite, result.verdicts, result.failure, time.perf_counter() - started)
+        print(f"junit:     {write_junit(args.junit, [report])}")
     if result.failure:
         print(f"testbench: run failed: {one_line(result.failure)}", file=sys.stderr)
         return 1
+    violated = [v.name for v in result.verdicts if not v.holds]
+    if violated:
+        print(f"testbench: requirement violated: {', '.join(violated)}", file=sys.stderr)
+        return REQUIREMENT_VIOLATED
     return 0

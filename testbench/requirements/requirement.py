@@ -14,10 +14,12 @@ from testbench.core.errors import ScenarioError
 NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 """A requirement's name: it becomes an entity path (``requirements/<name>``) and a test case."""
 
-HOLDS_AT = 0.0
-"""A requirement holds when its robustness is >= this: 0 is the signal exactly at its limit
-(``x <= c`` at x = c), which holds; rtamt gives ``<`` and ``<=`` the same robustness, so a
-strict limit that must not be touched is written with a margin."""
+HOLDS_AT = -1e-9
+"""A requirement holds when its robustness is >= this. Robustness 0 is the signal exactly at
+its limit (``x <= c`` at x = c), which holds (rtamt gives ``<`` and ``<=`` the same
+robustness: a limit that must not be touched is written with a margin); and a controller
+that works at a limit reaches it only up to floating-point round-off (the MPC at eq. (25c)'s
+rate limit: -7e-14 rad/s), which is no violation. Beyond 1e-9 in the signal's unit it is."""
 
 
 @dataclass(frozen=True)
