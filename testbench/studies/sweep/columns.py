@@ -44,10 +44,21 @@ METRIC_COLUMNS: dict[str, str] = {
     "max_abs_theta": "float",
     "final_y": "float",
     "simulated_time": "float",
+    "requirements_violated": "int",
 }
 """Per-run metrics (testbench.assembly.metrics.Summary), in the order the report lists them.
 ``collision`` is null without a lead car; ``left_road`` / ``lost_control`` (and their first
-times, null when they did not happen) are null for a plant that is no vehicle."""
+times, null when they did not happen) are null for a plant that is no vehicle.
+``requirements_violated``: how many of the run's requirements it violated (0 without any);
+each requirement's robustness has a column of its own, ``robustness.<name>``."""
+
+ROBUSTNESS_PREFIX = "robustness."
+"""Columns ``robustness.<requirement name>`` (float): added to a table as the rows bring them
+(the requirements are the scenario's, so a study's points may have different ones)."""
+
+
+def is_robustness_column(name: str) -> bool:
+    return name.startswith(ROBUSTNESS_PREFIX)
 
 INFO_COLUMNS: dict[str, str] = {
     "lateral_acceleration_source": "string",

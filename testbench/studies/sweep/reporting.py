@@ -25,7 +25,7 @@ import numpy as np
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.studies.sweep.table import read_table
-from testbench.studies.sweep.columns import METRIC_COLUMNS, RESULT_COLUMNS
+from testbench.studies.sweep.columns import METRIC_COLUMNS, RESULT_COLUMNS, is_robustness_column
 
 LABELS: dict[str, str] = {
     "collision": "collision rate",
@@ -87,7 +87,8 @@ def report(table: str | Path, out: str | Path | None = None,
     path = Path(table)
     rows = read_table(path).to_pylist()
     if metrics is not None:
-        unknown = [m for m in metrics if m not in METRIC_COLUMNS]
+        unknown = [m for m in metrics if m not in METRIC_COLUMNS
+                   and not (is_robustness_column(m) and rows and m in rows[0])]
         if unknown:
             raise ScenarioError(f"--metrics: unknown metric '{unknown[0]}'"
                                 f"{did_you_mean(unknown[0], METRIC_COLUMNS)}; metrics: "
@@ -96,7 +97,8 @@ def report(table: str | Path, out: str | Path | None = None,
     out_dir.mkdir(parents=True, exist_ok=True)
 
     completed = [r for r in rows if r.get("completed")]  # a failed run's metrics are partial
-    parameters = [c for c in (rows[0] if rows else {}) if c not in RESULT_COLUMNS]
+    parameters = [c for c in (rows[0] if rows else {})
+                  if c not in RESULT_COLUMNS and not is_robustness_column(c)]
     swept = [p for p in parameters if p != "controller" and len(_distinct(rows, p)) > 1]
     controllers = _distinct(rows, "controller") or [None]
     present = [m for m in (metrics or LABELS) if any(r.get(m) is not None for r in completed)]

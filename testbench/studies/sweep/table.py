@@ -21,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from testbench.core.errors import ScenarioError
-from testbench.studies.sweep.columns import RESULT_COLUMNS, STATUS_COLUMNS
+from testbench.studies.sweep.columns import (RESULT_COLUMNS, STATUS_COLUMNS,
+                                             is_robustness_column)
 
 WRITE_BUDGET = 0.02
 """Largest share of the sweep's wall time spent rewriting the table."""
@@ -100,6 +101,9 @@ class ResultTable:
     def add(self, row: dict[str, Any]) -> None:
         """Add (or replace) a point's row; the file is rewritten when the budget allows."""
         self.rows[row["point_id"]] = row
+        for name in row:
+            if is_robustness_column(name) and name not in self._columns:
+                self._columns[name] = arrow_type("float")
         self._dirty = True
         if time.perf_counter() >= self._next_write:
             self.write()

@@ -19,6 +19,7 @@ from typing import Any
 from testbench.assembly.metrics import failed_solves, max_slack
 from testbench.assembly.runner import run
 from testbench.core.errors import TestbenchError
+from testbench.studies.sweep.columns import ROBUSTNESS_PREFIX
 from testbench.studies.sweep.study import Point
 
 def run_point(point: Point) -> dict[str, Any]:
@@ -98,6 +99,8 @@ def metrics_row(result: Any) -> dict[str, Any]:
         "max_abs_theta": _number(s.max_abs_theta),
         "final_y": _number(s.final_y),
         "simulated_time": s.simulated_time,
+        "requirements_violated": sum(not v.holds for v in result.verdicts),
+        **{ROBUSTNESS_PREFIX + v.name: _number(v.robustness) for v in result.verdicts},
     }
 
 
