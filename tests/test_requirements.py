@@ -87,3 +87,15 @@ def test_bad_formulas_are_one_line_naming_the_option(formula: str, message: str)
 def test_command_line_requirements_are_numbered() -> None:
     names = [r.name for r in from_command_line(["always (x > 0)", "always (x < 9)"])]
     assert names == ["require-1", "require-2"]
+
+
+def test_a_fault_column_with_a_dot_is_a_signal_too() -> None:
+    seen = np.where(T > 6, 0.4, 1.0)
+    v = verdict("always (y.measured > 0.5 and y > 0)", **{"y.measured": seen, "y": seen + 1})
+    assert v.robustness == pytest.approx(-0.1) and v.violated_at == pytest.approx(6.01)
+
+
+def test_round_off_at_a_limit_is_no_violation_but_a_micro_step_beyond_is() -> None:
+    at_limit = np.full_like(T, 0.05 + 7e-14)
+    assert verdict("always (x <= 0.05)", x=at_limit).holds
+    assert not verdict("always (x <= 0.05)", x=np.full_like(T, 0.05 + 1e-6)).holds

@@ -51,8 +51,8 @@ def evaluate(requirements: Sequence[Requirement],
     period = sampling_period(t)
     verdicts = []
     for requirement in requirements:
-        spec = _compile(requirement, set(signals), period)
-        verdicts.append(_judge(requirement, spec, t, signals))
+        spec, aliases = _compile(requirement, set(signals), period)
+        verdicts.append(_judge(requirement, spec, aliases, t, signals))
     return verdicts
 
 
@@ -68,36 +68,45 @@ def sampling_period(t: np.ndarray) -> float:
     return period
 
 
-def identifiers(formula: str) -> list[str]:
-    """The signal names a formula uses, in order (keywords and units are not names)."""
+def _identifier_tokens(formula: str) -> list[Any]:
     with _quiet():
         from antlr4 import InputStream  # rtamt's parser runtime
         from rtamt.antlr.parser.stl.StlLexer import StlLexer
 
         lexer = StlLexer(InputStream(formula))
     lexer.removeErrorListeners()  # a bad character is the parser's error, with its place
-    names = []
-    for token in lexer.getAllTokens():
-        if token.type == StlLexer.Identifier and token.text not in names:
-            names.append(token.text)
-    return names
+    return [t for t in lexer.getAllTokens() if t.type == StlLexer.Identifier]
 
 
-def _compile(requirement: Requirement, known: set[str], period: float | None) -> Any:
-    """The parsed rtamt specification, its sampling period set (when known)."""
-    used = identifiers(requirement.formula)
-    for name in used:
+def _aliased(formula: str) -> tuple[str, dict[str, str]]:
+    """The formula with every signal renamed to a plain identifier (rtamt reads ``a.b`` as
+    a field of ``a``, so ``y.measured`` becomes ``y__measured``) and signal -> alias."""
+    aliases: dict[str, str] = {}
+    text, end = [], 0
+    for token in _identifier_tokens(formula):
+        alias = aliases.setdefault(token.text, token.text.replace(".", "__"))
+        text += [formula[end:token.start], alias]
+        end = token.stop + 1
+    return "".join(text) + formula[end:], aliases
+
+
+def _compile(requirement: Requirement, known: set[str],
+             period: float | None) -> tuple[Any, dict[str, str]]:
+    """The parsed rtamt specification (its sampling period set, when known) and the
+    aliases of its signals (``_aliased``)."""
+    formula, aliases = _aliased(requirement.formula)
+    for name in aliases:
         if name not in known:
-            signals = ", ".join(sorted(n for n in known if n.isidentifier()))
             raise ScenarioError(f"{requirement.source}: unknown signal {name!r}"
-                                f"{did_you_mean(name, [*known, *OPERATORS])}; signals: {signals}")
+                                f"{did_you_mean(name, [*known, *OPERATORS])}; "
+                                f"signals: {', '.join(sorted(known))}")
     with _quiet():
         import rtamt
 
         spec = rtamt.StlDiscreteTimeSpecification()
-        for name in used:
-            spec.declare_var(name, "float")
-        spec.spec = requirement.formula
+        for alias in aliases.values():
+            spec.declare_var(alias, "float")
+        spec.spec = formula
         try:
             spec.parse()
         except rtamt.RTAMTException as error:
@@ -114,10 +123,10 @@ def _compile(requirement: Requirement, known: set[str], period: float | None) ->
                             f"{unit or 's'} is not a whole number of samples "
                             f"(the trace is sampled every {period:g} s)")
         spec.set_sampling_period(int(step), "ns", 0.1)
-    return spec
+    return spec, aliases
 
 
-def _judge(requirement: Requirement, spec: Any, t: np.ndarray,
+def _judge(requirement: Requirement, spec: Any, aliases: Mapping[str, str], t: np.ndarray,
            signals: Mapping[str, np.ndarray]) -> Verdict:
     """Robustness, verdict and time of violation of one parsed formula on the trace."""
     from rtamt.syntax.node.ltl.always import Always
@@ -130,8 +139,8 @@ def _judge(requirement: Requirement, spec: Any, t: np.ndarray,
         return Verdict(requirement.name, requirement.formula, float("nan"), False, None,
                        t, np.empty(0))
     dataset: dict[str, list[float]] = {"time": t.tolist()}
-    for name in identifiers(requirement.formula):
-        dataset[name] = np.asarray(signals[name], dtype=float).tolist()
+    for name, alias in aliases.items():
+        dataset[alias] = np.asarray(signals[name], dtype=float).tolist()
     with _quiet():
         whole = np.array([value for _, value in spec.evaluate(dataset)], dtype=float)
         root = spec.ast.specs[0]
