@@ -99,3 +99,71 @@ def test_round_off_at_a_limit_is_no_violation_but_a_micro_step_beyond_is() -> No
     at_limit = np.full_like(T, 0.05 + 7e-14)
     assert verdict("always (x <= 0.05)", x=at_limit).holds
     assert not verdict("always (x <= 0.05)", x=np.full_like(T, 0.05 + 1e-6)).holds
+
+
+# -- the numpy kernels against rtamt's own interpreter -------------------------------------
+
+ATOMS = ("x > 0.2", "y <= -0.1", "abs(x - y) < 0.5", "x + 2 * y >= 0", "x == y", "not (y < x)")
+UNARY = ("always ({})", "eventually ({})", "always[0:0.5] ({})", "eventually[0.1:0.3] ({})",
+         "always[0:20] ({})", "not ({})", "rise ({})", "once[0:0.2] ({})")
+BINARY = ("({}) and ({})", "({}) or ({})", "({}) implies ({})", "({}) until[0:0.3] ({})")
+
+
+def _formula(draw, depth: int) -> str:
+    from hypothesis import strategies as st
+
+    if depth == 0 or draw(st.booleans()):
+        return draw(st.sampled_from(ATOMS))
+    if draw(st.booleans()):
+        return draw(st.sampled_from(UNARY)).format(_formula(draw, depth - 1))
+    return draw(st.sampled_from(BINARY)).format(_formula(draw, depth - 1),
+                                                 _formula(draw, depth - 1))
+
+
+def test_the_numpy_kernels_give_rtamts_robustness_on_random_formulas() -> None:
+    """Every operator the kernels compute, nested, against rtamt's interpreter on the same
+    parsed formula; rise, once and until are rtamt's own inside the kernels' tree."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from testbench.requirements.kernels import NumpyVisitor
+    from testbench.requirements.stl import _compile
+
+    @settings(max_examples=150, deadline=None, derandomize=True)
+    @given(st.data(), st.integers(3, 80))
+    def check_one(data, n):
+        formula = _formula(data.draw, 3)
+        t = np.round(np.arange(n) * 0.1, 10)
+        x = np.asarray(data.draw(st.lists(st.floats(-1, 1), min_size=n, max_size=n)))
+        y = np.round(x[::-1] * 0.7, 1)  # ties with x happen
+        compiled = _compile(Requirement("r", formula, "test"), {"x", "y"}, 0.1)
+        root = compiled.spec.ast.specs[0]
+        ours = NumpyVisitor(compiled.spec, 100_000_000).evaluate(
+            root, {alias: {"x": x, "y": y}[name] for name, alias in compiled.aliases.items()})
+        stock = _stock_rtamt(formula, t, x, y)
+        np.testing.assert_allclose(ours, stock, atol=1e-12, err_msg=formula)
+
+    check_one()
+
+
+def _stock_rtamt(formula: str, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    import rtamt
+
+    spec = rtamt.StlDiscreteTimeSpecification()
+    spec.declare_var("x", "float")
+    spec.declare_var("y", "float")
+    spec.spec = formula
+    spec.parse()
+    spec.set_sampling_period(100, "ms", 0.1)
+    out = spec.evaluate({"time": t.tolist(), "x": x.tolist(), "y": y.tolist()})
+    return np.array([value for _, value in out], dtype=float)
+
+
+def test_window_of_samples_by_doubling_matches_a_loop() -> None:
+    from testbench.requirements.kernels import window
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=57)
+    for begin, end in ((0, 0), (0, 1), (2, 9), (0, 56), (5, 70), (60, 80)):
+        want = [min(x[i + begin:i + end + 1], default=np.inf) for i in range(len(x))]
+        np.testing.assert_array_equal(window(x, begin, end, np.minimum, np.inf), want)

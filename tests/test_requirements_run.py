@@ -132,6 +132,17 @@ def test_clearance_is_the_gap_apart_and_minus_the_overlap_depth_inside():
     assert signed_clearance(_box(0, 0), _box(0, 2.0, np.pi / 2))[0] == pytest.approx(-1.0)
 
 
+def test_clearance_apart_is_the_summarys_and_negative_exactly_where_they_overlap():
+    rng = np.random.default_rng(1)
+    n = 5000
+    a = rectangle_corners(rng.uniform(-6, 6, n), rng.uniform(-3, 3, n), rng.uniform(-3, 3, n),
+                          4.7, 1.8)
+    b = rectangle_corners(np.zeros(n), np.zeros(n), rng.uniform(-3, 3, n), 4.7, 1.8)
+    signed, summary = signed_clearance(a, b), rectangle_clearance(a, b)
+    np.testing.assert_allclose(np.maximum(signed, 0.0), summary, atol=1e-12)
+    assert np.array_equal(signed < 0, summary == 0.0) and 0 < (signed < 0).sum() < n
+
+
 def test_steering_rate_of_a_held_input_is_its_step_over_the_period():
     t = np.round(np.arange(301) * 0.01, 10)
     delta = 0.015 * np.floor(t / 0.3 + 1e-9)  # +0.015 rad at every 0.3 s call

@@ -23,10 +23,10 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from testbench.assembly.metrics import lateral_acceleration, rectangle_clearance, rectangle_corners
+from testbench.assembly.metrics import lateral_acceleration, rectangle_corners
 from testbench.assembly.off_road import lateral_reach
 from testbench.core.observers import Geometry, RunInfo
-from testbench.requirements import Requirement, Verdict, check, evaluate
+from testbench.requirements import Requirement, Verdict, check, evaluate, signals_of
 
 DERIVED = ("t", "clearance", "ay", "lane", "off_road", "delta_rate")
 
@@ -51,55 +51,69 @@ def derived_names(names: Iterable[str]) -> list[str]:
 
 
 def requirement_signals(signals: Mapping[str, np.ndarray], geometry: Geometry,
-                        control_period: float | None = None) -> dict[str, np.ndarray]:
-    """The run's signals (``"time"`` among them) with the derived ones and ``"t"``."""
+                        control_period: float | None = None,
+                        wanted: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+    """The run's signals (``"time"`` among them) with ``"t"`` and the derived ones: those
+    in ``wanted`` (the names the requirements read), or all (None)."""
     out = dict(signals)
     t = np.asarray(signals["time"], dtype=float)
     out["t"] = t
+    wanted = set(derived_names(signals) if wanted is None else wanted)
     if {"x", "y", "theta"} <= set(signals):
         x, y, theta = signals["x"], signals["y"], signals["theta"]
-        ego = rectangle_corners(x, y, theta, geometry.car_length, geometry.car_width)
-        clearances = []
-        for car in cars(signals):
+        others = cars(signals) if "clearance" in wanted else [
+            car for car in cars(signals) if f"clearance_{car}" in wanted]
+        if others:
+            ego = rectangle_corners(x, y, theta, geometry.car_length, geometry.car_width)
+        for car in others:
             heading = signals.get(f"{car}_theta", np.zeros_like(t))
             other = rectangle_corners(signals[f"{car}_x"], signals[f"{car}_y"], heading,
                                       geometry.car_length, geometry.car_width)
             out[f"clearance_{car}"] = signed_clearance(ego, other)
-            clearances.append(out[f"clearance_{car}"])
-        if clearances:
-            out["clearance"] = np.min(clearances, axis=0)
-        if "ay" not in signals:
+        if others and "clearance" in wanted:
+            out["clearance"] = np.min([out[f"clearance_{car}"] for car in others], axis=0)
+        if "ay" not in signals and "ay" in wanted:
             out["ay"] = _padded(lateral_acceleration(t, x, y, theta), len(t))
-        out["lane"] = np.floor(y / geometry.lane_width)
-        reach = lateral_reach(theta, geometry.car_length, geometry.car_width)
-        out["off_road"] = np.maximum(reach - y, y + reach - geometry.n_lanes * geometry.lane_width)
-    if "delta" in signals:
+        if "lane" in wanted:
+            out["lane"] = np.floor(y / geometry.lane_width)
+        if "off_road" in wanted:
+            reach = lateral_reach(theta, geometry.car_length, geometry.car_width)
+            out["off_road"] = np.maximum(reach - y,
+                                         y + reach - geometry.n_lanes * geometry.lane_width)
+    if "delta" in signals and "delta_rate" in wanted:
         out["delta_rate"] = rate_over(t, signals["delta"], control_period)
     return out
 
 
 def signed_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``rectangle_clearance`` where the rectangles are apart; where they overlap, minus the
-    depth of the overlap (the least overlap of their projections on the four edge normals,
-    the separating axes of two rectangles)."""
-    clearance = rectangle_clearance(a, b)
-    inside = clearance <= 0.0
-    if not inside.any():
-        return clearance
-    a, b = a[inside], b[inside]
+    """Distance between rectangles a[i] and b[i] ((n, 4, 2) corners each) where they are
+    apart, as ``metrics.rectangle_clearance``; where they overlap, minus the depth of the
+    overlap: the least overlap of their projections on the four edge normals (the
+    separating axes of two rectangles). Computed on x and y apart (numpy is slow on a last
+    axis of 2)."""
+    ax, ay, bx, by = (np.ascontiguousarray(c) for c in (a[..., 0], a[..., 1], b[..., 0], b[..., 1]))
     depth = np.full(len(a), np.inf)
-    for poly in (a, b):
-        for i in range(2):
-            edge = poly[:, i + 1] - poly[:, i]
-            axis = np.stack([-edge[:, 1], edge[:, 0]], axis=-1)
-            axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
-            pa = np.einsum("nkd,nd->nk", a, axis)
-            pb = np.einsum("nkd,nd->nk", b, axis)
-            overlap = np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1))
+    for px, py in ((ax, ay), (bx, by)):
+        for i in range(2):  # a rectangle has two edge directions
+            nx, ny = py[:, i] - py[:, i + 1], px[:, i + 1] - px[:, i]
+            norm = np.hypot(nx, ny)
+            nx, ny = (nx / norm)[:, None], (ny / norm)[:, None]
+            pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+            overlap = (np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1)))
             depth = np.minimum(depth, overlap)
-    clearance = clearance.copy()
-    clearance[inside] = -np.maximum(depth, 0.0)
-    return clearance
+    apart = np.minimum(_corner_to_edges(ax, ay, bx, by), _corner_to_edges(bx, by, ax, ay))
+    return np.where(depth > 0.0, -depth, apart)
+
+
+@np.errstate(invalid="ignore", over="ignore")
+def _corner_to_edges(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
+                     qy: np.ndarray) -> np.ndarray:
+    """The shortest distance from a corner of p[i] to an edge of q[i] (corners (n, 4))."""
+    sx, sy = qx[:, None, :], qy[:, None, :]
+    ex, ey = np.roll(qx, -1, axis=1)[:, None, :] - sx, np.roll(qy, -1, axis=1)[:, None, :] - sy
+    dx, dy = px[:, :, None] - sx, py[:, :, None] - sy
+    along = np.clip((dx * ex + dy * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+    return np.hypot(dx - along * ex, dy - along * ey).min(axis=(1, 2))
 
 
 def rate_over(t: np.ndarray, delta: np.ndarray, period: float | None) -> np.ndarray:
@@ -150,5 +164,6 @@ class RequirementMonitor:
         n = last_tick + 1
         signals = {"time": info.times[:n]}
         signals.update({name: info.trace[:n, i] for i, name in enumerate(info.signal_names)})
+        wanted = {name for r in self.requirements for name in signals_of(r)}
         self.verdicts = evaluate(self.requirements, requirement_signals(
-            signals, self.geometry, self.control_period))
+            signals, self.geometry, self.control_period, wanted))

@@ -10,7 +10,7 @@ violated. The monitor is rtamt, imported only when there is something to check.
 
 from testbench.requirements.requirement import (Requirement, Verdict, from_command_line,
                                                 parse_requirements)
-from testbench.requirements.stl import check, evaluate
+from testbench.requirements.stl import check, evaluate, signals_of
 
 __all__ = ["Requirement", "Verdict", "check", "evaluate", "from_command_line",
-           "parse_requirements"]
+           "parse_requirements", "signals_of"]

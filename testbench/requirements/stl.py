@@ -12,11 +12,13 @@ rtamt (and its ANTLR runtime) is imported on first use, never when no requiremen
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import logging
 import re
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -24,6 +26,7 @@ import numpy as np
 
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
+from testbench.requirements.kernels import NumpyVisitor
 from testbench.requirements.requirement import HOLDS_AT, Requirement, Verdict
 
 NS_PER_S = 1_000_000_000
@@ -51,8 +54,8 @@ def evaluate(requirements: Sequence[Requirement],
     period = sampling_period(t)
     verdicts = []
     for requirement in requirements:
-        spec, aliases = _compile(requirement, set(signals), period)
-        verdicts.append(_judge(requirement, spec, aliases, t, signals))
+        compiled = _compile(requirement, set(signals), period)
+        verdicts.append(_judge(requirement, compiled, period, t, signals))
     return verdicts
 
 
@@ -78,6 +81,12 @@ def _identifier_tokens(formula: str) -> list[Any]:
     return [t for t in lexer.getAllTokens() if t.type == StlLexer.Identifier]
 
 
+def signals_of(requirement: Requirement) -> list[str]:
+    """The signal names a requirement's formula reads, in order."""
+    return list(_aliased(requirement.formula)[1])
+
+
+@functools.lru_cache(maxsize=256)
 def _aliased(formula: str) -> tuple[str, dict[str, str]]:
     """The formula with every signal renamed to a plain identifier (rtamt reads ``a.b`` as
     a field of ``a``, so ``y.measured`` becomes ``y__measured``) and signal -> alias."""
@@ -90,29 +99,32 @@ def _aliased(formula: str) -> tuple[str, dict[str, str]]:
     return "".join(text) + formula[end:], aliases
 
 
-def _compile(requirement: Requirement, known: set[str],
-             period: float | None) -> tuple[Any, dict[str, str]]:
-    """The parsed rtamt specification (its sampling period set, when known) and the
-    aliases of its signals (``_aliased``)."""
-    formula, aliases = _aliased(requirement.formula)
+@dataclass(frozen=True)
+class _Compiled:
+    """A parsed formula: rtamt's specification, signal -> alias, its root node."""
+
+    spec: Any
+    aliases: dict[str, str]
+
+
+def _compile(requirement: Requirement, known: set[str], period: float | None) -> _Compiled:
+    """The parsed formula, its signals checked against ``known`` and (with ``period``) its
+    time bounds against the sampling period."""
+    formula, aliases = _aliased(requirement.formula)  # cached: do not change it
     for name in aliases:
         if name not in known:
             raise ScenarioError(f"{requirement.source}: unknown signal {name!r}"
                                 f"{did_you_mean(name, [*known, *OPERATORS])}; "
                                 f"signals: {', '.join(sorted(known))}")
-    with _quiet():
-        import rtamt
+    import rtamt
 
-        spec = rtamt.StlDiscreteTimeSpecification()
-        for alias in aliases.values():
-            spec.declare_var(alias, "float")
-        spec.spec = formula
-        try:
-            spec.parse()
-        except rtamt.RTAMTException as error:
-            raise ScenarioError(f"{requirement.source}: {_message(error)}") from None
+    try:
+        compiled = _parse(formula, tuple(aliases.items()))
+    except rtamt.RTAMTException as error:
+        raise ScenarioError(f"{requirement.source}: {_message(error)}") from None
     if period is not None:
         step = Fraction(round(period * NS_PER_S))
+        spec = compiled.spec
         for node in _nodes(spec.ast.specs[0]):
             if hasattr(node, "begin") and hasattr(node, "end"):
                 for bound, unit in ((node.begin, node.begin_unit), (node.end, node.end_unit)):
@@ -122,49 +134,53 @@ def _compile(requirement: Requirement, known: set[str],
                             f"{requirement.source}: time bound {float(bound):g} "
                             f"{unit or 's'} is not a whole number of samples "
                             f"(the trace is sampled every {period:g} s)")
-        spec.set_sampling_period(int(step), "ns", 0.1)
-    return spec, aliases
+    return compiled
 
 
-def _judge(requirement: Requirement, spec: Any, aliases: Mapping[str, str], t: np.ndarray,
+@functools.lru_cache(maxsize=256)
+def _parse(formula: str, aliases: tuple[tuple[str, str], ...]) -> _Compiled:
+    """rtamt's parse of an aliased formula, once per process (a sweep's runs share it)."""
+    with _quiet():
+        import rtamt
+
+        spec = rtamt.StlDiscreteTimeSpecification()
+        for _, alias in aliases:
+            spec.declare_var(alias, "float")
+        spec.spec = formula
+        spec.parse()
+    return _Compiled(spec, dict(aliases))
+
+
+def _judge(requirement: Requirement, compiled: _Compiled, period: float, t: np.ndarray,
            signals: Mapping[str, np.ndarray]) -> Verdict:
     """Robustness, verdict and time of violation of one parsed formula on the trace."""
-    from rtamt.syntax.node.ltl.always import Always
-    from rtamt.syntax.node.ltl.eventually import Eventually
-    from rtamt.syntax.node.stl.timed_always import TimedAlways
-    from rtamt.syntax.node.stl.timed_eventually import TimedEventually
-
     n = len(t)
     if n == 0:
         return Verdict(requirement.name, requirement.formula, float("nan"), False, None,
                        t, np.empty(0))
-    dataset: dict[str, list[float]] = {"time": t.tolist()}
-    for name, alias in aliases.items():
-        dataset[alias] = np.asarray(signals[name], dtype=float).tolist()
+    visitor = NumpyVisitor(compiled.spec, round(period * NS_PER_S))
+    values = {alias: np.asarray(signals[name], dtype=float)
+              for name, alias in compiled.aliases.items()}
+    root = compiled.spec.ast.specs[0]
+    kind = type(root).__name__
     with _quiet():
-        whole = np.array([value for _, value in spec.evaluate(dataset)], dtype=float)
-        root = spec.ast.specs[0]
-        robustness = float(whole[0])
-        first, last = 0, n - 1
-        if isinstance(root, (Always, TimedAlways)):
-            rho = np.array(spec.offline_interpreter.visit(root.children[0], n), dtype=float)
-            if isinstance(root, TimedAlways):
-                begin, end = spec.offline_interpreter.time_unit_transformer(root)
-                first, last = begin, min(end, n - 1)
+        if kind in ("Always", "TimedAlways"):  # its body's margin over time, min in the window
+            rho = visitor.evaluate(root.children[0], values)
+            first, last = visitor.bounds(root) if kind == "TimedAlways" else (0, n - 1)
+            inside = rho[first:min(last, n - 1) + 1]
+            robustness = float(inside.min()) if len(inside) else float("inf")
         else:
-            rho = whole
+            rho = visitor.evaluate(root, values)
+            first, last = 0, n - 1
+            robustness = float(rho[0])
     holds = bool(robustness >= HOLDS_AT)
     violated_at = None
-    if not holds:
-        if isinstance(root, (Eventually, TimedEventually)):
-            end = n - 1
-            if isinstance(root, TimedEventually):
-                end = min(spec.offline_interpreter.time_unit_transformer(root)[1], n - 1)
-            violated_at = float(t[end])
-        else:
-            window = rho[first:last + 1]
-            bad = np.flatnonzero(~(window >= HOLDS_AT))  # NaN counts as violated
-            violated_at = float(t[first + bad[0]]) if len(bad) else float(t[first])
+    if not holds and kind in ("Eventually", "TimedEventually"):  # when its chance ran out
+        end = visitor.bounds(root)[1] if kind == "TimedEventually" else n - 1
+        violated_at = float(t[min(end, n - 1)])
+    elif not holds:
+        bad = np.flatnonzero(~(rho[first:last + 1] >= HOLDS_AT))  # NaN counts as violated
+        violated_at = float(t[first + bad[0]]) if len(bad) else float(t[first])
     return Verdict(requirement.name, requirement.formula, robustness, holds, violated_at,
                    t, rho)
 
