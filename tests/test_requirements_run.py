@@ -8,11 +8,13 @@ import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import testbench
+from testbench.config.scenario import load_scenario
 from testbench.assembly.metrics import rectangle_clearance, rectangle_corners
 from testbench.assembly.requirement_signals import rate_over, requirement_signals, signed_clearance
 from testbench.core.observers import Geometry
@@ -68,8 +70,10 @@ def test_the_readme_command_meets_the_papers_limits():
     done = run_cli("kinematic-bicycle", "--scenario", "overtake", "--ctrl", "mpc-sloped",
                    "--no-record")
     assert done.returncode == 0, done.stderr
-    rows = [line for line in done.stdout.splitlines() if line.startswith("requirement ")]
-    assert len(rows) == 5 and all(" holds, robustness " in row for row in rows), rows
+    lines = done.stdout.splitlines()
+    rows = lines[lines.index("requirements") + 1:][:5]
+    assert [row.split()[0] for row in rows] == [r.name for r in load_scenario("overtake").requirements]
+    assert all(row.split()[1:3] == ["holds,", "robustness"] for row in rows), rows
 
 
 def test_a_bad_requirement_stops_the_run_before_it_starts(tmp_path):
@@ -98,7 +102,7 @@ def test_verdicts_reach_the_summary_json_and_the_recording(tmp_path):
     assert summary["requirements"][3] == {
         "name": "eq25c-steering-rate", "formula": "always (abs(delta_rate) <= 0.05)",
         "robustness": rate.robustness, "holds": False, "violated_at": rate.violated_at}
-    assert re.search(rf"\nrequirement eq25c-steering-rate +VIOLATED at t = "
+    assert re.search(rf"\nrequirements\n(  .*\n)*  eq25c-steering-rate +VIOLATED at t = "
                      rf"{rate.violated_at:.4g} s, robustness {rate.robustness:.4g}  \(",
                      r.summary.table())
 
@@ -160,3 +164,19 @@ def test_lane_and_off_road_by_hand():
     np.testing.assert_array_equal(s["lane"], [0, 1, 2])
     # half width 0.9: 2.5 - 0.9 from the right edge; 10 - 7.9; 0.2 + 0.9 beyond the left edge
     np.testing.assert_allclose(s["off_road"], [-1.6, -2.1, 1.1])
+
+
+def test_a_scenarios_requirement_on_a_signal_the_run_cannot_have_is_not_evaluated(tmp_path):
+    """lane-change has no lead car: its own clearance requirement is set aside and said so;
+    the same formula asked for on the command line is an error before the run."""
+    scenario = tmp_path / "lc.toml"
+    scenario.write_text((Path(testbench.__file__).parent / "scenarios" / "lane-change.toml")
+                        .read_text() + '\n[[requirements]]\nname = "apart"\n'
+                        'formula = "always (clearance > 1)"\n')
+    done = run_cli("--scenario", str(scenario), "--ctrl", "pid", "--no-record")
+    assert done.returncode == 0, done.stderr
+    assert "  apart  not evaluated (this run has no 'clearance')  (always (clearance > 1))" \
+        in done.stdout.splitlines()
+    asked = run_cli("--scenario", str(scenario), "--ctrl", "pid", "--no-record",
+                    "--require", "always (clearance > 1)")
+    assert asked.returncode == 2 and "unknown signal 'clearance'" in asked.stderr

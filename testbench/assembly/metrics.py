@@ -162,7 +162,8 @@ class Summary:
     """The slip angle (rad) where the plant's Pacejka tyre force peaks, from its B, C, E;
     None when the plant reports no beta or has no such tyre (then only theta counts)."""
     requirements: list[dict] = field(default_factory=list)
-    """Each requirement's verdict: name, formula, robustness, holds, violated_at (s)."""
+    """Each requirement's verdict: name, formula, robustness, holds, violated_at (s); a
+    scenario's requirement the run has no signal for: holds None and ``not_evaluated``."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -221,9 +222,13 @@ class Summary:
             rows += [("controller errors", fmt(self.controller_errors)),
                      ("last error", self.last_controller_error)]
         rows += [(f"role {role}", role_row(entry)) for role, entry in self.roles.items()]
-        rows += [(f"requirement {r['name']}", requirement_row(r)) for r in self.requirements]
         width = max(len(name) for name, _ in rows)
-        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+        lines = [f"{name:<{width}}  {value}" for name, value in rows]
+        if self.requirements:  # their own block: long names do not widen the table
+            names = max(len(r["name"]) for r in self.requirements)
+            lines.append("requirements")
+            lines += [f"  {r['name']:<{names}}  {requirement_row(r)}" for r in self.requirements]
+        return "\n".join(lines)
 
 
 def _when(happened: bool | None, time: float | None, why: str | None) -> str:
@@ -234,7 +239,10 @@ def _when(happened: bool | None, time: float | None, why: str | None) -> str:
 
 
 def requirement_row(verdict: Mapping[str, object]) -> str:
-    """``holds, robustness 0.52 (always (clearance > 0.5))`` or ``VIOLATED at t = 3.1 s, ...``."""
+    """``holds, robustness 0.52  (always (clearance > 0.5))``, ``VIOLATED at t = 3.1 s,
+    ...`` or ``not evaluated (this run has no 'clearance')  (...)``."""
+    if verdict["holds"] is None:
+        return f"not evaluated ({verdict.get('not_evaluated')})  ({verdict['formula']})"
     state = ("holds" if verdict["holds"] else
              "VIOLATED" + ("" if verdict["violated_at"] is None
                            else f" at t = {verdict['violated_at']:.4g} s"))

@@ -85,6 +85,7 @@ def requirement_signals(signals: Mapping[str, np.ndarray], geometry: Geometry,
     return out
 
 
+@np.errstate(invalid="ignore", divide="ignore", over="ignore")
 def signed_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance between rectangles a[i] and b[i] ((n, 4, 2) corners each) where they are
     apart, as ``metrics.rectangle_clearance``; where they overlap, minus the depth of the
@@ -100,19 +101,19 @@ def signed_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             nx, ny = (nx / norm)[:, None], (ny / norm)[:, None]
             pa, pb = ax * nx + ay * ny, bx * nx + by * ny
             overlap = (np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1)))
-            depth = np.minimum(depth, overlap)
+            depth = np.fmin(depth, overlap)  # a degenerate edge (a car at 1e300 m) has none
     apart = np.minimum(_corner_to_edges(ax, ay, bx, by), _corner_to_edges(bx, by, ax, ay))
     return np.where(depth > 0.0, -depth, apart)
 
 
-@np.errstate(invalid="ignore", over="ignore")
 def _corner_to_edges(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
                      qy: np.ndarray) -> np.ndarray:
     """The shortest distance from a corner of p[i] to an edge of q[i] (corners (n, 4))."""
     sx, sy = qx[:, None, :], qy[:, None, :]
     ex, ey = np.roll(qx, -1, axis=1)[:, None, :] - sx, np.roll(qy, -1, axis=1)[:, None, :] - sy
     dx, dy = px[:, :, None] - sx, py[:, :, None] - sy
-    along = np.clip((dx * ex + dy * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+    length2 = np.maximum(ex * ex + ey * ey, np.finfo(float).tiny)  # an edge lost to rounding
+    along = np.clip((dx * ex + dy * ey) / length2, 0.0, 1.0)
     return np.hypot(dx - along * ex, dy - along * ey).min(axis=(1, 2))
 
 
@@ -133,23 +134,46 @@ def _padded(values: np.ndarray, n: int) -> np.ndarray:
     return np.concatenate([values[:1], values, values[-1:]])
 
 
+VEHICLE = ("x", "y", "theta")
+"""The ego car's signals, which a plant that is no vehicle (an FMU run open loop) lacks."""
+
+
+def vehicle_signal(name: str) -> bool:
+    """A signal a run has only with a vehicle (or a lead car): derived or the car's own."""
+    return name in DERIVED or name in VEHICLE or name.startswith("clearance_")
+
+
 class RequirementMonitor:
     """An observer that checks the formulas against the bus when the run starts (an
     unknown signal or a bad formula stops the run before its first step) and judges them
     on the trace when it finishes: on every row there is, also of a run that failed
     midway. ``verdicts`` holds the result from then on (before the recorder's ``finish``,
-    which logs them, when it comes after this observer)."""
+    which logs them, when it comes after this observer).
+
+    A scenario's own requirement that reads a vehicle's signal the run cannot have (a
+    clearance without a lead car, ``y`` of a plant that is no vehicle) is not evaluated:
+    it is in ``skipped`` with the reason, not in the verdicts. Asked for explicitly
+    (``strict``: ``--require``), it is an error like an unknown signal.
+    """
 
     def __init__(self, requirements: Sequence[Requirement], geometry: Geometry,
-                 control_period: float | None) -> None:
-        self.requirements = requirements
+                 control_period: float | None, strict: bool = False) -> None:
+        self.requirements = list(requirements)
         self.geometry = geometry
         self.control_period = control_period
+        self.strict = strict
         self.verdicts: list[Verdict] = []
+        self.skipped: list[tuple[Requirement, str]] = []
         self._info: RunInfo | None = None
 
     def start(self, info: RunInfo) -> None:
-        names = [*info.signal_names, *derived_names(info.signal_names)]
+        names = {*info.signal_names, *derived_names(info.signal_names)}
+        if not self.strict:
+            for r in list(self.requirements):
+                missing = [n for n in signals_of(r) if n not in names]
+                if missing and all(vehicle_signal(n) for n in missing):
+                    self.requirements.remove(r)
+                    self.skipped.append((r, f"this run has no {missing[0]!r}"))
         check(self.requirements, names, info.base_step)
         self._info = info
 
@@ -167,3 +191,10 @@ class RequirementMonitor:
         wanted = {name for r in self.requirements for name in signals_of(r)}
         self.verdicts = evaluate(self.requirements, requirement_signals(
             signals, self.geometry, self.control_period, wanted))
+
+    def summary_entries(self) -> list[dict]:
+        """The verdicts as the summary's JSON has them, then the requirements not
+        evaluated (holds null, and why)."""
+        return [*(v.to_dict() for v in self.verdicts),
+                *({"name": r.name, "formula": r.formula, "robustness": None, "holds": None,
+                   "violated_at": None, "not_evaluated": why} for r, why in self.skipped)]

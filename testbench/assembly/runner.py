@@ -196,7 +196,8 @@ def run(
 
     diagnostics = DiagnosticsLog()
     monitor = RequirementMonitor(spec.requirements if requirements is None else requirements,
-                                 geometry, blocks[-1].period if blocks else None)
+                                 geometry, blocks[-1].period if blocks else None,
+                                 strict=requirements is not None)
     all_observers: list[Observer] = [diagnostics, *observers]
     if monitor.requirements:  # first: a bad formula stops the run before anything starts
         all_observers.insert(0, monitor)
@@ -224,7 +225,7 @@ def run(
     summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name,
                        tyre_peak_slip(plants[0], binding.parameters))
     summary.roles = role_summary(binding, controller_roles(name, spec))
-    summary.requirements = [v.to_dict() for v in monitor.verdicts]
+    summary.requirements = monitor.summary_entries()
     summary_file = None
     if recording is not None:
         summary_file = summary_path_for(recording)

@@ -6,7 +6,9 @@ operator's enum at every sample), which made five requirements on a 12 s trace c
 run itself. This visitor walks the same parsed rtamt tree and computes the same values
 with numpy: comparisons, arithmetic, ``not``/``and``/``or``/``implies``/``iff``/``xor``,
 ``always``/``eventually`` and their bounded forms (a window of samples ``[t + a, t + b]``
-cut at the end of the trace, +inf / -inf beyond it, as rtamt pads). Any other node
+cut at the end of the trace, +inf / -inf beyond it, as rtamt pads). A NaN sample (the
+last row of a failed plant, an overflow) is no evidence either way: minima and maxima pass
+over it (rtamt's Python ``min`` gives an order-dependent answer there). Any other node
 (``until``, ``since``, ``rise``, ``prev``, past-time operators) is handed, with its whole
 subtree, to rtamt's own interpreter. ``tests/test_requirements.py`` holds the two equal on
 random formulas and traces.
@@ -116,12 +118,12 @@ def _kernels() -> dict[str, Callable[[NumpyVisitor, Any], Array]]:
         "Pow": binary(np.power), "Addition": binary(np.add),
         "Subtraction": binary(np.subtract), "Multiplication": binary(np.multiply),
         "Division": binary(np.divide),
-        "Neg": unary(np.negative), "Conjunction": binary(np.minimum),
-        "Disjunction": binary(np.maximum),
-        "Implies": binary(lambda a, b: np.maximum(-a, b)),
+        "Neg": unary(np.negative), "Conjunction": binary(np.fmin),
+        "Disjunction": binary(np.fmax),
+        "Implies": binary(lambda a, b: np.fmax(-a, b)),
         "Iff": binary(lambda a, b: -np.abs(a - b)), "Xor": binary(lambda a, b: np.abs(a - b)),
-        "Always": unary(reverse_accumulate(np.minimum)),
-        "Eventually": unary(reverse_accumulate(np.maximum)),
-        "TimedAlways": timed(np.minimum, np.inf),
-        "TimedEventually": timed(np.maximum, -np.inf),
+        "Always": unary(reverse_accumulate(np.fmin)),
+        "Eventually": unary(reverse_accumulate(np.fmax)),
+        "TimedAlways": timed(np.fmin, np.inf),
+        "TimedEventually": timed(np.fmax, -np.inf),
     }

@@ -168,7 +168,7 @@ def _judge(requirement: Requirement, compiled: _Compiled, period: float, t: np.n
             rho = visitor.evaluate(root.children[0], values)
             first, last = visitor.bounds(root) if kind == "TimedAlways" else (0, n - 1)
             inside = rho[first:min(last, n - 1) + 1]
-            robustness = float(inside.min()) if len(inside) else float("inf")
+            robustness = float(np.fmin.reduce(inside)) if len(inside) else float("inf")
         else:
             rho = visitor.evaluate(root, values)
             first, last = 0, n - 1
@@ -179,7 +179,7 @@ def _judge(requirement: Requirement, compiled: _Compiled, period: float, t: np.n
         end = visitor.bounds(root)[1] if kind == "TimedEventually" else n - 1
         violated_at = float(t[min(end, n - 1)])
     elif not holds:
-        bad = np.flatnonzero(~(rho[first:last + 1] >= HOLDS_AT))  # NaN counts as violated
+        bad = np.flatnonzero(rho[first:last + 1] < HOLDS_AT)  # a NaN sample: no evidence
         violated_at = float(t[first + bad[0]]) if len(bad) else float(t[first])
     return Verdict(requirement.name, requirement.formula, robustness, holds, violated_at,
                    t, rho)
