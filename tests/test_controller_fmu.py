@@ -144,7 +144,8 @@ def test_fmu_pid_equals_the_builtin_pid_from_the_command_line(fmus, builtin_pid,
                    "--ctrl-period", "0.1", "--ctrl-param", "kc=0.13"]
     out = tmp_path / "run.rrd"
     done = _cli("run", "--ctrl", fmu.name, *options, "--out", str(out), cwd=fmu.parent)
-    assert done.returncode == 0, done.stderr
+    # 3: as the built-in PID, it breaks the overtake scenario's eq. (25c) steering-rate limit
+    assert done.returncode == 3 and done.stderr == "testbench: requirement violated: eq25c-steering-rate\n", done.stderr
     assert "controller calls      120" in done.stdout
     series = read_recording(out)
     for signal in ("delta", "y"):
@@ -162,7 +163,7 @@ def test_fmu_pid_equals_the_builtin_pid_from_the_command_line(fmus, builtin_pid,
 
 def test_default_recording_is_named_after_the_fmu(fmus, tmp_path):
     done = _cli("run", "--ctrl", str(fmus[3]), "--duration", "1", cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 3, done.stderr  # the PID breaks eq. (25c) (README "Requirements")
     [recording] = list((tmp_path / "runs").glob("*.rrd"))
     assert re.fullmatch(r"overtake-pid_controller-fmi3-[\d-]+\.rrd", recording.name)
 

@@ -406,5 +406,5 @@ def test_a_car_near_the_float_limit_is_summarized(capsys):
     code, err = _exit_code_and_stderr(capsys, [
         "run", "--scenario", "overtake", "--duration", "0.2", "--no-record",
         "--set", "plant.x0=4.49e307"])
-    assert code in (0, 1), err
+    assert code in (0, 1, 3), err  # 3: the cars are at one place (their length lost to rounding)
     assert "internal error" not in err and len(err.strip().splitlines()) <= 1

@@ -154,7 +154,9 @@ def test_the_readme_example_left_the_road_and_lost_control(tmp_path):
     assert command in " ".join(README.read_text().split())
     out = tmp_path / "mu03.rrd"
     done = subprocess.run([sys.executable, "-m", *command.split(), "--out", str(out)], capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
+    # 3: off the road, its y and theta break the overtake scenario's eq. (25b) and (25d)
+    assert done.returncode == 3 and done.stderr == (
+        "testbench: requirement violated: eq25b-lateral-position, eq25d-heading\n"), done.stderr
     summary = json.loads(out.with_name("mu03.summary.json").read_text())
     assert summary["collision"] is False  # it never touched the lead car ...
     assert summary["left_road"] is True and summary["lost_control"] is True  # ... but this

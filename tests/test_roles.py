@@ -98,7 +98,9 @@ def cli_runs(fmus, tmp_path_factory):
 @pytest.mark.parametrize("kind", list(MAPS))
 def test_foreign_fmu_from_the_command_line(cli_runs, golden, kind, controller):
     code, stderr, stdout, rrd, summary = cli_runs[kind, controller]
-    assert code == 0, stderr
+    # 3: the PID breaks the overtake scenario's eq. (25c) steering-rate limit (README
+    # "Requirements"), as the built-in PID on the built-in plant does
+    assert code == (3 if controller == "pid" else 0), stderr
     recorded = read_recording(rrd)
     for signal in ("x", "y", "theta"):
         assert_built_in_trajectory(golden, controller, signal, recorded[f"signals/{signal}"][1])
@@ -200,7 +202,7 @@ def test_a_role_the_fmu_does_not_take_is_refused_with_the_map_to_write(fmus, cap
     # The advice works.
     code, _, err = cli(capsys, "run", str(fmus["pythonfmu"]), "--no-record", "--duration", "1",
                        *map_options(MAPS["pythonfmu"]))
-    assert code == 0, err
+    assert code == 3 and err.strip() == "testbench: requirement violated: eq25c-steering-rate", err  # the PID: eq. (25c)
 
 
 def test_a_role_mapped_to_a_wrong_variable_is_refused(fmus, capsys):

@@ -62,7 +62,8 @@ def check_overtake(recording: Path, block: str, *, scalars=()):
 def test_stanley_from_a_file_overtakes_and_is_recorded(tmp_path):
     out = tmp_path / "stanley.rrd"
     result = run_cli("run", "--ctrl", STANLEY, "--duration", "15", "--out", str(out))
-    assert result.returncode == 0, result.stderr
+    # 3: Stanley has no limit on its steering rate: eq. (25c) of the overtake scenario
+    assert result.returncode == 3 and result.stderr == "testbench: requirement violated: eq25c-steering-rate\n", result.stderr
     assert "controller            examples/stanley.py:Stanley" in result.stdout
     series, summary = check_overtake(out, "stanley", scalars=("cross_track", "heading"))
     assert summary["controller_timing"]["calls"] == 300  # 15 s at its 0.05 s period
@@ -244,7 +245,7 @@ def test_an_installed_entry_point_is_listed_and_runs(tmp_path):
     out = tmp_path / "pp.rrd"
     result = run_cli("run", "--ctrl", "pure-pursuit", "--duration", "15", "--out", str(out),
                      "--set", "pure_pursuit.lookahead=25", pythonpath=path)
-    assert result.returncode == 0, result.stderr
+    assert result.returncode == 3 and result.stderr == "testbench: requirement violated: eq25c-steering-rate\n", result.stderr  # eq. (25c)
     check_overtake(out, "pure-pursuit")  # it declares no diagnostics: none recorded
     assert "pure-pursuit" in read_texts(out)["run/status"][0][1]
     one_line_error(run_cli("run", "--ctrl", "pure-pursuit", "--no-record", "--set",
@@ -270,7 +271,8 @@ def test_every_command_of_the_readme_section_works(tmp_path):
     for args in commands:
         extra = ["--no-record"] if args[0] == "run" else []
         result = run_cli(*args, *extra, pythonpath=path)
-        assert result.returncode == 0, (args, result.stderr)
+        # a run exits 3: none of these controllers limits its steering rate, eq. (25c)
+        assert result.returncode == (3 if args[0] == "run" else 0), (args, result.stderr)
         if args[0] == "run":
             assert "collision             no" in result.stdout, args
             final_y = re.search(r"final y +([-\d.]+) m", result.stdout)
@@ -282,7 +284,7 @@ def test_every_command_of_the_readme_section_works(tmp_path):
     scenario = tmp_path / "with_table.toml"
     scenario.write_text((ROOT / "testbench/scenarios/overtake.toml").read_text() + "\n" + toml)
     assert run_cli("run", "--ctrl", STANLEY, "--scenario", str(scenario), "--duration", "1",
-                   "--no-record").returncode == 0
+                   "--no-record").returncode == 3  # accepted; Stanley breaks eq. (25c)
     one_line_error(run_cli("run", "--scenario", str(scenario), "--no-record"),
                    "unknown key 'stanley'")
     # The error messages it quotes are the ones a user gets.
