@@ -7,6 +7,7 @@ import json
 import re
 import subprocess
 import sys
+import textwrap
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -180,3 +181,39 @@ def test_a_scenarios_requirement_on_a_signal_the_run_cannot_have_is_not_evaluate
     asked = run_cli("--scenario", str(scenario), "--ctrl", "pid", "--no-record",
                     "--require", "always (clearance > 1)")
     assert asked.returncode == 2 and "unknown signal 'clearance'" in asked.stderr
+
+
+def test_a_run_that_fails_midway_is_judged_on_its_rows_and_exits_1(tmp_path):
+    """The plant's output turns NaN at 0.5 s (a fault injected on purpose): the run stops
+    there; the requirements are judged on the rows before it, the JUnit report says both."""
+    plant = tmp_path / "failing.py"
+    plant.write_text(textwrap.dedent(f"""\
+        import sys
+        import numpy as np
+        sys.path.insert(0, {str(Path(testbench.__file__).parent.parent / "examples")!r})
+        from unicycle import Unicycle
+
+        class Failing(Unicycle):
+            def do_step(self, t, dt):
+                super().do_step(t, dt)
+                self.t = t + dt
+
+            def get_outputs(self):
+                out = super().get_outputs()
+                return out * np.nan if getattr(self, "t", 0.0) >= 0.5 - 1e-9 else out
+        """))
+    junit = tmp_path / "report.xml"
+    done = run_cli(f"{plant}:Failing", "--ctrl", "pid", "--scenario", "lane-change",
+                   "--no-record", "--junit", str(junit), "--require", "always (y < 100)",
+                   "--require", "eventually[0:2] (y > 9)")
+    assert done.returncode == 1 and "testbench: run failed: " in done.stderr, done.stderr
+    suite = ET.parse(junit).getroot().find("testsuite")
+    cases = {case.get("name"): case for case in suite.findall("testcase")}
+    assert list(cases) == ["require-1", "require-2", "run"]
+    assert suite.get("failures") == "1" and suite.get("errors") == "1"
+    assert cases["require-1"].find("failure") is None
+    # y never passes 9 before the failure; the window of 2 s is cut at the last good row
+    message = cases["require-2"].find("failure").get("message")
+    last = float(re.search(r"violated at t = ([\d.]+) s", message)[1])
+    assert 0.4 < last < 0.5
+    assert "not finite" in cases["run"].find("error").get("message")

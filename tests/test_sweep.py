@@ -158,6 +158,10 @@ def test_local_pool_and_dask_give_the_same_rows(tmp_path, local_pool, dask_clust
     assert pid["max_slack"] is None and mpc["max_slack"] is not None
     assert mpc["time_in_left_lane"] > 0 and mpc["lane_change_time"] is not None
     assert mpc["controller_calls"] == 14
+    # a column per requirement of the scenario: the PID breaks eq. (25c), the MPC none
+    assert pid["requirements_violated"] == 1 and pid["robustness.eq25c-steering-rate"] < 0
+    assert mpc["requirements_violated"] == 0 and mpc["robustness.eq25c-steering-rate"] > -1e-9
+    assert pid["robustness.no-collision"] == pytest.approx(pid["min_clearance"])
     assert read_table(tmp_path / "local.parquet").to_pylist()[1]["controller_max_ms"] > 0
     # max lateral acceleration from the trace is v^2/l tan(delta) for this plant
     kinematic = 30.0**2 / 4.7 * math.tan(pid["max_abs_delta"])
