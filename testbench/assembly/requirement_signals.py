@@ -93,17 +93,25 @@ def signed_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     separating axes of two rectangles). Computed on x and y apart (numpy is slow on a last
     axis of 2)."""
     ax, ay, bx, by = (np.ascontiguousarray(c) for c in (a[..., 0], a[..., 1], b[..., 0], b[..., 1]))
-    depth = np.full(len(a), np.inf)
-    for px, py in ((ax, ay), (bx, by)):
-        for i in range(2):  # a rectangle has two edge directions
-            nx, ny = py[:, i] - py[:, i + 1], px[:, i + 1] - px[:, i]
-            norm = np.hypot(nx, ny)
-            nx, ny = (nx / norm)[:, None], (ny / norm)[:, None]
-            pa, pb = ax * nx + ay * ny, bx * nx + by * ny
-            overlap = (np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1)))
-            depth = np.fmin(depth, overlap)  # a degenerate edge (a car at 1e300 m) has none
-    apart = np.minimum(_corner_to_edges(ax, ay, bx, by), _corner_to_edges(bx, by, ax, ay))
-    return np.where(depth > 0.0, -depth, apart)
+    clearance = np.minimum(_corner_to_edges(ax, ay, bx, by), _corner_to_edges(bx, by, ax, ay))
+    # They can overlap only where their centres are closer than their half-diagonals
+    ca, cb = (ax.mean(1), ay.mean(1)), (bx.mean(1), by.mean(1))
+    reach = (np.hypot(ax[:, 0] - ca[0], ay[:, 0] - ca[1])
+             + np.hypot(bx[:, 0] - cb[0], by[:, 0] - cb[1]))
+    inside = np.flatnonzero(~(np.hypot(ca[0] - cb[0], ca[1] - cb[1]) > reach))
+    if len(inside):
+        ax, ay, bx, by = ax[inside], ay[inside], bx[inside], by[inside]
+        depth = np.full(len(inside), np.inf)
+        for px, py in ((ax, ay), (bx, by)):
+            for i in range(2):  # a rectangle has two edge directions
+                nx, ny = py[:, i] - py[:, i + 1], px[:, i + 1] - px[:, i]
+                norm = np.hypot(nx, ny)
+                nx, ny = (nx / norm)[:, None], (ny / norm)[:, None]
+                pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+                overlap = np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1))
+                depth = np.fmin(depth, overlap)  # a degenerate edge (a car at 1e300 m): none
+        clearance[inside] = np.where(depth > 0.0, -depth, clearance[inside])
+    return clearance
 
 
 def _corner_to_edges(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
