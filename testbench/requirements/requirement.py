@@ -35,11 +35,12 @@ class Requirement:
 class Verdict:
     """A requirement judged on one trace.
 
-    ``robustness`` is the formula's at t = 0 of the whole trace. ``t`` and ``rho`` are its
-    robustness over time: for a formula ``always[...] phi``, phi's (the margin at each
-    instant, whose minimum over the window is the robustness), else the formula's own.
-    ``violated_at`` is the first time in that signal where it is below 0 (None: it holds);
-    for a formula ``eventually[a:b] phi`` that fails, the time b, when its chance ran out.
+    ``robustness`` is the formula's at t = 0 of the whole trace; ``holds`` says it is
+    >= ``HOLDS_AT`` (0 up to round-off). ``t`` and ``rho`` are its robustness over time:
+    for a formula ``always[...] phi``, phi's (the margin at each instant, whose minimum over
+    the window is the robustness), else the formula's own. ``violated_at`` is the first
+    time in that signal where it is below ``HOLDS_AT`` (None: it holds); for a formula
+    ``eventually[a:b] phi`` that fails, the time b, when its chance ran out.
     """
 
     name: str

@@ -1,10 +1,12 @@
 """STL formulas parsed and judged by rtamt, in discrete time at the trace's sampling period.
 
-The trace is sampled at the base step (0.01 s), so rtamt's discrete-time monitor reads it
-sample by sample, and a time bound in seconds (``eventually[0:12]``, ``always[0:1.5]``)
-covers the samples within it, both ends included: ``[0:1]`` is 101 samples at 0.01 s. A
-bound must be a whole number of samples. A bounded window that runs past the end of the
-trace is cut there (``always`` judges what is left, ``eventually`` fails unless it happened).
+rtamt parses a formula (once per process) and defines what it means; its tree is evaluated
+by the numpy kernels of ``kernels`` (rtamt's own interpreter for the operators they do not
+cover). The trace is sampled at the base step (0.01 s) and read in rtamt's discrete time at
+that period: a time bound in seconds (``eventually[0:12]``, ``always[0:1.5]``) covers the
+samples within it, both ends included (``[0:1]`` is 101 samples at 0.01 s) and must be a
+whole number of samples. A bounded window that runs past the end of the trace is cut there
+(``always`` judges what is left, ``eventually`` fails unless it happened).
 
 rtamt (and its ANTLR runtime) is imported on first use, never when no requirement is set.
 """
@@ -101,7 +103,7 @@ def _aliased(formula: str) -> tuple[str, dict[str, str]]:
 
 @dataclass(frozen=True)
 class _Compiled:
-    """A parsed formula: rtamt's specification, signal -> alias, its root node."""
+    """A parsed formula: rtamt's specification and signal -> alias (``_aliased``)."""
 
     spec: Any
     aliases: dict[str, str]
@@ -116,11 +118,11 @@ def _compile(requirement: Requirement, known: set[str], period: float | None) ->
             raise ScenarioError(f"{requirement.source}: unknown signal {name!r}"
                                 f"{did_you_mean(name, [*known, *OPERATORS])}; "
                                 f"signals: {', '.join(sorted(known))}")
-    import rtamt
-
+    with _quiet():
+        from rtamt import RTAMTException
     try:
         compiled = _parse(formula, tuple(aliases.items()))
-    except rtamt.RTAMTException as error:
+    except RTAMTException as error:
         raise ScenarioError(f"{requirement.source}: {_message(error)}") from None
     if period is not None:
         step = Fraction(round(period * NS_PER_S))
