@@ -167,3 +167,28 @@ def test_window_of_samples_by_doubling_matches_a_loop() -> None:
     for begin, end in ((0, 0), (0, 1), (2, 9), (0, 56), (5, 70), (60, 80)):
         want = [min(x[i + begin:i + end + 1], default=np.inf) for i in range(len(x))]
         np.testing.assert_array_equal(window(x, begin, end, np.minimum, np.inf), want)
+
+
+@pytest.mark.parametrize("entries, message", [
+    ([{"name": "a", "formula": "always (y > 0)", "when": 1}],
+     "overtake: requirements[0]: unknown key 'when': a requirement has name and formula"),
+    ([{"name": "a"}], "overtake: requirements[0]: 'formula' must be a non-empty text"),
+    ([{"name": "a b", "formula": "always (y > 0)"}], "requirements[0] 'a b': name 'a b': use"),
+    ([{"name": "a", "formula": "y > 0"}, {"name": "a", "formula": "y < 9"}],
+     "requirements[1] 'a': a second requirement named 'a'"),
+    ("always (y > 0)", "'requirements' must be a list of tables"),
+])
+def test_bad_requirement_tables_are_refused_naming_the_entry(entries, message) -> None:
+    from testbench.config.scenario import load_scenario
+
+    with pytest.raises(ScenarioError) as error:
+        load_scenario("overtake", values={"requirements": entries})
+    assert message in str(error.value)
+
+
+def test_the_scenario_file_keeps_its_requirements_in_order() -> None:
+    from testbench.config.scenario import load_scenario
+
+    names = [r.name for r in load_scenario("overtake").requirements]
+    assert names == ["no-collision", "eq25a-steering", "eq25b-lateral-position",
+                     "eq25c-steering-rate", "eq25d-heading"]

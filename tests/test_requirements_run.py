@@ -217,3 +217,9 @@ def test_a_run_that_fails_midway_is_judged_on_its_rows_and_exits_1(tmp_path):
     last = float(re.search(r"violated at t = ([\d.]+) s", message)[1])
     assert 0.4 < last < 0.5
     assert "not finite" in cases["run"].find("error").get("message")
+
+
+def test_set_requirements_to_nothing_runs_without_them():
+    r = testbench.run(controller="pid", record=False, duration=1.0, overrides=["requirements=[]"])
+    assert r.verdicts == [] and r.summary.requirements == [] and "requirements" not in \
+        r.summary.table().splitlines()
