@@ -72,7 +72,7 @@ class RunResult:
     failure: str | None = None
     error: BaseException | None = field(default=None, repr=False)
     verdicts: list[Verdict] = field(default_factory=list)
-    """One per requirement (the scenario's, or ``require``), in their order."""
+    """One per requirement judged (the scenario's, or ``requirements``), in their order."""
 
     @property
     def ok(self) -> bool:

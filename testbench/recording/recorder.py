@@ -453,11 +453,8 @@ class RerunRecorder:
             path = f"requirements/{rr.escape_entity_path_part(v.name)}"
             if len(v.t):
                 self._send(path, col.TimeCol(np.asarray(v.t, dtype=float)), col.scalars(v.rho))
-            if v.violated_at is None:
-                when, text, level = 0.0, f"{v.name} holds: {v.formula} (robustness {v.robustness:.4g})", "INFO"
-            else:
-                when, level = v.violated_at, "ERROR"
-                text = (f"{v.name} violated at t = {v.violated_at:.4g} s: {v.formula} "
-                        f"(robustness {v.robustness:.4g})")
-            self._send("requirements/log", col.TimeCol(np.array([when])), col.texts(col.TEXT, [text]),
-                       col.texts(col.LEVEL, [level]))
+            verdict = "holds" if v.violated_at is None else f"violated at t = {v.violated_at:.4g} s"
+            text = f"{v.name} {verdict}: {v.formula} (robustness {v.robustness:.4g})"
+            when, level = (0.0, "INFO") if v.violated_at is None else (v.violated_at, "ERROR")
+            self._send("requirements/log", col.TimeCol(np.array([when])),
+                       col.texts(col.TEXT, [text]), col.texts(col.LEVEL, [level]))
