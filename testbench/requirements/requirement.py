@@ -30,6 +30,11 @@ class Requirement:
     formula: str
     source: str = ""
 
+    @property
+    def where(self) -> str:
+        """What an error message names: the source, else the requirement by its name."""
+        return self.source or f"requirement {self.name!r}"
+
 
 @dataclass(frozen=True, eq=False)
 class Verdict:
@@ -92,11 +97,11 @@ def _checked_names(requirements: Sequence[Requirement]) -> tuple[Requirement, ..
     seen: set[str] = set()
     for r in requirements:
         if not NAME.match(r.name):
-            raise ScenarioError(f"{r.source}: name {r.name!r}: use letters, digits, '_', '.' "
+            raise ScenarioError(f"{r.where}: name {r.name!r}: use letters, digits, '_', '.' "
                                 "and '-' (it names a signal of the recording)")
         if r.name in seen:
-            raise ScenarioError(f"{r.source}: a second requirement named {r.name!r}")
+            raise ScenarioError(f"{r.where}: a second requirement named {r.name!r}")
         if not r.formula:
-            raise ScenarioError(f"{r.source}: the formula is empty")
+            raise ScenarioError(f"{r.where}: the formula is empty")
         seen.add(r.name)
     return tuple(requirements)

@@ -115,7 +115,7 @@ def _compile(requirement: Requirement, known: set[str], period: float | None) ->
     formula, aliases = _aliased(requirement.formula)  # cached: do not change it
     for name in aliases:
         if name not in known:
-            raise ScenarioError(f"{requirement.source}: unknown signal {name!r}"
+            raise ScenarioError(f"{requirement.where}: unknown signal {name!r}"
                                 f"{did_you_mean(name, [*known, *OPERATORS])}; "
                                 f"signals: {', '.join(sorted(known))}")
     with _quiet():
@@ -123,7 +123,7 @@ def _compile(requirement: Requirement, known: set[str], period: float | None) ->
     try:
         compiled = _parse(formula, tuple(aliases.items()))
     except RTAMTException as error:
-        raise ScenarioError(f"{requirement.source}: {_message(error)}") from None
+        raise ScenarioError(f"{requirement.where}: {_message(error)}") from None
     if period is not None:
         step = Fraction(round(period * NS_PER_S))
         spec = compiled.spec
@@ -133,7 +133,7 @@ def _compile(requirement: Requirement, known: set[str], period: float | None) ->
                     ns = Fraction(bound) * spec.ast.U[unit or spec.ast.unit]
                     if (ns / step).denominator != 1:
                         raise ScenarioError(
-                            f"{requirement.source}: time bound {float(bound):g} "
+                            f"{requirement.where}: time bound {float(bound):g} "
                             f"{unit or 's'} is not a whole number of samples "
                             f"(the trace is sampled every {period:g} s)")
     return compiled
