@@ -10,7 +10,7 @@ from __future__ import annotations
 import datetime
 import json
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,6 +37,8 @@ from testbench.assembly.user_code import is_class_spec
 from testbench.config.scenario import Scenario, load_scenario, resolve_defaults
 from testbench.core.latency import Latency
 from testbench.master.algorithm import simulate
+from testbench.assembly.requirement_signals import RequirementMonitor
+from testbench.requirements import Requirement, Verdict
 from testbench.assembly.system import build_system
 
 if TYPE_CHECKING:
@@ -72,6 +74,8 @@ class RunResult:
     summary_path: Path | None = None
     failure: str | None = None
     error: BaseException | None = field(default=None, repr=False)
+    verdicts: list[Verdict] = field(default_factory=list)
+    """One per requirement judged (the scenario's, or ``requirements``), in their order."""
 
     @property
     def ok(self) -> bool:
@@ -166,6 +170,7 @@ def run(
     controller_map: Mapping[str, str] | None = None,
     controller_period: float | None = None,
     controller_parameters: Mapping[str, float] | None = None,
+    requirements: Sequence[Requirement] | None = None,
 ) -> RunResult:
     """Run one closed loop and return its arrays and summary.
 
@@ -178,7 +183,9 @@ def run(
     (signal -> its variable), ``controller_period`` (s) and ``controller_parameters``.
     With ``record`` the run goes to ``out`` (default: a new file under runs/)
     with its summary as JSON beside it; ``view`` also streams to a live Rerun viewer
-    (``view`` without ``record`` writes no file).
+    (``view`` without ``record`` writes no file). ``requirements`` replace the scenario's
+    (``[[requirements]]``); each is checked before the run and judged on its trace
+    (``RunResult.verdicts``, the summary, the recording).
     """
     spec, _ssp = _scenario_of_run(scenario, plant, duration, overrides, mapping, latency,
                                   controller)
@@ -192,13 +199,19 @@ def run(
     geometry = scene_geometry(spec)
 
     diagnostics = DiagnosticsLog()
+    monitor = RequirementMonitor(spec.requirements if requirements is None else requirements,
+                                 geometry, blocks[-1].period if blocks else None,
+                                 strict=requirements is not None)
     all_observers: list[Observer] = [diagnostics, *observers]
+    if monitor.requirements:  # first: a bad formula stops the run before anything starts
+        all_observers.insert(0, monitor)
     recording = _recording_path(record, out, spec.name,
                                  Path(name).stem if is_controller_fmu(name) else name)
     if recording is not None or view:
         from testbench.recording import RerunRecorder  # rerun loads only when recording
 
-        all_observers.append(RerunRecorder(recording, live=view))
+        all_observers.append(RerunRecorder(recording, live=view,
+                                           verdicts=lambda: monitor.verdicts))
     try:
         _check_steered(plants[0], name)
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
@@ -216,13 +229,14 @@ def run(
     summary = _summary(trace, spec, name, label, geometry, signals, records, blocks[-1].name,
                        tyre_peak_slip(plants[0], binding.parameters))
     summary.roles = role_summary(binding, controller_roles(name, spec))
+    summary.requirements = monitor.summary_entries()
     summary_file = None
     if recording is not None:
         summary_file = summary_path_for(recording)
         summary_file.write_text(json.dumps(summary.to_dict(), indent=2))
     result = RunResult(spec, name, label, signals["time"], signals, records, summary,
                        tuple(p.name for p in plants), recording, summary_file, trace.failure,
-                       trace.error)
+                       trace.error, monitor.verdicts)
     if isinstance(trace.error, KeyboardInterrupt):
         trace.error.result = result  # the CLI still shows what was kept
         raise trace.error

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -51,6 +52,10 @@ def controller_options(args: argparse.Namespace) -> dict:
             "controller_parameters": parameters}
 
 
+REQUIREMENT_VIOLATED = 3
+"""Exit code of a run that completed but violated a requirement (1: the run failed)."""
+
+
 def checked_out(out: str | None) -> tuple[str | None, Path | None]:
     """``--out`` if it names a .rrd file, and the first of its folders that does not exist
     yet (the run makes it; the paths below the summary say so), or None."""
@@ -80,17 +85,34 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"testbench: {reason} for the live viewer: the run goes on without it; {later}",
               file=sys.stderr)
         view = False
+    requirements = None
+    if args.require:
+        from testbench.requirements import from_command_line
+
+        requirements = from_command_line(args.require)
+    started = time.perf_counter()
     result = run(
         args.plant, args.ctrl, args.scenario, duration=args.duration, overrides=overrides,
         mapping=mapping_pairs(args.map, "--map"), latency=args.latency,
-        out=out, record=not args.no_record, view=view, **controller_options(args),
+        out=out, record=not args.no_record, view=view, requirements=requirements,
+        **controller_options(args),
     )
     print(result.summary.table())
     if result.recording is not None:
         made = f" (made the folder {new_folder})" if new_folder is not None else ""
         print(f"recording: {result.recording}{made}")
         print(f"summary:   {result.summary_path}")
+    if args.junit:
+        from testbench.requirements.junit import SuiteRun, write_junit
+
+        suite = f"{result.scenario.name}/{result.summary.controller}"
+        report = SuiteRun(suite, result.verdicts, result.failure, time.perf_counter() - started)
+        print(f"junit:     {write_junit(args.junit, [report])}")
     if result.failure:
         print(f"testbench: run failed: {one_line(result.failure)}", file=sys.stderr)
         return 1
+    violated = [v.name for v in result.verdicts if not v.holds]
+    if violated:
+        print(f"testbench: requirement violated: {', '.join(violated)}", file=sys.stderr)
+        return REQUIREMENT_VIOLATED
     return 0

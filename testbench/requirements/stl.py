@@ -1,0 +1,216 @@
+"""STL formulas parsed and judged by rtamt, in discrete time at the trace's sampling period.
+
+rtamt parses a formula (once per process) and defines what it means; its tree is evaluated
+by the numpy kernels of ``kernels`` (rtamt's own interpreter for the operators they do not
+cover). The trace is sampled at the base step (0.01 s) and read in rtamt's discrete time at
+that period: a time bound in seconds (``eventually[0:12]``, ``always[0:1.5]``) covers the
+samples within it, both ends included (``[0:1]`` is 101 samples at 0.01 s) and must be a
+whole number of samples. A bounded window that runs past the end of the trace is cut there
+(``always`` judges what is left, ``eventually`` fails unless it happened).
+
+rtamt (and its ANTLR runtime) is imported on first use, never when no requirement is set.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import io
+import logging
+import re
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from testbench.core.errors import ScenarioError
+from testbench.core.suggest import did_you_mean
+from testbench.requirements.kernels import NumpyVisitor
+from testbench.requirements.requirement import HOLDS_AT, Requirement, Verdict
+
+NS_PER_S = 1_000_000_000
+OPERATORS = ("always", "eventually", "historically", "once", "since", "until", "and", "or",
+             "not", "implies", "iff", "xor", "rise", "fall", "prev", "next", "abs", "sqrt",
+             "exp", "pow")
+"""rtamt's words, so that a misspelt operator gets its suggestion too."""
+
+
+def check(requirements: Sequence[Requirement], names: Iterable[str],
+          period: float | None = None) -> None:
+    """Parse every formula before the run: a syntax error, a signal not in ``names`` or a
+    time bound that is not a whole number of ``period`` (s) is a ``ScenarioError``."""
+    known = set(names)
+    for requirement in requirements:
+        _compile(requirement, known, period)
+
+
+def evaluate(requirements: Sequence[Requirement],
+             signals: Mapping[str, np.ndarray]) -> list[Verdict]:
+    """One verdict per requirement, on ``signals`` (the run's, with the time as ``"t"``)."""
+    if not requirements:
+        return []
+    t = np.asarray(signals["t"], dtype=float)
+    period = sampling_period(t)
+    verdicts = []
+    for requirement in requirements:
+        compiled = _compile(requirement, set(signals), period)
+        verdicts.append(_judge(requirement, compiled, period, t, signals))
+    return verdicts
+
+
+def sampling_period(t: np.ndarray) -> float:
+    """The trace's (uniform) sampling period in s; 1 for a trace of fewer than 2 rows."""
+    if len(t) < 2:
+        return 1.0
+    steps = np.diff(t)
+    period = float(np.median(steps))
+    if not np.allclose(steps, period, rtol=1e-6, atol=1e-12):
+        raise ScenarioError("requirements: the trace is not sampled uniformly "
+                            f"(steps from {steps.min():g} to {steps.max():g} s)")
+    return period
+
+
+def _identifier_tokens(formula: str) -> list[Any]:
+    with _quiet():
+        from antlr4 import InputStream  # rtamt's parser runtime
+        from rtamt.antlr.parser.stl.StlLexer import StlLexer
+
+        lexer = StlLexer(InputStream(formula))
+    lexer.removeErrorListeners()  # a bad character is the parser's error, with its place
+    return [t for t in lexer.getAllTokens() if t.type == StlLexer.Identifier]
+
+
+def signals_of(requirement: Requirement) -> list[str]:
+    """The signal names a requirement's formula reads, in order."""
+    return list(_aliased(requirement.formula)[1])
+
+
+@functools.lru_cache(maxsize=256)
+def _aliased(formula: str) -> tuple[str, dict[str, str]]:
+    """The formula with every signal renamed to a plain identifier (rtamt reads ``a.b`` as
+    a field of ``a``, so ``y.measured`` becomes ``y__measured``) and signal -> alias."""
+    aliases: dict[str, str] = {}
+    text, end = [], 0
+    for token in _identifier_tokens(formula):
+        alias = aliases.setdefault(token.text, token.text.replace(".", "__"))
+        text += [formula[end:token.start], alias]
+        end = token.stop + 1
+    return "".join(text) + formula[end:], aliases
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    """A parsed formula: rtamt's specification and signal -> alias (``_aliased``)."""
+
+    spec: Any
+    aliases: dict[str, str]
+
+
+def _compile(requirement: Requirement, known: set[str], period: float | None) -> _Compiled:
+    """The parsed formula, its signals checked against ``known`` and (with ``period``) its
+    time bounds against the sampling period."""
+    formula, aliases = _aliased(requirement.formula)  # cached: do not change it
+    for name in aliases:
+        if name not in known:
+            raise ScenarioError(f"{requirement.where}: unknown signal {name!r}"
+                                f"{did_you_mean(name, [*known, *OPERATORS])}; "
+                                f"signals: {', '.join(sorted(known))}")
+    with _quiet():
+        from rtamt import RTAMTException
+    try:
+        compiled = _parse(formula, tuple(aliases.items()))
+    except RTAMTException as error:
+        raise ScenarioError(f"{requirement.where}: {_message(error)}") from None
+    if period is not None:
+        step = Fraction(round(period * NS_PER_S))
+        spec = compiled.spec
+        for node in _nodes(spec.ast.specs[0]):
+            if hasattr(node, "begin") and hasattr(node, "end"):
+                for bound, unit in ((node.begin, node.begin_unit), (node.end, node.end_unit)):
+                    ns = Fraction(bound) * spec.ast.U[unit or spec.ast.unit]
+                    if (ns / step).denominator != 1:
+                        raise ScenarioError(
+                            f"{requirement.where}: time bound {float(bound):g} "
+                            f"{unit or 's'} is not a whole number of samples "
+                            f"(the trace is sampled every {period:g} s)")
+    return compiled
+
+
+@functools.lru_cache(maxsize=256)
+def _parse(formula: str, aliases: tuple[tuple[str, str], ...]) -> _Compiled:
+    """rtamt's parse of an aliased formula, once per process (a sweep's runs share it)."""
+    with _quiet():
+        import rtamt
+
+        spec = rtamt.StlDiscreteTimeSpecification()
+        for _, alias in aliases:
+            spec.declare_var(alias, "float")
+        spec.spec = formula
+        spec.parse()
+    return _Compiled(spec, dict(aliases))
+
+
+def _judge(requirement: Requirement, compiled: _Compiled, period: float, t: np.ndarray,
+           signals: Mapping[str, np.ndarray]) -> Verdict:
+    """Robustness, verdict and time of violation of one parsed formula on the trace."""
+    n = len(t)
+    if n == 0:
+        return Verdict(requirement.name, requirement.formula, float("nan"), False, None,
+                       t, np.empty(0))
+    visitor = NumpyVisitor(compiled.spec, round(period * NS_PER_S))
+    values = {alias: np.asarray(signals[name], dtype=float)
+              for name, alias in compiled.aliases.items()}
+    root = compiled.spec.ast.specs[0]
+    kind = type(root).__name__
+    with _quiet():
+        if kind in ("Always", "TimedAlways"):  # its body's margin over time, min in the window
+            rho = visitor.evaluate(root.children[0], values)
+            first, last = visitor.bounds(root) if kind == "TimedAlways" else (0, n - 1)
+            inside = rho[first:min(last, n - 1) + 1]
+            robustness = float(np.fmin.reduce(inside)) if len(inside) else float("inf")
+        else:
+            rho = visitor.evaluate(root, values)
+            first, last = 0, n - 1
+            robustness = float(rho[0])
+    holds = bool(robustness >= HOLDS_AT)
+    violated_at = None
+    if not holds and kind in ("Eventually", "TimedEventually"):  # when its chance ran out
+        end = visitor.bounds(root)[1] if kind == "TimedEventually" else n - 1
+        violated_at = float(t[min(end, n - 1)])
+    elif not holds:
+        bad = np.flatnonzero(rho[first:last + 1] < HOLDS_AT)  # a NaN sample: no evidence
+        violated_at = float(t[first + bad[0]]) if len(bad) else float(t[first])
+    return Verdict(requirement.name, requirement.formula, robustness, holds, violated_at,
+                   t, rho)
+
+
+def _nodes(node: Any) -> Iterable[Any]:
+    yield node
+    for child in node.children:
+        yield from _nodes(child)
+
+
+def _message(error: Exception) -> str:
+    """rtamt's message, one line, without its prefix and the token list of ANTLR."""
+    text = str(error).replace("RTAMT Exception:", "").strip().splitlines()[0]
+    text = text.split(" expecting ")[0]
+    place = re.match(r"(\d+):(\d+): Syntax ERROR, (.*)", text)
+    return f"syntax error at column {int(place[2]) + 1}: {place[3]}" if place else text
+
+
+@contextlib.contextmanager
+def _quiet():
+    """rtamt prints a version note of its ANTLR code, logs implicit declarations, and its
+    ANTLR code imports the deprecated typing.io."""
+    logger = logging.getLogger()
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            yield
+    finally:
+        logger.setLevel(level)
