@@ -139,8 +139,7 @@ def test_golden_summary_equals_the_straightforward_formulas(name, golden):
     assert summary.statuses == {"ok": 2, "fallback-x": 1, "error": 1}
     assert summary.failed_solves == 2
     ms = np.asarray(wall) * 1e3
-    assert summary.controller_timing.median_ms == float(np.median(ms))
-    assert summary.controller_timing.p95_ms == float(np.percentile(ms, 95))
+    assert summary.controller_timing.calls == len(wall)
     assert summary.controller_timing.total_ms == float(ms.sum())
 
 

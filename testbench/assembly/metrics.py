@@ -20,6 +20,18 @@ from testbench.core.blocks import DiscreteBlock, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
 
 
+def quantile(ascending: np.ndarray, q: float) -> float:
+    """The ``q`` quantile of sorted values, interpolated linearly as ``np.percentile`` does.
+
+    Not ``np.median``/``np.percentile``: their first call imports ``numpy.ma`` (10-40 ms),
+    a third of what a plain ``testbench run`` imports beyond numpy and fmpy.
+    """
+    position = q * (len(ascending) - 1)
+    low = int(position)
+    high = min(low + 1, len(ascending) - 1)
+    return float(ascending[low] + (ascending[high] - ascending[low]) * (position - low))
+
+
 SLACK_SHOWN = 1e-3
 """A slack below this (m) is no broken limit: with the quadratic slack penalty an active
 soft limit is always exceeded a little (``controllers.mpc.ocp.SLACK_REPORT``, the same)."""
@@ -112,6 +124,9 @@ class Summary:
     tyre_peak_slip: float | None = None
     """The slip angle (rad) where the plant's Pacejka tyre force peaks, from its B, C, E;
     None when the plant reports no beta or has no such tyre (then only theta counts)."""
+    requirements: list[dict] = field(default_factory=list)
+    """Each requirement's verdict: name, formula, robustness, holds, violated_at (s); a
+    scenario's requirement the run has no signal for: holds None and ``not_evaluated``."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -171,7 +186,12 @@ class Summary:
                      ("last error", self.last_controller_error)]
         rows += [(f"role {role}", role_row(entry)) for role, entry in self.roles.items()]
         width = max(len(name) for name, _ in rows)
-        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+        lines = [f"{name:<{width}}  {value}" for name, value in rows]
+        if self.requirements:  # their own block: long names do not widen the table
+            names = max(len(r["name"]) for r in self.requirements)
+            lines.append("requirements")
+            lines += [f"  {r['name']:<{names}}  {requirement_row(r)}" for r in self.requirements]
+        return "\n".join(lines)
 
     def slack_text(self) -> str:
         """``4.5 m at t = 0: the start gap lies inside the keep-out ...``: the largest
@@ -192,6 +212,17 @@ def _when(happened: bool | None, time: float | None, why: str | None) -> str:
     if happened is None:
         return "-"
     return f"yes, at t = {time:.4g} s ({why})" if happened else "no"
+
+
+def requirement_row(verdict: Mapping[str, object]) -> str:
+    """``holds, robustness 0.52  (always (clearance > 0.5))``, ``VIOLATED at t = 3.1 s,
+    ...`` or ``not evaluated (this run has no 'clearance')  (...)``."""
+    if verdict["holds"] is None:
+        return f"not evaluated ({verdict.get('not_evaluated')})  ({verdict['formula']})"
+    state = ("holds" if verdict["holds"] else
+             "VIOLATED" + ("" if verdict["violated_at"] is None
+                           else f" at t = {verdict['violated_at']:.4g} s"))
+    return f"{state}, robustness {verdict['robustness']:.4g}  ({verdict['formula']})"
 
 
 def role_row(entry: Mapping[str, object]) -> str:
@@ -294,9 +325,9 @@ def summarize(
         collision = bool(min_clearance <= 0.0)
     timing = None
     if len(wall_times):
-        ms = np.asarray(wall_times) * 1e3
-        timing = ControllerTiming(len(ms), float(np.median(ms)), float(np.percentile(ms, 95)),
-                                  float(ms.max()), float(ms.sum()), overruns)
+        ms = np.sort(np.asarray(wall_times) * 1e3)
+        timing = ControllerTiming(len(ms), quantile(ms, 0.5), quantile(ms, 0.95),
+                                  float(ms[-1]), float(ms.sum()), overruns)
     lateral, lateral_source = max_lateral_acceleration(signals)
     off = left_road(t, y, signals["theta"], geometry.n_lanes * geometry.lane_width,
                     geometry.car_length, geometry.car_width)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 from collections.abc import Callable
-from importlib import metadata
+from typing import TYPE_CHECKING
 
 from testbench.assembly.user_code import entry_points, is_class_spec, load_class, load_entry_point
 from testbench.core.blocks import DiscreteBlock
@@ -23,6 +23,9 @@ from testbench.core.errors import ScenarioError
 from testbench.core.settings import PeriodicSettings
 from testbench.core.tables import fill_dataclass
 from testbench.config.scenario import Scenario
+
+if TYPE_CHECKING:
+    from importlib import metadata
 
 WHAT = "controller"
 """How errors name what the user gave (``--ctrl`` or the scenario's ``controller``)."""

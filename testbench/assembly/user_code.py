@@ -9,18 +9,20 @@ again when it changes), so a scenario and a run see the same class. Every failur
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import importlib.util
 import re
 import sys
 import traceback
-from importlib import metadata
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
+
+if TYPE_CHECKING:  # importlib.metadata costs 10-15 ms; only the entry points need it
+    from importlib import metadata
 
 ENTRY_POINT_GROUP = "testbench.controllers"
 """The entry-point group an installed package declares its controllers in."""
@@ -61,6 +63,8 @@ def load_class(spec: str, what: str) -> type:
 
 def entry_points() -> dict[str, metadata.EntryPoint]:
     """The installed controllers: entry-point name -> entry point (group ``testbench.controllers``)."""
+    from importlib import metadata
+
     return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
 
@@ -87,6 +91,8 @@ def _import_file(where: str, what: str) -> ModuleType:
     cached = _FILES.get(path)
     if cached is not None and cached[0] == mtime:
         return cached[1]
+    import hashlib  # OpenSSL's 2-3 ms, for your own files only
+
     digest = hashlib.sha1(str(path).encode()).hexdigest()[:10]
     stem = re.sub(r"\W", "_", path.stem)
     name = f"testbench_user_{stem}_{digest}"

@@ -13,6 +13,7 @@ car's outline) is resolved in one place, ``resolve_defaults``, from the study's 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import math
@@ -33,6 +34,7 @@ from testbench.core.latency import Latency
 from testbench.core.tables import apply_override, fill_dataclass, read_toml, set_value
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
+from testbench.requirements.requirement import Requirement, parse_requirements
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -141,6 +143,9 @@ class Scenario:
     faults: list[Any] = field(default_factory=list)
     """The ``[[faults]]`` list as written: sensor and actuator faults become manipulators;
     the lead-car entries are also in ``lead.manoeuvres``, where the lead car reads them."""
+    requirements: tuple[Requirement, ...] = ()
+    """The ``[[requirements]]`` list: STL formulas judged on the run's trace
+    (``testbench.requirements``)."""
     source: str = "<defaults>"
     """Where the scenario came from (file path or built-in name), for error messages."""
     # Resolved by resolve_defaults from the tables above (not keys of the file):
@@ -165,7 +170,7 @@ MAX_TICKS = 10_000_000
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
 _RESOLVED = ("ego_speed", "vehicle", "mpc_settings", "controller_settings")
-_SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)} | {"faults", "system"}
+_SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)}
 
 _TABLE_KEYS = {
     table: {f.name for f in dataclasses.fields(settings)} - {"parameters", "manoeuvres"}
@@ -186,6 +191,24 @@ those, beside its own."""
 def builtin_scenarios() -> list[str]:
     """Names of the scenarios that ship with the testbench."""
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+_FILES: dict[str, dict[str, Any]] = {}
+"""Parsed scenario files by their text: a sweep worker loads the same file for every point,
+and reading it is cheap where parsing it is a few ms of a ~30 ms run."""
+
+
+def _read_scenario_file(path: Path, source: str) -> dict[str, Any]:
+    """The file's tables (a fresh copy: overrides are applied to it), parsed once per text."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return read_toml(path, source)  # its one-line error
+    if text not in _FILES:
+        if len(_FILES) >= 32:
+            _FILES.clear()
+        _FILES[text] = read_toml(path, source)
+    return copy.deepcopy(_FILES[text])
 
 
 def load_scenario(
@@ -214,7 +237,7 @@ def load_scenario(
             f"scenario '{name_or_path}': no such built-in scenario or file (built-in: {known})"
         )
     source = str(name_or_path) if path.parent == SCENARIO_DIR else str(path)
-    data = read_toml(path, source)
+    data = _read_scenario_file(path, source)
     for item in overrides:
         apply_override(data, item)
     for key, value in (values or {}).items():
@@ -247,9 +270,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
 
     raw_faults = data.pop("faults", [])
     raw_system = data.pop("system", None)
+    raw_requirements = data.pop("requirements", None)
     _check_table_key_at_top(data, source)
     scenario = fill_dataclass(Scenario, data, source, "",
-                              skip={"source", "faults", "system", *_TABLES, *_RESOLVED})
+                              skip={"source", "faults", "system", "requirements", *_TABLES,
+                                    *_RESOLVED})
     scenario.faults = parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
@@ -264,6 +289,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
     scenario.mpc = tables["mpc"]
     scenario.source = source
     scenario.system = parse_system(raw_system, source)
+    scenario.requirements = parse_requirements(raw_requirements, source)
     scenario.controller_settings = controller_settings
     _check(scenario)
     scenario = resolve_defaults(scenario)

@@ -2,10 +2,11 @@
 
 Everything time-varying is sent in columns (``send_columns``) on the ``sim_time`` duration
 timeline, in chunks of about one simulated second (but at most every 0.1 s of wall-clock
-time): a live viewer sees the run progress, a crash loses little, and a 12 s run costs a few
-dozen sends instead of thousands of ``rr.log`` calls. Controller calls are buffered the same
-way and sent with the chunk they fall into. ``finish`` sends the rest and closes the file,
-also after a failure.
+time live, every second to a file alone): a live viewer sees the run progress, a crash loses
+little, and a 12 s run costs a few dozen sends instead of thousands of ``rr.log`` calls.
+Controller calls are buffered the same way and sent with the chunk they fall into.
+``finish`` sends the rest and closes the file, also after a failure; a run that finished
+before its first chunk was held in memory until then and is written in one go.
 
 Entity layout (paths as logged; the viewer shows them with a leading ``/``):
 
@@ -22,6 +23,9 @@ Entity layout (paths as logged; the viewer shows them with a leading ``/``):
   a view with that origin follows the car while showing the same ``map`` entities.
 - ``run/status`` (static TextDocument) and ``run/log`` (TextLog at the last time): how the
   run ended, with the failure text if it failed.
+- ``requirements/<name>``: a requirement's robustness over time (written at the end);
+  ``requirements/log``: a TextLog row per requirement, at its time of violation (ERROR) or
+  at the start (INFO, it holds).
 """
 
 from __future__ import annotations
@@ -29,8 +33,10 @@ from __future__ import annotations
 import logging
 import time
 import uuid
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -156,7 +162,10 @@ class RerunRecorder:
     entity in rerun (about 1 ms for the ~20 entities of a run), so a run much faster than
     real time (12 s in ~35 ms) goes out as one chunk per entity at ``finish``, while a run
     slow enough to watch, or to crash on, is sent about every simulated second.
-    ``min_flush_wall=0`` always sends every ``flush_interval``.
+    ``min_flush_wall=0`` always sends every ``flush_interval``. Its default is 0.1 s live
+    (the viewer sees the run progress) and 1 s for a file alone: until its first chunk a
+    recording is held in memory, and a run that ends within a second (any 12 s run, every
+    point of a sweep) is written in one go, without a file sink's thread.
 
     Signals and controller calls are recorded at every tick and call. The car outlines and
     the follow frame are drawn every ``map_step`` seconds (default 0.05 s: every 5th tick at
@@ -173,8 +182,9 @@ class RerunRecorder:
         *,
         viewer_url: str | None = None,
         flush_interval: float = 1.0,
-        min_flush_wall: float = 0.1,
+        min_flush_wall: float | None = None,
         map_step: float = 0.05,
+        verdicts: Callable[[], Sequence[Any]] = tuple,
     ) -> None:
         if path is None and not live:
             raise ValueError("RerunRecorder needs a file path, live=True, or both")
@@ -184,8 +194,11 @@ class RerunRecorder:
         self.live = live
         self.viewer_url = viewer_url
         self.flush_interval = flush_interval
-        self.min_flush_wall = min_flush_wall
+        self.min_flush_wall = (0.1 if live else 1.0) if min_flush_wall is None else min_flush_wall
         self.map_step = map_step
+        self.verdicts = verdicts
+        """The requirements' verdicts to log when the run finishes (``Verdict``s: name,
+        formula, t, rho, robustness, violated_at), asked for in ``finish``."""
         self._rec: rr.RecordingStream | None = None
 
     # --- Observer protocol -------------------------------------------------------------
@@ -207,14 +220,20 @@ class RerunRecorder:
         self._next_flush = self._rows_per_flush - 1
         self._last_flush_wall = time.perf_counter()
 
-        rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
-        sinks: list[rr.FileSink | rr.GrpcSink] = []
+        # Every time-varying row goes out as a ready column chunk; the batcher would only
+        # re-batch the few rr.log rows (recording name, properties) on its own thread.
+        rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4(),
+                                 batcher_config=rr.ChunkBatcherConfig.NEVER())
+        self._memory: rr.MemoryRecording | None = None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(self.path))
         if self.live:
-            sinks.append(self._viewer_sink(rec))
-        rec.set_sinks(*sinks)
+            sinks: list[rr.FileSink | rr.GrpcSink] = [self._viewer_sink(rec)]
+            if self.path is not None:
+                sinks.insert(0, rr.FileSink(self.path))
+            rec.set_sinks(*sinks)
+        else:
+            self._memory = rec.memory_recording()
         self._rec = rec
         rec.send_recording_name(f"{info.scenario} / {info.controller}")
         block_names = [rr.escape_entity_path_part(b.name) for b in info.blocks]
@@ -225,6 +244,7 @@ class RerunRecorder:
         """Send the rows gathered so far once ``flush_interval`` of them are final."""
         if tick >= self._next_flush:
             if time.perf_counter() - self._last_flush_wall >= self.min_flush_wall:
+                self._to_file()
                 self._flush(tick + 1)
             else:
                 self._next_flush = tick + self._rows_per_flush
@@ -245,6 +265,7 @@ class RerunRecorder:
             self._flush(last_tick + 1, final=True)
             self._log_trajectories(last_tick + 1)
             self._log_outcome(last_tick, failure)
+            self._log_verdicts()
         finally:
             self._rec = None
             self._close(rec)
@@ -258,14 +279,28 @@ class RerunRecorder:
         rr.spawn(port=VIEWER_PORT, connect=False, recording=rec)
         return rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")
 
+    def _to_file(self) -> None:
+        """From memory to the file sink, which takes what memory holds: a run slow enough
+        to send chunks while it runs gets them on disk as they come (a crash loses little)."""
+        if self._memory is not None:
+            self._rec.set_sinks(rr.FileSink(self.path))
+            self._memory = None
+
     def _close(self, rec: rr.RecordingStream) -> None:
-        """Flush every sink and close them; the file gets its footer here."""
-        if self.live:
-            try:
-                rec.flush(timeout_sec=LIVE_FLUSH_TIMEOUT)
-            except RuntimeError as exc:  # rerun's "Flush timed out"; the file sink is flushed anyway
-                _log.warning("live viewer did not take all data within %.0f s: %s", LIVE_FLUSH_TIMEOUT, exc)
-        rec.disconnect()
+        """Flush every sink and close them; the file gets its footer here. A run that
+        stayed in memory is written in one go: a file sink's encoder thread, its start and
+        its join at close cost 3-4 ms a recording, a quarter of a short run."""
+        memory, self._memory = self._memory, None
+        try:
+            if memory is not None:
+                self.path.write_bytes(memory.drain_as_bytes())
+            if self.live:
+                try:
+                    rec.flush(timeout_sec=LIVE_FLUSH_TIMEOUT)
+                except RuntimeError as exc:  # rerun's "Flush timed out"; the file sink is flushed anyway
+                    _log.warning("live viewer did not take all data within %.0f s: %s", LIVE_FLUSH_TIMEOUT, exc)
+        finally:
+            rec.disconnect()
 
     # --- sending ---------------------------------------------------------------------------
 
@@ -436,3 +471,15 @@ class RerunRecorder:
             col.texts(col.TEXT, [summary]),
             col.texts(col.LEVEL, [level]),
         )
+
+    def _log_verdicts(self) -> None:
+        """Each requirement's robustness over time, and its verdict on the run log."""
+        for v in self.verdicts():
+            path = f"requirements/{rr.escape_entity_path_part(v.name)}"
+            if len(v.t):
+                self._send(path, col.TimeCol(np.asarray(v.t, dtype=float)), col.scalars(v.rho))
+            verdict = "holds" if v.violated_at is None else f"violated at t = {v.violated_at:.4g} s"
+            text = f"{v.name} {verdict}: {v.formula} (robustness {v.robustness:.4g})"
+            when, level = (0.0, "INFO") if v.violated_at is None else (v.violated_at, "ERROR")
+            self._send("requirements/log", col.TimeCol(np.array([when])),
+                       col.texts(col.TEXT, [text]), col.texts(col.LEVEL, [level]))
