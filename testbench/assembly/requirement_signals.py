@@ -188,6 +188,9 @@ class RequirementMonitor:
     def step_complete(self, tick: int) -> None:
         pass
 
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows in stretches: without this the master keeps to its Python loop (4x slower)."""
+
     def block_stepped(self, tick, block, wall_time: float) -> None:
         pass
 
