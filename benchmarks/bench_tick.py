@@ -1,6 +1,7 @@
 """Issue 15, goal 1: the marginal cost of one 0.01 s plant tick.
 
-The 12 s PID overtake (one FMU, the lead car, a 0.1 s controller, recording off) is run for
+The 12 s PID overtake (one FMU, the lead car, a 0.1 s controller, recording off, without
+the scenario's requirements: ``requirements=[]``; with them as one more case) is run for
 120 s and for 12 s; (t_120 - t_12) / 10800 is the cost of one tick, everything included
 (controller calls, trace, observers), without the fixed cost of a run. Measured, interleaved
 repeat by repeat, for:
@@ -51,6 +52,9 @@ from testbench.master.algorithm import simulate  # noqa: E402
 from testbench.master.fast_loop import OFF_VARIABLE  # noqa: E402
 
 SHORT, LONG, DT = 12.0, 120.0, 0.01
+NO_REQUIREMENTS = ("requirements=[]",)
+"""The tick as the goal states it: the run without the scenario's requirements, which are
+judged on the whole trace at the end (their own case below)."""
 TICKS = round((LONG - SHORT) / DT)
 
 
@@ -77,7 +81,8 @@ SIGNALS = Clock("_signals")
 
 
 def pid_run(python_loop: bool, clock: tuple[Clock, ...] = (), summary: Clock | None = None,
-            summarize: Callable | None = None) -> Callable[[float], object]:
+            summarize: Callable | None = None,
+            overrides: tuple[str, ...] = NO_REQUIREMENTS) -> Callable[[float], object]:
     """The PID overtake for ``duration`` s, summarised by ``summarize`` (default: this
     tree's) through the clock ``summary``; the time to report is the sum of ``clock``'s
     if given (the master's, or the summary's with its signals'), else the whole run's."""
@@ -89,7 +94,8 @@ def pid_run(python_loop: bool, clock: tuple[Clock, ...] = (), summary: Clock | N
         if summarize is not None:
             SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
         try:
-            result = testbench.run(None, "pid", "overtake", duration=duration, record=False)
+            result = testbench.run(None, "pid", "overtake", duration=duration,
+                                   overrides=overrides, record=False)
         finally:
             os.environ.pop(OFF_VARIABLE, None)
             SIGNALS.inner = SIGNALS.own
@@ -172,6 +178,7 @@ def same_summaries(summary: Clock, baseline: Callable) -> bool:
         SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
         try:
             results.append(testbench.run(None, "pid", "overtake", duration=LONG,
+                                         overrides=NO_REQUIREMENTS,
                                          record=False).summary.to_dict())
         finally:
             summary.inner, SIGNALS.inner = summary.own, SIGNALS.own
@@ -250,6 +257,7 @@ def main() -> None:
                                                                 summary_inputs(summary)),
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
             "floor: bare C loop (one block call)": c_loop(plant),
+            "compiled loop, with the 5 requirements": pid_run(False, overrides=()),
         }
         if baseline is not None:
             rev = args.summary_of
@@ -280,9 +288,11 @@ def main() -> None:
           f"compiled / C floor {compiled / bare_c:.2f}; ctypes floor / C floor "
           f"{bare_py / bare_c:.2f}")
     print(f"the summary's share of the whole run's tick: compiled loop "
-          f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}")
+          f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}; the "
+          f"scenario's requirements add {medians[9] - compiled:.3g} us per tick "
+          f"({medians[9] / compiled:.2f}x the compiled run)")
     if baseline is not None:
-        old_c, old_py, old_summary, old_alone = medians[9:]
+        old_c, old_py, old_summary, old_alone = medians[10:]
         print(f"against the summary of {args.summary_of}: whole run, compiled loop "
               f"{compiled / old_c:.2f}x, Python path {python / old_py:.2f}x; the summary "
               f"in the run {summary_c / old_summary:.3f}x (its share then: compiled loop "
