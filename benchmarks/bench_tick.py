@@ -289,7 +289,7 @@ def main() -> None:
           f"{bare_py / bare_c:.2f}")
     print(f"the summary's share of the whole run's tick: compiled loop "
           f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}; the "
-          f"scenario's requirements add {medians[9] - compiled:.3g} us per tick "
+          f"scenario's requirements add {(medians[9] - compiled) * 1e6:.3g} us per tick "
           f"({medians[9] / compiled:.2f}x the compiled run)")
     if baseline is not None:
         old_c, old_py, old_summary, old_alone = medians[10:]
