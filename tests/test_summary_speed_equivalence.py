@@ -143,6 +143,21 @@ def test_golden_summary_equals_the_straightforward_formulas(name, golden):
     assert summary.controller_timing.total_ms == float(ms.sum())
 
 
+def test_a_runs_summary_is_the_formula_on_its_own_signals():
+    """Through ``testbench.run``: the runner's signals (contiguous copies of the trace's
+    columns) are the golden trace, and the summary's clearance is the oracle's on them."""
+    import testbench
+
+    result = testbench.run(None, "pid", "overtake", overrides=["requirements=[]"],
+                           record=False)
+    with np.load(GOLDEN / "traces.npz") as data:
+        for name, values in result.signals.items():
+            np.testing.assert_array_equal(values, data[f"overtake/pid/fmi3|signal/{name}"])
+    s = result.signals
+    assert _bits(result.summary.min_clearance) == _bits(
+        oracle_clearance(s["x"], s["y"], s["theta"], s["lead_x"], s["lead_y"]))
+
+
 # --- traces built to break a pruning ----------------------------------------------------
 
 def test_side_by_side_far_down_the_road_ties_and_near_ties():
