@@ -39,6 +39,11 @@ def cli(*args: str, cwd: Path | None = None, env: dict[str, str] | None = None,
                           env=env if env is not None else headless_env())
 
 
+UNJUDGED = ("--set", "requirements=[]")
+"""The overtake's default requirements off: its PID breaks eq. (25c) (exit 3, a line on
+stderr), which is not what these tests are about."""
+
+
 def one_error_line(done: subprocess.CompletedProcess[str]) -> str:
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
@@ -48,7 +53,7 @@ def one_error_line(done: subprocess.CompletedProcess[str]) -> str:
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("view") / "short.rrd"
-    done = cli("run", "--duration", "0.3", "--out", str(out))
+    done = cli("run", "--duration", "0.3", *UNJUDGED, "--out", str(out))
     assert done.returncode == 0, done.stderr
     return out
 
@@ -147,7 +152,7 @@ def test_view_web_on_a_taken_port_is_one_line(recording):
 
 @pytest.mark.skipif(not LINUX, reason="the display check is Linux's (X11/Wayland)")
 def test_view_without_a_display_runs_on_without_the_viewer_and_no_record_writes_nothing(tmp_path):
-    done = cli("run", "--duration", "0.5", "--view", "--no-record", cwd=tmp_path)
+    done = cli("run", "--duration", "0.5", *UNJUDGED, "--view", "--no-record", cwd=tmp_path)
     assert done.returncode == 0
     line = one_error_line(done)
     assert "no display" in line and "for the live viewer: the run goes on without it" in line
@@ -157,7 +162,7 @@ def test_view_without_a_display_runs_on_without_the_viewer_and_no_record_writes_
 
 @pytest.mark.skipif(not LINUX, reason="the display check is Linux's (X11/Wayland)")
 def test_view_without_a_display_still_records_and_offers_the_browser(tmp_path):
-    done = cli("run", "--duration", "0.5", "--view", "--out", "v.rrd", cwd=tmp_path)
+    done = cli("run", "--duration", "0.5", *UNJUDGED, "--view", "--out", "v.rrd", cwd=tmp_path)
     assert done.returncode == 0
     assert "testbench view RUN.rrd --web" in one_error_line(done)
     assert read_recording(tmp_path / "v.rrd")["signals/y"][0][-1] == pytest.approx(0.5)
@@ -233,11 +238,11 @@ def test_out_with_another_extension_is_refused(tmp_path):
 
 
 def test_out_into_missing_folders_makes_them_and_says_so(tmp_path):
-    done = cli("run", "--duration", "0.3", "--out", "new/deeper/x.rrd", cwd=tmp_path)
+    done = cli("run", "--duration", "0.3", *UNJUDGED, "--out", "new/deeper/x.rrd", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert "recording: new/deeper/x.rrd (made the folder new)" in done.stdout.splitlines()
     assert (tmp_path / "new" / "deeper" / "x.rrd").is_file()
-    done = cli("run", "--duration", "0.3", "--out", "new/deeper/y.rrd", cwd=tmp_path)
+    done = cli("run", "--duration", "0.3", *UNJUDGED, "--out", "new/deeper/y.rrd", cwd=tmp_path)
     assert "recording: new/deeper/y.rrd" in done.stdout.splitlines()  # nothing made now
 
 
@@ -293,7 +298,7 @@ def test_a_far_lead_car_is_recorded_without_an_overflow(tmp_path):
     """1e300 m is beyond float32, the map's type: no overflow warning (here an error), and
     the signal keeps its float64 value."""
     out = tmp_path / "far.rrd"
-    done = cli("run", "--duration", "0.2", "--set", "lead.gap=1e300", "--out", str(out),
+    done = cli("run", "--duration", "0.2", *UNJUDGED, "--set", "lead.gap=1e300", "--out", str(out),
                      python=("-W", "error::RuntimeWarning"))
     assert done.returncode == 0, done.stderr
     assert "Warning" not in done.stderr

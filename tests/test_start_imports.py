@@ -31,6 +31,10 @@ STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand",
 """What of the studies the parser may load: their subcommands' arguments, nothing else."""
 
 
+VERDICT_EXIT = {"pid": 3, "mpc-sloped": 0}
+"""The runs' exit codes: the overtake's PID breaks its eq. (25c) requirement."""
+
+
 def modules_after(*argv: str) -> tuple[int, set[str]]:
     """The exit code of ``testbench ARGV`` run in a fresh interpreter, and every module
     loaded by the time it returned."""
@@ -56,7 +60,7 @@ def unwanted(modules: set[str]) -> list[str]:
 def test_a_plain_run_loads_neither_studies_nor_recording_nor_other_solvers(controller):
     modules_after("run", "--no-record", "--duration", "0.1")  # builds and keeps the FMU
     exit_code, modules = modules_after("run", "--no-record", "--ctrl", controller)
-    assert exit_code == 0
+    assert exit_code == VERDICT_EXIT[controller]
     assert "testbench.master.algorithm" in modules  # it did run
     assert ("daqp" in modules) == (controller == "mpc-sloped")  # the QP solver: MPC only
     assert unwanted(modules) == []
@@ -66,5 +70,5 @@ def test_a_recorded_run_does_load_rerun(tmp_path):
     """The other side: the check above would pass vacuously if recording never loaded rerun."""
     exit_code, modules = modules_after("run", "--duration", "0.5", "--out",
                                        str(tmp_path / "run.rrd"))
-    assert exit_code == 0
+    assert exit_code == VERDICT_EXIT["pid"]
     assert "rerun" in modules and "testbench.recording" in modules

@@ -66,7 +66,8 @@ def sampling_period(t: np.ndarray) -> float:
     if len(t) < 2:
         return 1.0
     steps = np.diff(t)
-    period = float(np.median(steps))
+    ascending = np.sort(steps)  # the median, without np.median's import of numpy.ma
+    period = float((ascending[(len(steps) - 1) // 2] + ascending[len(steps) // 2]) / 2)
     if not np.allclose(steps, period, rtol=1e-6, atol=1e-12):
         raise ScenarioError("requirements: the trace is not sampled uniformly "
                             f"(steps from {steps.min():g} to {steps.max():g} s)")
