@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from testbench.core.errors import TestbenchError
+from testbench.studies.falsify.cli import FALSIFY
 from testbench.studies.reproduce.cli import SUBCOMMANDS as REPRODUCE
 from testbench.studies.subcommand import Subcommand, one_line, register_all
 from testbench.studies.sweep.cli import SUBCOMMANDS as SWEEP
@@ -77,6 +78,7 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
     *TUNING,
     *REPRODUCE,
     *SWEEP,
+    FALSIFY,
 )
 """Every subcommand, in the order ``testbench --help`` lists them."""
 

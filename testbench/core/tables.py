@@ -50,17 +50,31 @@ def apply_override(data: dict[str, Any], item: str) -> None:
 
 def set_value(data: dict[str, Any], key: str, value: Any, shown: str | None = None) -> None:
     """Set ``table.key`` in the raw tables to ``value`` (already typed); ``shown`` is the
-    ``--set`` text an error quotes (default: ``key=value`` as JSON)."""
+    ``--set`` text an error quotes (default: ``key=value`` as JSON). A number after a list
+    of tables picks one of them: ``faults.0.delay`` is the first ``[[faults]]`` entry's."""
     *tables, leaf = key.split(".")
-    target = data
+    target: Any = data
+    text = shown if shown is not None else f"{key}={json.dumps(value)}"
     for depth, table in enumerate(tables):
-        child = target.setdefault(table, {})
-        if not isinstance(child, dict):
+        if isinstance(target, list):
+            if not table.isdigit() or int(table) >= len(target):
+                raise _list_error(text, ".".join(tables[:depth]), len(target))
+            child = target[int(table)]
+        else:
+            child = target.setdefault(table, {})
+        tables_list = isinstance(child, list) and child and all(isinstance(c, dict) for c in child)
+        if tables_list and depth == len(tables) - 1:
+            raise _list_error(text, ".".join(tables[: depth + 1]), len(child))
+        if not tables_list and not isinstance(child, dict):
             where = ".".join(tables[: depth + 1])
-            text = shown if shown is not None else f"{key}={json.dumps(value)}"
             raise ScenarioError(f"--set {text!r}: '{where}' is a value, not a table")
         target = child
     target[leaf] = value
+
+
+def _list_error(text: str, where: str, length: int) -> ScenarioError:
+    return ScenarioError(f"--set {text!r}: '{where}' is a list of {length} table(s): pick one "
+                         f"by its index, {where}.0 to {where}.{length - 1}")
 
 
 @functools.cache

@@ -45,7 +45,7 @@ def sweep_command(args: argparse.Namespace) -> int:
               f"{f', {refused} refused by their checks' if refused else ''}; table: {plan.table}")
         return 0
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             result = run_study(args.study, settings)
     except KeyboardInterrupt:
         if getattr(args, "debug", False):
@@ -73,7 +73,7 @@ def report_command(args: argparse.Namespace) -> int:
 
 
 @contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
+def sigterm_as_interrupt() -> Iterator[None]:
     """SIGTERM ends the sweep like Ctrl-C does: the table is written before the exit."""
 
     def interrupt(signum: int, frame: Any) -> None:

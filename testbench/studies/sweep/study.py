@@ -184,13 +184,14 @@ class Study:
         for sample in samples:
             for combo in itertools.product(*(d.values for d in grid)):
                 values = {**dict(zip((d.key for d in grid), combo, strict=True)), **sample}
-                point = self._point(len(points), values)
+                point = self.point(len(points), values)
                 if point.point_id not in seen:
                     seen.add(point.point_id)
                     points.append(point)
         return points
 
-    def _point(self, index: int, values: dict[str, Any]) -> Point:
+    def point(self, index: int, values: dict[str, Any]) -> Point:
+        """The point of one value per swept key (``values``), ``index`` in its study."""
         controller = values.get("controller", self.default_controller)
         plant = values.get("plant")
         overrides = list(self.fixed)
@@ -220,13 +221,19 @@ class Study:
         return str((self.directory / plant).resolve())
 
 
-def load_study(path: str | Path) -> Study:
-    """Read and check a study file; every error is one line naming the file and the key."""
+def load_study(path: str | Path, data: dict[str, Any] | None = None,
+               sampled: str = "[random]") -> Study:
+    """Read and check a study file; every error is one line naming the file and the key.
+
+    ``data``: the file's tables, already read (a falsification study hands over the keys
+    it shares with a sweep); ``sampled``: what messages call the table of sampled ranges.
+    """
     source = str(path)
     file = Path(path)
     if not file.is_file():
         raise ScenarioError(f"study '{source}': no such file")
-    data = read_toml(file, source)
+    if data is None:
+        data = read_toml(file, source)
     raw = fill_dataclass(StudyFile, data, source, "")
     directory = file.resolve().parent
 
@@ -236,15 +243,15 @@ def load_study(path: str | Path) -> Study:
         scenario_ref = str(candidate if candidate.is_absolute() else directory / candidate)
     try:
         base = load_scenario(scenario_ref)
-        contents = read_toml(Path(_scenario_file(scenario_ref)), source)
+        contents = read_toml(Path(scenario_file(scenario_ref)), source)
     except ScenarioError as error:
         raise ScenarioError(f"{source}: scenario = {raw.scenario!r}: {error}") from None
     digest = hashlib.sha256(json.dumps(contents, sort_keys=True, default=str).encode())
 
     fixed = _fixed_overrides(raw, source)
-    grid = _grid(raw, source)
-    samples, seed, rand = _random(raw.random, source)
-    _check_keys(grid, rand, fixed, source)
+    grid = _grid(raw, source, sampled)
+    samples, seed, rand = _random(raw.random, source, sampled)
+    _check_keys(grid, rand, fixed, source, sampled)
 
     study = Study(source=source, name=raw.name or file.stem, description=raw.description,
                   scenario=raw.scenario, scenario_ref=scenario_ref,
@@ -252,11 +259,11 @@ def load_study(path: str | Path) -> Study:
                   default_plant=base.plant.model, fixed=tuple(fixed), grid=tuple(grid),
                   random=tuple(sorted(rand, key=lambda d: d.key)), samples=samples, seed=seed,
                   directory=directory)
-    _check_values(study)
+    _check_values(study, sampled)
     return study
 
 
-def _scenario_file(ref: str) -> Path:
+def scenario_file(ref: str) -> Path:
     builtin = SCENARIO_DIR / f"{ref}.toml"
     return builtin if not Path(ref).suffix and builtin.exists() else Path(ref)
 
@@ -274,7 +281,7 @@ def _fixed_overrides(raw: StudyFile, source: str) -> list[str]:
     return fixed
 
 
-def _grid(raw: StudyFile, source: str) -> list[Dimension]:
+def _grid(raw: StudyFile, source: str, sampled: str) -> list[Dimension]:
     grid: list[Dimension] = []
     for key, values in raw.grid.items():
         if not isinstance(values, list) or not values:
@@ -287,7 +294,7 @@ def _grid(raw: StudyFile, source: str) -> list[Dimension]:
             continue
         where = "controllers" if key == "controller" else "plant"
         if key in raw.grid or key in raw.random:
-            table = "[grid]" if key in raw.grid else "[random]"
+            table = "[grid]" if key in raw.grid else sampled
             raise ScenarioError(f"{source}: '{where}' and {table} '{key}' both set the {key}: "
                                 f"keep one")
         values = top if isinstance(top, list) else [top]
@@ -297,22 +304,23 @@ def _grid(raw: StudyFile, source: str) -> list[Dimension]:
     return grid
 
 
-def _random(table: dict[str, Any], source: str) -> tuple[int, int, list[Dimension]]:
+def _random(table: dict[str, Any], source: str,
+            sampled: str) -> tuple[int, int, list[Dimension]]:
     table = dict(table)
     n, seed = table.pop("n", None), table.pop("seed", 0)
     if not table:
         if n is not None:
-            raise ScenarioError(f"{source}: [random] n = {n!r} but no key to sample: add one, "
+            raise ScenarioError(f"{source}: {sampled} n = {n!r} but no key to sample: add one, "
                                 f"e.g. \"lead.gap\" = {{min = 30.0, max = 70.0}}")
         return 0, 0, []
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ScenarioError(f"{source}: [random] n = {n!r}: expected the number of samples, "
+        raise ScenarioError(f"{source}: {sampled} n = {n!r}: expected the number of samples, "
                             f"a whole number >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int):
-        raise ScenarioError(f"{source}: [random] seed = {seed!r}: expected a whole number")
+        raise ScenarioError(f"{source}: {sampled} seed = {seed!r}: expected a whole number")
     dims = []
     for key, spec in table.items():
-        where = f"{source}: [random] '{key}'"
+        where = f"{source}: {sampled} '{key}'"
         if isinstance(spec, list):
             spec = {"choices": spec}
         if not isinstance(spec, dict):
@@ -329,7 +337,7 @@ def _random(table: dict[str, Any], source: str) -> tuple[int, int, list[Dimensio
             choices = spec["choices"]
             if not isinstance(choices, list) or not choices:
                 raise ScenarioError(f"{where}: choices = {choices!r}: expected a non-empty list")
-            dims.append(_dimension(key, "choice", choices, source, "[random]"))
+            dims.append(_dimension(key, "choice", choices, source, sampled))
             continue
         if key in SPECIAL_KEYS:
             raise ScenarioError(f"{where}: the {key} can only be sampled from choices = [...]")
@@ -358,12 +366,12 @@ def _dimension(key: str, kind: str, values: list[Any], source: str, where: str) 
 
 
 def _check_keys(grid: Sequence[Dimension], rand: Sequence[Dimension], fixed: Iterable[str],
-                source: str) -> None:
+                source: str, sampled: str) -> None:
     """A key may be swept once and is then not also fixed; none may shadow a result column."""
     grid_keys = {d.key for d in grid}
     for d in rand:
         if d.key in grid_keys:
-            raise ScenarioError(f"{source}: '{d.key}' is in both [grid] and [random]: keep one")
+            raise ScenarioError(f"{source}: '{d.key}' is in both [grid] and {sampled}: keep one")
     swept = grid_keys | {d.key for d in rand}
     fixed_keys = []
     for item in fixed:
@@ -379,9 +387,9 @@ def _check_keys(grid: Sequence[Dimension], rand: Sequence[Dimension], fixed: Ite
             raise ScenarioError(f"{source}: '{key}' names a result column, not a scenario field")
 
 
-def _check_values(study: Study) -> None:
+def _check_values(study: Study, sampled: str) -> None:
     """Every swept value alone on the base scenario: errors name the table and the key."""
-    for where, d in [("[grid]", d) for d in study.grid] + [("[random]", d) for d in study.random]:
+    for where, d in [("[grid]", d) for d in study.grid] + [(sampled, d) for d in study.random]:
         values = d.values if d.kind != "uniform" else (d.low, d.high)
         for value in values:
             try:

@@ -14,6 +14,7 @@ import math
 import os
 import socket
 import time
+from collections.abc import Callable
 from typing import Any
 
 from testbench.assembly.metrics import failed_solves, max_slack
@@ -21,14 +22,21 @@ from testbench.assembly.runner import run
 from testbench.core.errors import TestbenchError
 from testbench.studies.sweep.study import Point
 
-def run_point(point: Point) -> dict[str, Any]:
-    """Run one point and return its row; a module-level function, so workers can pickle it."""
+def run_point(point: Point,
+              measure: Callable[[Any], dict[str, Any]] | None = None) -> dict[str, Any]:
+    """Run one point and return its row; a module-level function, so workers can pickle it.
+
+    ``measure(result)`` adds columns of its own to the row (picklable too: a falsification
+    gives the robustness of its requirement this way, ``functools.partial(run_point,
+    measure=...)``)."""
     start = time.perf_counter()
     row: dict[str, Any] = {}
     try:
         result = run(None, point.controller, point.scenario, overrides=list(point.overrides),
                      out=point.out, record=point.out is not None)
         row.update(metrics_row(result))
+        if measure is not None:
+            row.update(measure(result))
         if result.failure is not None:
             row.update(failure=result.failure, failure_kind="run")
         if result.recording is not None:
