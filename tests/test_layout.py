@@ -31,8 +31,11 @@ ALLOWED = {
                  "requirements"},
     "studies": {"core", "controllers", "models", "master", "fmi", "config", "recording",
                 "assembly", "requirements"},
+    # falsify searches with the sweep's machinery, so it sits above the other studies
+    "falsify": {"core", "controllers", "models", "master", "fmi", "config", "recording",
+                "assembly", "requirements", "studies"},
     "cli": {"core", "controllers", "models", "master", "fmi", "config", "recording",
-            "assembly", "studies", "requirements"},
+            "assembly", "studies", "requirements", "falsify"},
 }
 
 
@@ -49,6 +52,8 @@ def _room(module: str) -> str:
         return parts[0]
     if len(parts) == 1 or parts[1] in ("__main__",):
         return "cli"
+    if parts[1:3] == ["studies", "falsify"]:
+        return "falsify"
     return {"commands": "cli", "scenarios": "config"}.get(parts[1], parts[1])
 
 

@@ -27,8 +27,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from testbench.core.errors import ScenarioError
-from testbench.core.suggest import did_you_mean
 from testbench.studies.falsify.objective import Robustness
 from testbench.studies.falsify.study import FalsifyStudy
 from testbench.studies.sweep.executors import Executor
@@ -36,16 +34,6 @@ from testbench.studies.sweep.progress import ProgressBar
 from testbench.studies.sweep.study import Point
 from testbench.studies.sweep.table import ResultTable
 from testbench.studies.sweep.worker import failed_row, run_point
-
-
-def check_optimizer(name: str, where: str) -> None:
-    """Refuse a name that is no nevergrad optimiser, with the nearest one."""
-    from nevergrad.optimization import registry
-
-    if name == "random" or name not in registry:
-        hint = did_you_mean(name, registry)
-        raise ScenarioError(f"{where} optimizer = {name!r}: not a nevergrad optimiser{hint} "
-                            f"(e.g. CMA, TwoPointsDE, NGOpt, PSO)")
 
 
 class Sampler(Protocol):

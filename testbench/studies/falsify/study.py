@@ -20,7 +20,7 @@ without ``n`` and ``seed``) and the search's own settings in ``[falsify]``::
     budget = 200                           # runs per method
     batch = 4                              # runs asked of the optimiser at a time
     seed = 1
-    optimizer = "CMA"                      # a nevergrad optimiser
+    optimizer = "OnePlusOne"               # a nevergrad optimiser
     stop_at_violation = false              # true: stop at the first run that violates
     baseline = "random"                    # or "none": no random sampling to compare with
 
@@ -38,6 +38,7 @@ from typing import Any
 
 from testbench.config.scenario import load_scenario
 from testbench.core.errors import ScenarioError
+from testbench.core.suggest import did_you_mean
 from testbench.core.tables import fill_dataclass, read_toml
 from testbench.studies.sweep.columns import toml_value
 from testbench.studies.sweep.study import Dimension, Point, PointChecker, Study, load_study
@@ -62,8 +63,8 @@ class FalsifySettings:
     """Runs asked of the optimiser at once and run in parallel: part of the search, so the
     same study gives the same answer on any number of workers."""
     seed: int = 0
-    optimizer: str = "CMA"
-    """A nevergrad optimiser by its registry name (``CMA``, ``TwoPointsDE``, ``NGOpt``, ...)."""
+    optimizer: str = "OnePlusOne"
+    """A nevergrad optimiser by its registry name (``OnePlusOne``, ``CMA``, ``TwoPointsDE``, ...)."""
     stop_at_violation: bool = False
     """Stop a method at the end of the batch with its first violation, else spend the
     whole budget minimising the robustness."""
@@ -182,9 +183,17 @@ def _check_settings(settings: FalsifySettings, source: str) -> None:
     if settings.baseline not in BASELINES:
         raise ScenarioError(f"{where} baseline = {settings.baseline!r}: use 'random' (compare "
                             f"with random sampling on the same budget) or 'none'")
-    from testbench.studies.falsify.search import check_optimizer  # nevergrad: only now
+    _check_optimizer(settings.optimizer, where)
 
-    check_optimizer(settings.optimizer, where)
+
+def _check_optimizer(name: str, where: str) -> None:
+    """Refuse a name that is no nevergrad optimiser, with the nearest one."""
+    from nevergrad.optimization import registry  # loaded only when a study is read
+
+    if name == "random" or name not in registry:
+        raise ScenarioError(f"{where} optimizer = {name!r}: not a nevergrad optimiser"
+                            f"{did_you_mean(name, registry)} (e.g. CMA, OnePlusOne, "
+                            f"TwoPointsDE, PSO)")
 
 
 def _scenario_formula(study: Study, name: str) -> str:
@@ -192,8 +201,6 @@ def _scenario_formula(study: Study, name: str) -> str:
     scenario = load_scenario(study.scenario_ref, study.fixed)
     known = {r.name: r.formula for r in scenario.requirements}
     if name not in known:
-        from testbench.core.suggest import did_you_mean
-
         listed = ", ".join(known) or "none"
         raise ScenarioError(f"{study.source}: [falsify] requirement = {name!r}: the scenario has "
                             f"no such requirement{did_you_mean(name, known)} (its requirements: "
