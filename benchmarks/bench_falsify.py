@@ -9,8 +9,8 @@ successful ones). The goal of issue 16: the optimiser's median at most a third o
 
 The cost is counted in runs, not seconds, so the machine's load does not enter the figures.
 
-    python benchmarks/bench_falsify.py [--seeds 10] [--budget 300] [--case NAME ...]
-                                       [--optimizer NAME] [--workers N]
+    python benchmarks/bench_falsify.py [--seeds 10] [--budget 300] [--batch 1] [--case NAME ...]
+                                       [--optimizer NAME ...] [--workers N]
 """
 
 from __future__ import annotations
@@ -30,19 +30,20 @@ from testbench.studies.falsify import FalsifyOptions, falsify, load_falsify_stud
 from testbench.studies.sweep.executors import make_executor  # noqa: E402
 
 CASES = {
-    # The paper's PID under a late measurement of y: the delay alone (up to 0.08 s) and
-    # the noise alone (up to 0.4 m) leave the overtake clear; together, near their upper
-    # ends and behind a lead car slow enough to overtake, the cars touch.
-    "pid-delay-noise": """\
+    # The paper's PID under a late measurement of y (it collides at 0.1 s): here the delay
+    # stays below 0.08 s, which alone leaves 0.6 m, so the cars touch only where the delay
+    # is long, the passing lane's reference low and the lead car far left in its lane
+    # (a corner of the box, about 1 % of it), and slow enough to be overtaken.
+    "pid-delay": """\
 scenario = "overtake"
 controller = "pid"
-set = ['faults=[{kind = "delay", signal = "y", delay = 0.0}, {kind = "noise", signal = "y", std = 0.0, seed = 1}]']
+set = ['faults=[{kind = "delay", signal = "y", delay = 0.0}]']
 
 [search]
 "faults.0.delay" = {min = 0.0, max = 0.08}
-"faults.1.std" = {min = 0.0, max = 0.4}
-"lead.v" = {min = 15.0, max = 28.0}
-"lead.gap" = {min = 20.0, max = 100.0}
+"reference.passing_y" = {min = 7.0, max = 9.5}
+"lead.y" = {min = 1.0, max = 3.5}
+"lead.v" = {min = 10.0, max = 30.0}
 
 [falsify]
 requirement = "no-collision"
@@ -72,17 +73,19 @@ def run_case(name: str, text: str, args: argparse.Namespace, executor, work: Pat
     found: dict[str, list[int | None]] = {}
     started = time.perf_counter()
     for seed in range(args.seeds):
-        options = {"seed": seed, "budget": args.budget, "batch": args.batch,
-                   "stop_at_violation": True, "baseline": "random"}
-        if args.optimizer:
-            options["optimizer"] = args.optimizer
-        study = load_falsify_study(study_file, options)
-        result = falsify(study, FalsifyOptions(out=work / f"{name}-{seed}", replay=False,
-                                               progress=False), executor=executor)
-        for search in result.searches:
+        searches = []
+        for i, optimizer in enumerate(args.optimizer):  # random sampling once, with the first
+            study = load_falsify_study(study_file, {
+                "seed": seed, "budget": args.budget, "batch": args.batch, "optimizer": optimizer,
+                "stop_at_violation": True, "baseline": "random" if i == 0 else "none"})
+            result = falsify(study, FalsifyOptions(out=work / f"{name}-{seed}-{optimizer}",
+                                                   replay=False, progress=False),
+                             executor=executor)
+            searches += result.searches
+        for search in searches:
             found.setdefault(search.method, []).append(search.first_violation)
         print(f"  seed {seed}: " + ", ".join(f"{s.method} {s.first_violation or '-'}"
-                                             for s in result.searches), flush=True)
+                                             for s in searches), flush=True)
     return {"found": found, "seconds": time.perf_counter() - started}
 
 
@@ -100,13 +103,15 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--budget", type=int, default=300, help="runs per method and seed")
-    parser.add_argument("--batch", type=int, default=2, help="runs asked at a time")
+    parser.add_argument("--batch", type=int, default=1, help="runs asked at a time")
     parser.add_argument("--case", action="append", choices=list(CASES))
-    parser.add_argument("--optimizer", help="a nevergrad optimiser (default: the study's)")
+    parser.add_argument("--optimizer", action="append",
+                        help="a nevergrad optimiser, repeatable (default: OnePlusOne, Cobyla)")
     parser.add_argument("--workers", type=int, default=0,
                         help="worker processes (default 0: this process; runs are counted, "
                              "not timed)")
     args = parser.parse_args()
+    args.optimizer = args.optimizer or ["OnePlusOne", "Cobyla"]
     executor = make_executor(args.workers)
     executor.start()
     rows = []

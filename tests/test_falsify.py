@@ -162,3 +162,14 @@ def test_scenario_tables_are_written_as_toml_that_reads_back_the_same():
             "system": {"components": [{"name": "lead", "parameters": {"x0": 50}}]},
             "dotted.key": [1, 2]}
     assert tomllib.loads(to_toml(data)) == data
+
+
+def test_dask_and_this_process_search_the_same_points_to_the_same_robustness(tmp_path):
+    study = load_falsify_study(write(tmp_path), {"budget": 4, "baseline": "none",
+                                                 "stop_at_violation": False})
+    answers = []
+    for name, options in (("inline", {"workers": 0}), ("dask", {"dask": "local", "workers": 1})):
+        result = falsify(study, FalsifyOptions(out=tmp_path / name, replay=False,
+                                               progress=False, **options))
+        answers.append([(e.values, e.robustness) for e in result.searches[0].evaluations])
+    assert answers[0] == answers[1] and len(answers[0]) == 4
