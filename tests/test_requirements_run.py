@@ -7,12 +7,15 @@ import json
 import re
 import subprocess
 import sys
+import textwrap
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import testbench
+from testbench.config.scenario import load_scenario
 from testbench.assembly.metrics import rectangle_clearance, rectangle_corners
 from testbench.assembly.requirement_signals import rate_over, requirement_signals, signed_clearance
 from testbench.core.observers import Geometry
@@ -68,8 +71,10 @@ def test_the_readme_command_meets_the_papers_limits():
     done = run_cli("kinematic-bicycle", "--scenario", "overtake", "--ctrl", "mpc-sloped",
                    "--no-record")
     assert done.returncode == 0, done.stderr
-    rows = [line for line in done.stdout.splitlines() if line.startswith("requirement ")]
-    assert len(rows) == 5 and all(" holds, robustness " in row for row in rows), rows
+    lines = done.stdout.splitlines()
+    rows = lines[lines.index("requirements") + 1:][:5]
+    assert [row.split()[0] for row in rows] == [r.name for r in load_scenario("overtake").requirements]
+    assert all(row.split()[1:3] == ["holds,", "robustness"] for row in rows), rows
 
 
 def test_a_bad_requirement_stops_the_run_before_it_starts(tmp_path):
@@ -98,7 +103,7 @@ def test_verdicts_reach_the_summary_json_and_the_recording(tmp_path):
     assert summary["requirements"][3] == {
         "name": "eq25c-steering-rate", "formula": "always (abs(delta_rate) <= 0.05)",
         "robustness": rate.robustness, "holds": False, "violated_at": rate.violated_at}
-    assert re.search(rf"\nrequirement eq25c-steering-rate +VIOLATED at t = "
+    assert re.search(rf"\nrequirements\n(  .*\n)*  eq25c-steering-rate +VIOLATED at t = "
                      rf"{rate.violated_at:.4g} s, robustness {rate.robustness:.4g}  \(",
                      r.summary.table())
 
@@ -160,3 +165,61 @@ def test_lane_and_off_road_by_hand():
     np.testing.assert_array_equal(s["lane"], [0, 1, 2])
     # half width 0.9: 2.5 - 0.9 from the right edge; 10 - 7.9; 0.2 + 0.9 beyond the left edge
     np.testing.assert_allclose(s["off_road"], [-1.6, -2.1, 1.1])
+
+
+def test_a_scenarios_requirement_on_a_signal_the_run_cannot_have_is_not_evaluated(tmp_path):
+    """lane-change has no lead car: its own clearance requirement is set aside and said so;
+    the same formula asked for on the command line is an error before the run."""
+    scenario = tmp_path / "lc.toml"
+    scenario.write_text((Path(testbench.__file__).parent / "scenarios" / "lane-change.toml")
+                        .read_text() + '\n[[requirements]]\nname = "apart"\n'
+                        'formula = "always (clearance > 1)"\n')
+    done = run_cli("--scenario", str(scenario), "--ctrl", "pid", "--no-record")
+    assert done.returncode == 0, done.stderr
+    assert "  apart  not evaluated (this run has no 'clearance')  (always (clearance > 1))" \
+        in done.stdout.splitlines()
+    asked = run_cli("--scenario", str(scenario), "--ctrl", "pid", "--no-record",
+                    "--require", "always (clearance > 1)")
+    assert asked.returncode == 2 and "unknown signal 'clearance'" in asked.stderr
+
+
+def test_a_run_that_fails_midway_is_judged_on_its_rows_and_exits_1(tmp_path):
+    """The plant's output turns NaN at 0.5 s (a fault injected on purpose): the run stops
+    there; the requirements are judged on the rows before it, the JUnit report says both."""
+    plant = tmp_path / "failing.py"
+    plant.write_text(textwrap.dedent(f"""\
+        import sys
+        import numpy as np
+        sys.path.insert(0, {str(Path(testbench.__file__).parent.parent / "examples")!r})
+        from unicycle import Unicycle
+
+        class Failing(Unicycle):
+            def do_step(self, t, dt):
+                super().do_step(t, dt)
+                self.t = t + dt
+
+            def get_outputs(self):
+                out = super().get_outputs()
+                return out * np.nan if getattr(self, "t", 0.0) >= 0.5 - 1e-9 else out
+        """))
+    junit = tmp_path / "report.xml"
+    done = run_cli(f"{plant}:Failing", "--ctrl", "pid", "--scenario", "lane-change",
+                   "--no-record", "--junit", str(junit), "--require", "always (y < 100)",
+                   "--require", "eventually[0:2] (y > 9)")
+    assert done.returncode == 1 and "testbench: run failed: " in done.stderr, done.stderr
+    suite = ET.parse(junit).getroot().find("testsuite")
+    cases = {case.get("name"): case for case in suite.findall("testcase")}
+    assert list(cases) == ["require-1", "require-2", "run"]
+    assert suite.get("failures") == "1" and suite.get("errors") == "1"
+    assert cases["require-1"].find("failure") is None
+    # y never passes 9 before the failure; the window of 2 s is cut at the last good row
+    message = cases["require-2"].find("failure").get("message")
+    last = float(re.search(r"violated at t = ([\d.]+) s", message)[1])
+    assert 0.4 < last < 0.5
+    assert "not finite" in cases["run"].find("error").get("message")
+
+
+def test_set_requirements_to_nothing_runs_without_them():
+    r = testbench.run(controller="pid", record=False, duration=1.0, overrides=["requirements=[]"])
+    assert r.verdicts == [] and r.summary.requirements == [] and "requirements" not in \
+        r.summary.table().splitlines()
