@@ -173,3 +173,11 @@ def test_dask_and_this_process_search_the_same_points_to_the_same_robustness(tmp
                                                progress=False, **options))
         answers.append([(e.values, e.robustness) for e in result.searches[0].evaluations])
     assert answers[0] == answers[1] and len(answers[0]) == 4
+
+
+def test_an_optimiser_that_runs_one_at_a_time_is_refused_with_a_batch(tmp_path, capsys):
+    study = write(tmp_path, DELAY_STUDY.replace("[falsify]", '[falsify]\noptimizer = "Cobyla"'))
+    assert main(["falsify", str(study), "--workers", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "optimizer = 'Cobyla', batch = 4" in err and "use batch = 1" in err
+    assert len(err.splitlines()) == 1

@@ -30,8 +30,11 @@ alone on the scenario, the first point in full) is checked here the same way.
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import json
+import sys
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -183,17 +186,36 @@ def _check_settings(settings: FalsifySettings, source: str) -> None:
     if settings.baseline not in BASELINES:
         raise ScenarioError(f"{where} baseline = {settings.baseline!r}: use 'random' (compare "
                             f"with random sampling on the same budget) or 'none'")
-    _check_optimizer(settings.optimizer, where)
+    _check_optimizer(settings, where)
 
 
-def _check_optimizer(name: str, where: str) -> None:
-    """Refuse a name that is no nevergrad optimiser, with the nearest one."""
-    from nevergrad.optimization import registry  # loaded only when a study is read
+def _check_optimizer(settings: FalsifySettings, where: str) -> None:
+    """Refuse a name that is no nevergrad optimiser (with the nearest one), and one that
+    cannot keep ``batch`` runs in flight (Cobyla, say)."""
+    import nevergrad as ng  # loaded only when a study is read
+    from nevergrad.optimization import registry
 
+    name = settings.optimizer
     if name == "random" or name not in registry:
         raise ScenarioError(f"{where} optimizer = {name!r}: not a nevergrad optimiser"
-                            f"{did_you_mean(name, registry)} (e.g. CMA, OnePlusOne, "
-                            f"TwoPointsDE, PSO)")
+                            f"{did_you_mean(name, registry)} (e.g. OnePlusOne, CMA, "
+                            f"TwoPointsDE, PSO, Cobyla)")
+    refused = None
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda _: None  # a refused optimiser complains again as it goes
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            registry[name](parametrization=ng.p.Array(shape=(1,)), budget=settings.budget,
+                           num_workers=settings.batch)
+    except ValueError as error:
+        refused = str(error)
+    finally:
+        gc.collect()
+        sys.unraisablehook = hook
+    if refused is not None:
+        raise ScenarioError(f"{where} optimizer = {name!r}, batch = {settings.batch}: "
+                            f"{refused}; use batch = 1, or another optimiser")
 
 
 def _scenario_formula(study: Study, name: str) -> str:
