@@ -19,6 +19,7 @@ import typing
 from collections.abc import Sequence
 
 from testbench.core.errors import TestbenchError
+from testbench.studies.falsify.cli import FALSIFY
 from testbench.studies.reproduce.cli import SUBCOMMANDS as REPRODUCE
 from testbench.studies.subcommand import Subcommand, one_line, register_all
 from testbench.studies.sweep.cli import SUBCOMMANDS as SWEEP
@@ -102,6 +103,7 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
     *TUNING,
     *REPRODUCE,
     *SWEEP,
+    FALSIFY,
 )
 """Every subcommand, in the order ``testbench --help`` lists them."""
 
