@@ -124,16 +124,56 @@ def test_a_controller_that_raises_is_counted_and_its_output_held():
 
 CONTROLLERS = ["pid", "mpc-straight", "mpc-sloped", "mpc-mixed-integer", "mpc-elliptical"]
 FAULTS = {
-    "noise": [{"kind": "noise", "signal": "y", "std": 0.05, "seed": 3}],
-    "bias": [{"kind": "bias", "signal": "y", "value": 0.3}],
-    "dropout": [{"kind": "dropout", "signal": "y", "probability": 0.5, "seed": 3}],
-    "delay": [{"kind": "delay", "signal": "y", "delay": 0.1}],
-    "saturation": [{"kind": "saturation", "signal": "delta", "min": -0.02, "max": 0.02}],
-    "stuck": [{"kind": "stuck", "signal": "delta", "start": 3.0, "end": 3.5}],
-    "lead-brake": [{"kind": "lead-brake", "at": 2.0, "decel": 3.0, "min_speed": 10.0}],
-    "lead-lane-change": [{"kind": "lead-lane-change", "at": 1.0, "y": 4.0, "duration": 2.0}],
+    "noise": {"kind": "noise", "signal": "y", "std": 0.05, "seed": 3},
+    "bias": {"kind": "bias", "signal": "y", "value": 0.3},
+    "dropout": {"kind": "dropout", "signal": "y", "probability": 0.5, "seed": 3},
+    "delay": {"kind": "delay", "signal": "y", "delay": 0.1},
+    "saturation": {"kind": "saturation", "signal": "delta", "min": -0.02, "max": 0.02},
+    "stuck": {"kind": "stuck", "signal": "delta", "start": 3.0, "end": 3.5},
+    "lead-brake": {"kind": "lead-brake", "at": 2.0, "decel": 3.0, "min_speed": 10.0},
+    "lead-lane-change": {"kind": "lead-lane-change", "at": 1.0, "y": 4.0, "duration": 2.0},
 }
 MILD = {"noise", "bias", "dropout", "lead-brake"}
+
+
+def expected_effect(fault: dict, t: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """What the fault makes of its signal, computed here from the fault's definition (the
+    lead-car manoeuvres: the lead car's own column, from the lead car's start values)."""
+    kind, n = fault["kind"], len(t)
+    if kind == "noise":
+        return true + fault["std"] * np.random.default_rng(fault["seed"]).standard_normal(n)
+    if kind == "bias":
+        return true + fault["value"]
+    if kind == "dropout":
+        lost = np.random.default_rng(fault["seed"]).random(n) < fault["probability"]
+        seen = true.copy()
+        for k in range(1, n):
+            if lost[k]:
+                seen[k] = seen[k - 1]
+        return seen
+    if kind == "delay":
+        ticks = round(fault["delay"] / 0.01)
+        return true[np.maximum(np.arange(n) - ticks, 0)]
+    if kind == "saturation":
+        return np.clip(true, fault["min"], fault["max"])
+    if kind == "stuck":  # the value at its start, held until its end, then released
+        window = (t >= fault["start"]) & (t < fault["end"])
+        return np.where(window, true[np.flatnonzero(window)[0]], true)
+    if kind == "lead-brake":  # the lead car's speed: 20 m/s, braking from `at` to min_speed
+        return np.maximum(20.0 - fault["decel"] * np.maximum(t - fault["at"], 0.0),
+                          fault["min_speed"])
+    s = np.clip((t - fault["at"]) / fault["duration"], 0.0, 1.0)  # lead-lane-change: lead_y
+    return 2.5 + (fault["y"] - 2.5) * 0.5 * (1.0 - np.cos(np.pi * s))
+
+
+def faulted_column(fault: dict) -> tuple[str, str]:
+    """The trace columns of the faulted value and of the true one."""
+    if fault["kind"] == "lead-brake":
+        return "lead_v", "lead_v"
+    if fault["kind"] == "lead-lane-change":
+        return "lead_y", "lead_y"
+    stage = "applied" if fault["signal"] == "delta" else "measured"
+    return f"{fault['signal']}.{stage}", fault["signal"]
 
 
 @pytest.fixture(scope="module")
@@ -143,31 +183,95 @@ def fault_free():
 
 @pytest.mark.parametrize("fault", list(FAULTS))
 @pytest.mark.parametrize("controller", CONTROLLERS)
-def test_every_controller_survives_every_fault_and_the_summary_says_how_much(
-        controller, fault, fault_free):
-    r = _run(FAULTS[fault], controller=controller)
-    base = fault_free[controller].summary
+def test_every_fault_acts_exactly_as_defined_under_every_controller(controller, fault,
+                                                                    fault_free):
+    """The faulted column is the hand-computed function of the true one; the controller
+    gets the faulted value and the plant the applied one; the run survives."""
+    definition = FAULTS[fault]
+    r = _run([definition], controller=controller)
     s = r.summary
-    # it survives: the run completes, no controller call raised, every signal finite
     assert r.ok and s.controller_errors == 0, (s.failure, s.last_controller_error)
     assert all(np.isfinite(v).all() for v in r.signals.values())
-    # the summary carries the degradation against the fault-free run
-    assert s.min_clearance is not None and np.isfinite(s.min_clearance)
-    changed = any(getattr(s, m) != getattr(base, m)
-                  for m in ("min_clearance", "overshoot", "final_y", "max_abs_delta"))
-    assert changed, "the fault left no trace in the summary"
+    column, true = faulted_column(definition)
+    np.testing.assert_allclose(r.signals[column], expected_effect(definition, r.times,
+                                                                  r.signals[true]),
+                               rtol=0, atol=1e-12)
+    if definition.get("signal") == "delta":  # the plant steered by the applied angle
+        _assert_the_plant_drove(r, r.signals["delta.applied"])
+    base = fault_free[controller]
+    first = int(np.flatnonzero(r.signals[column] != base.signals[true])[0])
+    # until the fault first changes its value, the run is the fault-free one, bit for bit
+    for name in ("x", "y", "theta"):
+        np.testing.assert_array_equal(r.signals[name][:first + 1], base.signals[name][:first + 1])
+    np.testing.assert_array_equal(r.signals["delta"][:first], base.signals["delta"][:first])
     if fault in MILD:  # small sensor errors, a braking lead car: still no collision
         assert not s.collision, s.min_clearance
-    # the same seed gives the same run
-    if fault in ("noise", "dropout"):
-        again = _run(FAULTS[fault], controller=controller)
-        np.testing.assert_array_equal(again.signals["y"], r.signals["y"])
+
+
+def _assert_the_plant_drove(r, delta: np.ndarray) -> None:
+    """The bicycle's path with ``delta`` as its input, from the analytic solution of each
+    0.01 s step at constant steering (turn rate v tan(delta) / l)."""
+    x, y, theta = r.signals["x"], r.signals["y"], r.signals["theta"]
+    omega = 30.0 * np.tan(delta[:-1]) / 4.7
+    np.testing.assert_allclose(np.diff(theta), omega * 0.01, rtol=0, atol=1e-12)
+    straight = np.abs(omega) < 1e-9
+    arc = np.where(straight, 30.0 * 0.01 * np.cos(theta[:-1]),
+                   30.0 / np.where(straight, 1.0, omega) * (np.sin(theta[1:]) - np.sin(theta[:-1])))
+    np.testing.assert_allclose(np.diff(x), arc, rtol=0, atol=1e-9)
+    del y
+
+
+ZERO_SIZE = [  # each kind with nothing to do: the run must be the fault-free one
+    {"kind": "noise", "signal": "y", "std": 0.0, "seed": 5},
+    {"kind": "bias", "signal": "y", "value": 0.0},
+    {"kind": "dropout", "signal": "y", "probability": 0.0, "seed": 5},
+    {"kind": "delay", "signal": "y", "delay": 0.0},
+    {"kind": "saturation", "signal": "delta", "min": -10.0, "max": 10.0},
+    {"kind": "stuck", "signal": "delta", "start": 100.0},
+    {"kind": "lead-brake", "at": 2.0, "decel": 3.0, "min_speed": 20.0},
+    {"kind": "lead-lane-change", "at": 1.0, "y": 2.5, "duration": 2.0},
+]
+
+
+@pytest.mark.parametrize("controller", ["pid", "mpc-sloped"])
+@pytest.mark.parametrize("fault", ZERO_SIZE, ids=[f["kind"] for f in ZERO_SIZE])
+def test_a_zero_size_fault_reproduces_the_fault_free_run_bit_for_bit(fault, controller,
+                                                                     fault_free):
+    """A sensor fault makes the blocks read a copy of the bus: outputs of a block (the
+    reference's y_ref) must reach the blocks after it in the same tick through that copy."""
+    r, base = _run([fault], controller=controller), fault_free[controller]
+    for name, values in base.signals.items():
+        np.testing.assert_array_equal(r.signals[name], values, err_msg=name)
+    if "signal" in fault:
+        column, true = faulted_column(fault)
+        np.testing.assert_array_equal(r.signals[column], r.signals[true])
+
+
+FIRST_CALL = {  # (fault, y the PID measures at t = 0): the overtake starts at y = 2.5
+    "none": ([], 2.5),
+    "bias": ([{"kind": "bias", "signal": "y", "value": 4.0}], 6.5),
+    "noise": ([{"kind": "noise", "signal": "y", "std": 1.0, "seed": 11}],
+              2.5 + float(np.random.default_rng(11).standard_normal())),
+}
+
+
+@pytest.mark.parametrize("case", list(FIRST_CALL))
+def test_the_pids_first_command_is_the_hand_computed_one_on_the_measured_y(case):
+    """delta = kc e + ki e T at the first call (no derivative yet), e = y_ref - y measured,
+    y_ref = 7.5 from the first tick (the lead car starts inside x_s), clipped to pi/8."""
+    faults, y = FIRST_CALL[case]
+    r = _run(faults)
+    e = 7.5 - y
+    expected = min(max(0.13 * e + 0.001 * e * 0.1, -math.pi / 8), math.pi / 8)
+    assert r.signals["y_ref"][0] == 7.5
+    assert r.signals["delta"][0] == pytest.approx(expected, rel=1e-12)
+    assert r.signals["delta"][9] == r.signals["delta"][0]  # held until the next call
 
 
 def test_a_measurement_delay_destabilises_the_papers_pid_but_not_the_mpc():
     """The paper's gains keep 24 degrees of phase margin in the 0.1 s loop (testbench tune
     pid); 0.1 s of delay costs about 46 degrees at their 8 rad/s crossover."""
-    delay = FAULTS["delay"]
+    delay = [FAULTS["delay"]]
     pid = _run(delay, controller="pid")
     assert pid.ok and pid.summary.collision and pid.signals["y"].max() > 10.0  # off the road
     mpc = _run(delay, controller="mpc-sloped")
