@@ -210,15 +210,14 @@ def test_every_fault_acts_exactly_as_defined_under_every_controller(controller, 
 
 def _assert_the_plant_drove(r, delta: np.ndarray) -> None:
     """The bicycle's path with ``delta`` as its input, from the analytic solution of each
-    0.01 s step at constant steering (turn rate v tan(delta) / l)."""
+    0.01 s step at constant steering: an arc turning by h = v tan(delta) / l * dt, whose
+    chord v dt sinc(h / 2) points along the mean heading."""
     x, y, theta = r.signals["x"], r.signals["y"], r.signals["theta"]
-    omega = 30.0 * np.tan(delta[:-1]) / 4.7
-    np.testing.assert_allclose(np.diff(theta), omega * 0.01, rtol=0, atol=1e-12)
-    straight = np.abs(omega) < 1e-9
-    arc = np.where(straight, 30.0 * 0.01 * np.cos(theta[:-1]),
-                   30.0 / np.where(straight, 1.0, omega) * (np.sin(theta[1:]) - np.sin(theta[:-1])))
-    np.testing.assert_allclose(np.diff(x), arc, rtol=0, atol=1e-9)
-    del y
+    h = 30.0 * np.tan(delta[:-1]) / 4.7 * 0.01
+    np.testing.assert_allclose(np.diff(theta), h, rtol=0, atol=1e-12)
+    chord, heading = 30.0 * 0.01 * np.sinc(h / (2 * np.pi)), theta[:-1] + h / 2
+    np.testing.assert_allclose(np.diff(x), chord * np.cos(heading), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.diff(y), chord * np.sin(heading), rtol=0, atol=1e-9)
 
 
 ZERO_SIZE = [  # each kind with nothing to do: the run must be the fault-free one
