@@ -58,3 +58,67 @@ def test_greibe_distance_reads_v_in_kmh_or_in_mps():
     assert math.isclose(greibe_distance(30.0, 0.8, MPS) * 3.6**2, greibe_distance(30.0, 0.8))
     with pytest.raises(ScenarioError, match=r"reading = 'mph': use 'km/h'"):
         greibe_distance(30.0, 0.8, reading="mph")
+
+
+# --- summarize() on a synthetic trace whose every figure is computed by hand -------------------
+
+Y = [2.5, 3.5, 4.5, 5.5, 6.5, 7.2, 7.26, 7.7, 7.9, 7.6, 7.5, 7.5, 7.5, 7.5, 7.5, 7.5, 7.5, 7.5,
+     7.5, 7.5, 4.0]
+"""y every 0.1 s: 7.2 is outside 5 % of a lane (0.25 m) of 7.5, 7.26 inside; the last row is
+back in the right lane."""
+
+
+def _synthetic_summary(lead_dx: np.ndarray, length: float = 6.0, width: float = 2.0):
+    from testbench.assembly.metrics import summarize
+    from testbench.core.observers import Geometry
+
+    t = np.round(np.arange(len(Y)) * 0.1, 12)
+    x = 30.0 * t
+    delta = np.zeros(len(Y))
+    delta[[4, 12]] = [0.3, -0.35]
+    signals = {"time": t, "x": x, "y": np.array(Y), "theta": np.zeros(len(Y)), "delta": delta,
+               "lead_x": x + lead_dx, "lead_y": np.full(len(Y), 2.5)}
+    return summarize(signals, scenario="s", controller="c", plant="p", passing_y=7.5,
+                     lane_width=5.0, geometry=Geometry(5.0, 2, length, width), wall_times=[],
+                     overruns=0, statuses=[], fallbacks=0, failure=None)
+
+
+def test_summary_figures_of_a_synthetic_trace():
+    lead_dx = np.full(len(Y), 50.0)
+    lead_dx[0] = 7.0  # nose to tail, same lane: 7 m between centres less a 6 m car
+    lead_dx[10] = 0.0  # side by side: 5 m between centres less a 2 m wide car
+    s = _synthetic_summary(lead_dx)
+    assert s.lane_change_time == pytest.approx(0.6, abs=1e-12)  # y = 7.26, not 7.2 at 0.5 s
+    assert s.overshoot == pytest.approx(0.4, abs=1e-12)  # 7.9 - 7.5
+    # rows 3 (5.5 m) to 19 are beyond the lane boundary y = 5, each for 0.1 s
+    assert s.time_in_left_lane == pytest.approx(17 * 0.1, abs=1e-12)
+    assert s.min_clearance == pytest.approx(1.0, abs=1e-12) and s.collision is False
+    assert s.max_abs_delta == 0.35 and s.final_y == 4.0 and s.max_abs_theta == 0.0
+    assert s.simulated_time == pytest.approx(2.0) and s.completed
+    side_by_side = lead_dx.copy()
+    side_by_side[0] = 50.0
+    assert _synthetic_summary(side_by_side).min_clearance == pytest.approx(3.0, abs=1e-12)
+
+
+def test_summary_sees_an_overlap_of_cars_of_another_size_as_a_collision():
+    lead_dx = np.full(len(Y), 50.0)
+    lead_dx[1] = 5.0  # y = 3.5 against 2.5: a 2 m wide car overlaps by 1 m, 6 m long by 1 m
+    s = _synthetic_summary(lead_dx)
+    assert s.collision is True and s.min_clearance == 0.0
+    lead_dx[1] = 6.5  # 0.5 m between nose and tail (the cars overlap sideways)
+    assert _synthetic_summary(lead_dx).min_clearance == pytest.approx(0.5, abs=1e-12)
+    assert _synthetic_summary(lead_dx, length=4.0).min_clearance == pytest.approx(2.5, abs=1e-12)
+
+
+def test_a_trace_that_never_reaches_the_passing_lane_has_no_lane_change_time():
+    from testbench.assembly.metrics import summarize
+    from testbench.core.observers import Geometry
+
+    t = np.arange(3) * 0.1
+    y = np.array([2.5, 7.0, 7.2])  # 0.3 m short of 7.5: outside 0.25 m
+    s = summarize({"time": t, "x": t, "y": y, "theta": 0 * t, "delta": 0 * t}, scenario="s",
+                  controller="c", plant="p", passing_y=7.5, lane_width=5.0,
+                  geometry=Geometry(), wall_times=[], overruns=0, statuses=[], fallbacks=0,
+                  failure=None)
+    assert s.lane_change_time is None and s.overshoot == 0.0 and s.min_clearance is None
+    assert s.time_in_left_lane == pytest.approx(0.1)  # row 1 (7.0 > 5), until row 2
