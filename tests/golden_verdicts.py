@@ -106,3 +106,14 @@ PAPER_TIMING_GOLDEN = {
     "T2-elliptical-slowest-tools": "not checked",
     "T2-straight-sloped-tools": "not checked",
 }
+
+PAPER_TIMING_TOOLS_GOLDEN = {
+    # The CasADi family's claims judged with the paper's times as that family's rows too: the
+    # same verdicts as Table II's own (their logic checked without the machine's noise).
+    "T2-real-time-tools": "holds",
+    "T2-elliptical-10x-tools": "holds",
+    "T2-qp-fastest-tools": "holds",
+    "T2-elliptical-slowest-tools": "holds",
+    "T2-straight-sloped-tools": "holds",
+    "conclusion-sloped": "not shown",
+}

@@ -3,6 +3,7 @@
 import argparse
 import csv
 import dataclasses
+import importlib
 import re
 
 import numpy as np
@@ -316,3 +317,47 @@ def test_a_tie_is_not_shown_never_holds(reduced):
         if r.reading == 0.0 and r.claim.id.startswith("F8-") and r.claim.id != "F8-lane":
             assert r.verdict == claims.NOT_SHOWN, r.key
             assert "q scales the cost" in r.outcome.reason or "same response" in r.outcome.reason
+
+
+CLAIM_MODULES = ("claims_fig8", "claims_fig9", "claims_fig10", "claims_table2", "claims_xs")
+
+
+def _evaluated(reduced, timing, tools, wall=None):
+    """Every claim's verdict, on the reduced runs (with their wall times made ``wall``)."""
+    runs = reduced.runs if wall is None else {
+        k: dataclasses.replace(r, wall_times=np.full(len(r.wall_times), wall(k)))
+        for k, r in reduced.runs.items()}
+    settings = studies.ReproduceSettings.reduced_form()
+    return {r.key: r.verdict for r in claims.evaluate_targets(runs, settings, timing, rp.TARGETS,
+                                                              tools)}
+
+
+def test_a_claim_with_its_condition_inverted_flips_an_asserted_verdict(reduced, monkeypatch):
+    """Each claim that reaches a verdict (holds or differs) is pinned: by GOLDEN, else on
+    fixed per-call times (Figs. 8/9) or on the paper's own times (Table II, both families).
+    Inverting every condition at once must flip each of these verdicts."""
+    paper = [studies.TimingRow(c, studies.TABLE_II_LABELS[c], p, p, [p], 40, 800.0, 40.0)
+             for c, p in studies.PAPER_TABLE_II.items()]
+    fixed = lambda key: 1e-6 if "pid" in key else 1e-4  # noqa: E731 - as the test above
+    cases = [(_evaluated(reduced, reduced.timing, reduced.tools),
+              {k: v for k, (v, _) in golden.GOLDEN.items() if v is not None}),
+             (_evaluated(reduced, [], [], fixed), golden.FIXED_WALL_TIME_GOLDEN),
+             (_evaluated(reduced, paper, paper), {**golden.PAPER_TIMING_GOLDEN,
+                                                  **golden.PAPER_TIMING_TOOLS_GOLDEN})]
+    for got, expected in cases:
+        assert {k: got[k] for k in expected} == expected
+    for name in CLAIM_MODULES:
+        monkeypatch.setattr(importlib.import_module(f"testbench.studies.reproduce.{name}"),
+                            "verdict",
+                            lambda ok, reason: (claims.DIFFERS, reason) if ok else (claims.HOLDS, ""))
+    inverted = [(_evaluated(reduced, reduced.timing, reduced.tools), cases[0][1]),
+                (_evaluated(reduced, [], [], fixed), cases[1][1]),
+                (_evaluated(reduced, paper, paper), cases[2][1])]
+    pinned = set()
+    for got, expected in inverted:
+        for key, verdict in expected.items():
+            if verdict in (claims.HOLDS, claims.DIFFERS):
+                assert got[key] != verdict, f"{key}: inverting its condition goes unnoticed"
+                pinned.add(key.split("@")[0])
+    reaching = {r.claim.id for r in reduced.claims if r.verdict in (claims.HOLDS, claims.DIFFERS)}
+    assert reaching <= pinned, f"claims whose verdict nothing asserts: {sorted(reaching - pinned)}"
