@@ -26,6 +26,21 @@ from testbench.assembly.runner import summary_path_for
 LONG_RUN_S = "6000"
 
 
+@pytest.fixture(autouse=True)
+def default_sigint():
+    """Ctrl-C as a terminal delivers it, whatever pytest started with: under ``nohup``, in a
+    background job or on some CI runners SIGINT is ignored (then Python installs no
+    KeyboardInterrupt handler, and a child inherits the ignoring) or blocked. A child started
+    meanwhile gets SIGINT at its default: exec resets a caught signal (never an ignored one)
+    and the mask is inherited unblocked, so its Python installs the handler too (no
+    ``preexec_fn``, which is unsafe with threads)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    mask = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    yield
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    signal.signal(signal.SIGINT, previous)
+
+
 def _contiguous_ticks(times: np.ndarray, step: float = 0.01) -> int:
     """The number of ticks 0, step, 2 step, ... that ``times`` holds, all present."""
     ticks = np.unique(np.round(times / step).astype(np.int64))
