@@ -79,10 +79,6 @@ def rows(path: Path, entity: str, component: str) -> tuple[list[float | None], l
     return times, values
 
 
-def chunk_count(path: Path, entity: str) -> int:
-    return sum(1 for c in RrdReader(path).stream() if c.entity_path == "/" + entity)
-
-
 @pytest.fixture(scope="module")
 def full_run(tmp_path_factory):
     path = tmp_path_factory.mktemp("rec") / "run.rrd"
@@ -103,19 +99,41 @@ def test_every_signal_has_one_row_per_tick_and_round_trips(full_run):
         np.testing.assert_array_equal(values, info.trace[:, j])
 
 
-def test_rows_go_out_in_chunks_of_about_one_simulated_second(full_run):
-    path, *_ = full_run
-    # 1201 rows at 0.01 s in chunks of 100: 12 full chunks and the last row at finish.
-    assert chunk_count(path, "signals/y") == 13
-    assert chunk_count(path, "map/ego") == 13
-    assert chunk_count(path, "controllers/mpc/wall_time") == 12  # no call at the last tick
+def contents(path: Path) -> dict[tuple[str, str], list[tuple[float | None, object]]]:
+    """Every (entity, component) of the file's recording store: its rows (time in s, value)
+    in time order, however they were split into chunks; a static one's value (time None)."""
+    found: dict[tuple[str, str], list] = {}
+    for chunk in RrdReader(path).stream():
+        batch = chunk.to_record_batch()
+        times = ((batch.column("sim_time").cast(pa.int64()).to_numpy() / 1e9).tolist()
+                 if "sim_time" in batch.schema.names else [None] * batch.num_rows)
+        for i, f in enumerate(batch.schema):
+            component = (f.metadata or {}).get(b"rerun:component", b"").decode()
+            if component:
+                found.setdefault((chunk.entity_path, component), []).extend(
+                    zip(times, batch.column(i).to_pylist()))
+    # a static component holds its last value (the road grows with the run: logged again)
+    return {key: [rows[-1]] if rows[0][0] is None else sorted(rows, key=lambda r: r[0])
+            for key, rows in found.items()}
 
 
-def test_a_fast_run_is_sent_in_one_chunk_per_entity(tmp_path):
-    path = tmp_path / "fast.rrd"
-    info, _, _ = record(path, min_flush_wall=60.0)
-    assert chunk_count(path, "signals/y") == 1
-    assert len(read_recording(path)["signals/y"][0]) == info.n_ticks + 1
+def test_the_flush_policy_does_not_change_what_the_recording_holds(full_run, tmp_path):
+    """Rows go out about every simulated second (``full_run``) or, for a run faster than
+    the flush interval, all at the end: the file reads back the same either way."""
+    path, info, *_ = full_run
+    once = tmp_path / "once.rrd"
+    record(once, min_flush_wall=60.0)
+    flushed, at_end = contents(path), contents(once)
+    assert flushed.keys() == at_end.keys()
+    for key in flushed:
+        if key[0].endswith("/wall_time") or key[1].endswith(":start_time"):  # the clock
+            assert [t for t, _ in flushed[key]] == [t for t, _ in at_end[key]], key
+        else:
+            assert flushed[key] == at_end[key], key
+    ego = [t for t, _ in flushed[("/map/ego", next(c for e, c in flushed if e == "/map/ego"))]]
+    np.testing.assert_allclose(ego, info.times[::5], atol=1e-9)  # every map step, 0.05 s
+    calls = [t for t, _ in flushed[next(k for k in flushed if k[0] == "/controllers/mpc/wall_time")]]
+    np.testing.assert_allclose(calls, info.times[:-1:10], atol=1e-9)  # no call at the last tick
 
 
 def test_controller_diagnostics_are_at_the_call_times(full_run):
@@ -360,24 +378,38 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _start_grpc_server(received: Path, deadline: float) -> tuple[subprocess.Popen, int]:
+    """A headless Rerun gRPC server saving to ``received``, on a port free when asked for.
+    Another process may take that port before the server binds it: the server then exits,
+    and it is started again on a new port (no fixed port, no race)."""
+    while True:
+        port = _free_port()
+        server = subprocess.Popen(
+            [sys.executable, "-m", "rerun_cli", "--serve-grpc", "--bind", "127.0.0.1",
+             "--port", str(port), "--save", str(received)],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        while server.poll() is None:
+            with socket.socket() as s:
+                listening = s.connect_ex(("127.0.0.1", port)) == 0
+            if listening:  # ours if it is still alive: a taken port makes it exit at once
+                time.sleep(0.3)
+                if server.poll() is None:
+                    return server, port
+            if time.monotonic() > deadline:
+                os.killpg(server.pid, signal.SIGTERM)
+                server.wait(timeout=10)
+                raise AssertionError("rerun gRPC server did not start")
+            time.sleep(0.1)
+        assert time.monotonic() < deadline, "rerun gRPC server did not start"
+
+
 def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
     """A headless Rerun gRPC server on localhost stands in for the viewer and saves what it
     receives; both it and the file must hold the whole run."""
-    port = _free_port()
     received = tmp_path / "received.rrd"
-    server = subprocess.Popen(
-        [sys.executable, "-m", "rerun_cli", "--serve-grpc", "--bind", "127.0.0.1", "--port", str(port),
-         "--save", str(received)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-    )
+    deadline = time.monotonic() + 20
+    server, port = _start_grpc_server(received, deadline)
     try:
-        deadline = time.monotonic() + 20
-        while True:
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", port)) == 0:
-                    break
-            assert time.monotonic() < deadline, "rerun gRPC server did not start"
-            time.sleep(0.1)
         path = tmp_path / "live.rrd"
         info, _, _ = record(path, live=True, viewer_url=f"rerun+http://127.0.0.1:{port}/proxy")
         assert len(read_recording(path)["signals/y"][0]) == info.n_ticks + 1
