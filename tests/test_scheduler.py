@@ -91,13 +91,44 @@ def test_fixed_latency_delays_the_input_by_whole_base_steps(seconds, ticks):
     assert trace.calls["open-loop"].delay_ticks == [ticks] * 5
 
 
-def test_measured_latency_rounds_the_call_time_up_to_base_steps():
+class ScriptedClock:
+    """``time.perf_counter`` for the master, giving each call the wall time of a script: the
+    machine's clock is noise, the delay rule is not (the injected fault is the compute time)."""
+
+    def __init__(self, walls):
+        self.readings = iter([r for w in walls for r in (0.0, w)])
+
+    def perf_counter(self):
+        return next(self.readings)
+
+
+def test_measured_latency_delivers_each_output_its_wall_time_later_in_whole_ticks(monkeypatch):
+    """Calls at ticks 0, 10, ..., 40 taking 5 ms, 10.1 ms, 20 ms, 0 and 31 ms arrive 1, 2, 2,
+    0 and 4 ticks of 10 ms later (rounded up): by hand, delta is 0 at tick 0, call 0's 0.01
+    from tick 1, call 1's 0.02 from tick 12, 0.03 from 22, 0.04 from 30, 0.05 from 44."""
+    from testbench.master import algorithm
+
+    monkeypatch.setattr(algorithm, "time", ScriptedClock([0.005, 0.0101, 0.02, 0.0, 0.031]))
+    ramp = OpenLoop(OpenLoopSettings(times=[0.0, 0.4], values=[0.01, 0.05], period=0.1))
+    trace = simulate([KinematicBicycle()], [ramp], duration=0.5, base_step=0.01,
+                     latency=Latency.parse("measured"))
+    assert trace.calls["open-loop"].delay_ticks == [1, 2, 2, 0, 4]
+    expected = np.zeros(51)
+    for value, tick in ((0.01, 1), (0.02, 12), (0.03, 22), (0.04, 30), (0.05, 44)):
+        expected[tick:] = value
+    np.testing.assert_allclose(trace.signal("delta"), expected, rtol=0, atol=1e-15)
+
+
+def test_measured_latency_applies_only_to_blocks_that_drive_a_plant(monkeypatch):
+    from testbench.master import algorithm
+
+    monkeypatch.setattr(algorithm, "time", ScriptedClock([0.015] * 20))
     trace = simulate([KinematicBicycle()], _pid_blocks(), duration=1.0, base_step=0.01,
                      latency=Latency.parse("measured"))
-    calls = trace.calls["pid"]
-    assert calls.delay_ticks == [math.ceil(w / 0.01) for w in calls.wall_times]
+    assert trace.calls["pid"].delay_ticks == [2] * 10
     assert trace.calls["reference"].delay_ticks == [0] * 10  # it drives no plant input
-    assert trace.signal("delta")[0] == 0.0  # the first output is not there at t = 0
+    delta = trace.signal("delta")
+    assert delta[0] == delta[1] == 0.0 and delta[2] != 0.0  # the first output at tick 2
 
 
 def test_latency_text_is_checked():
