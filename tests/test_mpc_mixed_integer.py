@@ -96,16 +96,23 @@ def test_mode_rules_follow_eq_20():
     np.testing.assert_allclose(lo[2], [1.5 - c, 1.5 - c, 1.5])
 
 
-def test_pointwise_dominance_of_the_low_mode():
-    """The slack cost of mode 1 (or 3) never exceeds mode 2's, for any y (gamma1 <= gamma2)."""
-    g1, g2, c = 1.5, 7.0, 1000.0
-    phi = lambda t: np.maximum(t, 0.0) ** 2  # noqa: E731
+@pytest.mark.parametrize("gamma1, gamma2", [(1.5, 7.0), (8.0, 7.0), (7.0, 7.0)])
+@pytest.mark.parametrize("allowed", [(1, 1, 1), (0, 1, 1), (1, 1, 0), (0, 1, 0), (1, 0, 1)])
+def test_the_chosen_mode_has_the_least_slack_cost_at_every_y(gamma1, gamma2, allowed):
+    """The reduction of the MIQP to one QP: for each step, the mode choose_modes picks has
+    a squared-slack cost of its rows (22a-c) (mode_bounds) no larger than any other allowed
+    mode's, whatever y the solver ends at; so fixing it loses no optimum."""
+    c = 1000.0
+    (mode,) = choose_modes(np.array(allowed, dtype=bool)[:, None], gamma1, gamma2)
     y = np.linspace(-1500.0, 20.0, 20001)
-    mode1 = phi(g1 - y) + phi(g2 - c - y) + phi(g1 - c - y)
-    mode2 = phi(g1 - c - y) + phi(g2 - y) + phi(g1 - c - y)
-    mode3 = phi(g1 - c - y) + phi(g2 - c - y) + phi(g1 - y)
-    assert np.all(mode1 <= mode2 + 1e-9)
-    np.testing.assert_allclose(mode1, mode3)
+
+    def slack_cost(m: int) -> np.ndarray:
+        bounds = mode_bounds(np.array([m]), gamma1, gamma2, c)
+        return sum(np.maximum(b[0] - y, 0.0) ** 2 for b in bounds)
+
+    assert allowed[mode - 1]
+    for other in (m for m in (1, 2, 3) if allowed[m - 1]):
+        assert np.all(slack_cost(mode) <= slack_cost(other) + 1e-9), (mode, other)
 
 
 def test_big_m_too_small_is_infeasible_and_falls_back():
