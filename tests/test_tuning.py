@@ -71,11 +71,57 @@ def test_closed_form_design_hits_the_target(setup):
     assert g.ki == pytest.approx(0.001 * 2.0 * g.kc)
 
 
-def test_paper_gains_meet_60_degrees_only_in_continuous_time(report):
-    paper = report.paper
-    assert paper.continuous.phase_margin == pytest.approx(63.6, abs=0.5)
-    assert paper.discrete.phase_margin == pytest.approx(23.8, abs=0.5)
-    assert paper.discrete.gain_margin == pytest.approx(2.05, abs=0.05)
+def _hand_margins(L, w_max: float) -> tuple[float, float, float]:
+    """(phase margin in degrees, gain crossover in rad/s, upward gain margin) of a loop
+    given as a function of w, by root finding on |L| = 1 and on Im L = 0 beyond it (inf
+    where the phase never reaches -180 degrees there)."""
+    from scipy.optimize import brentq
+
+    grid = np.geomspace(1e-2, w_max, 20001)
+    gain = np.abs(L(grid)) - 1.0
+    i = int(np.flatnonzero(np.diff(np.sign(gain)) != 0)[-1])
+    wgc = brentq(lambda w: abs(L(w)) - 1.0, grid[i], grid[i + 1], xtol=1e-14)
+    pm = 180.0 + math.degrees(np.angle(L(wgc)))
+    above = grid[grid > wgc]
+    crossing = np.flatnonzero((np.diff(np.sign(L(above).imag)) != 0) & (L(above[:-1]).real < 0))
+    if not len(crossing):
+        return pm, wgc, math.inf
+    j = int(crossing[0])
+    w180 = brentq(lambda w: L(w).imag, above[j], above[j + 1], xtol=1e-14)
+    return pm, wgc, -1.0 / L(w180).real
+
+
+def _continuous_loop(g, setup):
+    """C(jw) G(jw) of the ideal PID and eq. (6): -(k / w^2) (Kc + j (Kd w - Ki / w))."""
+    return lambda w: -(setup.plant_gain / w ** 2) * (g.kc + 1j * (g.kd * w - g.ki / w))
+
+
+def _discrete_loop(g, setup):
+    """C(z) G(z) at z = exp(j w Ts): the block's PID (forward-sum integral, backward
+    difference of y) and the zero-order hold of k / s^2, k Ts^2 / 2 (z + 1) / (z - 1)^2."""
+    Ts, k = setup.Ts, setup.plant_gain
+
+    def L(w):
+        z = np.exp(1j * w * Ts)
+        C = g.kc + g.ki * Ts * z / (z - 1) + g.kd * (z - 1) / (Ts * z)
+        return C * k * Ts ** 2 / 2 * (z + 1) / (z - 1) ** 2
+    return L
+
+
+@pytest.mark.parametrize("which", ["paper", "ours"])
+def test_margins_equal_the_hand_computed_frequency_response(report, setup, which):
+    """The report's margins against the loop's frequency response written out by hand; the
+    paper's gains keep about 64 degrees in continuous time but about 24 in the 0.1 s loop."""
+    analysis = getattr(report, which)
+    pm, wgc, _ = _hand_margins(_continuous_loop(analysis.gains, setup), 1e3)
+    assert analysis.continuous.phase_margin == pytest.approx(pm, abs=1e-6)
+    assert analysis.continuous.gain_crossover == pytest.approx(wgc, rel=1e-6)
+    pm, wgc, gm = _hand_margins(_discrete_loop(analysis.gains, setup), math.pi / setup.Ts)
+    assert analysis.discrete.phase_margin == pytest.approx(pm, abs=1e-6)
+    assert analysis.discrete.gain_crossover == pytest.approx(wgc, rel=1e-6)
+    assert analysis.discrete.gain_margin == pytest.approx(gm, rel=1e-6)
+    if which == "paper":
+        assert report.paper.continuous.phase_margin > 60.0 > 30.0 > report.paper.discrete.phase_margin
 
 
 def test_our_design_meets_its_spec(report, setup):
