@@ -26,16 +26,26 @@ def reduced(tmp_path_factory):
     return rp.reproduce("all", out, settings)
 
 
-def test_every_file_is_written(reduced):
+def test_every_file_is_written_and_holds_its_runs(reduced):
+    """Each figure is a drawn image; each run's recording and summary read back as that run."""
+    import json
+
+    import matplotlib.image
+
     out = reduced.out
     for name in ("fig8", "fig9", "fig10", "table2", "pid-tuning"):
-        assert (out / f"{name}.png").stat().st_size > 10_000, name
-        assert (out / f"{name}.csv").is_file(), name
+        image = matplotlib.image.imread(out / f"{name}.png")
+        assert image.shape[0] > 200 and image.shape[1] > 200 and image.std() > 0.01, name
+        with (out / f"{name}.csv").open(newline="") as f:
+            assert len(list(csv.DictReader(f))) >= 4, name
     assert reduced.report.is_file()
     for key, run in reduced.runs.items():
         assert run.recording == out / "runs" / f"{key}.rrd"
-        assert run.recording.stat().st_size > 0
-        assert (out / "runs" / f"{key}.summary.json").is_file()
+        times, y = read_recording(run.recording)["signals/y"]
+        np.testing.assert_allclose(times, run.times, atol=1e-9)
+        np.testing.assert_array_equal(y, run.y)
+        summary = json.loads((out / "runs" / f"{key}.summary.json").read_text())
+        assert summary == run.summary and summary["final_y"] == run.y[-1], key
 
 
 def test_both_readings_have_their_figures_and_the_report_says_which_reproduces(reduced):
@@ -80,9 +90,16 @@ def test_report_lists_every_claim_with_a_verdict(reduced):
     # Figs. 8 and 9 are judged once per reading of the cost (R = 0 and R = 1)
     per_reading = len(claims.BY_TARGET["fig8"]) + len(claims.BY_TARGET["fig9"])
     assert len(reduced.claims) == len(claims.CLAIMS) + per_reading
+    table = text.split("## Claims")[1].split("\n## ")[0]
+    rows = {line.split("`")[1]: line for line in table.splitlines() if line.startswith("| ")
+            and "`" in line}
     for result in reduced.claims:
         assert result.verdict in claims.VERDICTS
-        assert f"`{result.key}`" in text
+        # the claim's row: its figures, then the verdict it got (the golden one where pinned)
+        cells = rows[result.key].split(" | ")
+        assert cells[-1].startswith(f"**{result.verdict}**"), cells[-1]
+        expected = golden.GOLDEN[result.key][0]
+        assert expected is None or cells[-1].startswith(f"**{expected}**"), result.key
         if result.verdict not in (claims.HOLDS, claims.NOT_CHECKED):
             assert result.outcome.reason, f"{result.key} is {result.verdict} without a reason"
     for heading in ("## Claims", "## Measures", "## Table II", "## PID tuning", "fig8.png"):
@@ -339,23 +356,26 @@ def test_a_claim_with_its_condition_inverted_flips_an_asserted_verdict(reduced, 
     paper = [studies.TimingRow(c, studies.TABLE_II_LABELS[c], p, p, [p], 40, 800.0, 40.0)
              for c, p in studies.PAPER_TABLE_II.items()]
     fixed = lambda key: 1e-6 if "pid" in key else 1e-4  # noqa: E731 - as the test above
-    cases = [(_evaluated(reduced, reduced.timing, reduced.tools),
-              {k: v for k, (v, _) in golden.GOLDEN.items() if v is not None}),
-             (_evaluated(reduced, [], [], fixed), golden.FIXED_WALL_TIME_GOLDEN),
-             (_evaluated(reduced, paper, paper), {**golden.PAPER_TIMING_GOLDEN,
-                                                  **golden.PAPER_TIMING_TOOLS_GOLDEN})]
-    for got, expected in cases:
-        assert {k: got[k] for k in expected} == expected
+    # the paper's times with the sloped edge 10 x slower: no longer the preferred one
+    slow_sloped = [dataclasses.replace(r, ours=10 * r.ours) if r.controller == "mpc-sloped"
+                   else r for r in paper]
+    inputs = [(reduced.timing, reduced.tools, None), ([], [], fixed), (paper, paper, None),
+              (slow_sloped, [], None)]
+    expected = [{k: v for k, (v, _) in golden.GOLDEN.items() if v is not None},
+                golden.FIXED_WALL_TIME_GOLDEN,
+                {**golden.PAPER_TIMING_GOLDEN, **golden.PAPER_TIMING_TOOLS_GOLDEN},
+                {"conclusion-sloped": claims.DIFFERS}]
+    for args, want in zip(inputs, expected):
+        got = _evaluated(reduced, *args)
+        assert {k: got[k] for k in want} == want
     for name in CLAIM_MODULES:
         monkeypatch.setattr(importlib.import_module(f"testbench.studies.reproduce.{name}"),
                             "verdict",
                             lambda ok, reason: (claims.DIFFERS, reason) if ok else (claims.HOLDS, ""))
-    inverted = [(_evaluated(reduced, reduced.timing, reduced.tools), cases[0][1]),
-                (_evaluated(reduced, [], [], fixed), cases[1][1]),
-                (_evaluated(reduced, paper, paper), cases[2][1])]
     pinned = set()
-    for got, expected in inverted:
-        for key, verdict in expected.items():
+    for args, want in zip(inputs, expected):
+        got = _evaluated(reduced, *args)
+        for key, verdict in want.items():
             if verdict in (claims.HOLDS, claims.DIFFERS):
                 assert got[key] != verdict, f"{key}: inverting its condition goes unnoticed"
                 pinned.add(key.split("@")[0])
