@@ -185,8 +185,9 @@ def fault_free():
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_every_fault_acts_exactly_as_defined_under_every_controller(controller, fault,
                                                                     fault_free):
-    """The faulted column is the hand-computed function of the true one; the controller
-    gets the faulted value and the plant the applied one; the run survives."""
+    """The faulted column is the hand-computed function of the true one, the plant drives
+    the applied angle, the run is the fault-free one until the fault first acts, and the
+    run survives (no call raised, every signal finite)."""
     definition = FAULTS[fault]
     r = _run([definition], controller=controller)
     s = r.summary

@@ -130,10 +130,12 @@ def test_the_flush_policy_does_not_change_what_the_recording_holds(full_run, tmp
             assert [t for t, _ in flushed[key]] == [t for t, _ in at_end[key]], key
         else:
             assert flushed[key] == at_end[key], key
-    ego = [t for t, _ in flushed[("/map/ego", next(c for e, c in flushed if e == "/map/ego"))]]
-    np.testing.assert_allclose(ego, info.times[::5], atol=1e-9)  # every map step, 0.05 s
-    calls = [t for t, _ in flushed[next(k for k in flushed if k[0] == "/controllers/mpc/wall_time")]]
-    np.testing.assert_allclose(calls, info.times[:-1:10], atol=1e-9)  # no call at the last tick
+    def times(entity: str) -> list[float]:
+        return [t for t, _ in next(rows for (e, _), rows in flushed.items() if e == entity)]
+
+    np.testing.assert_allclose(times("/map/ego"), info.times[::5], atol=1e-9)  # every 0.05 s
+    # the MPC's calls every 0.1 s, none at the last tick
+    np.testing.assert_allclose(times("/controllers/mpc/wall_time"), info.times[:-1:10], atol=1e-9)
 
 
 def test_controller_diagnostics_are_at_the_call_times(full_run):

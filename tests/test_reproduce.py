@@ -351,7 +351,8 @@ def _evaluated(reduced, timing, tools, wall=None):
 
 def test_a_claim_with_its_condition_inverted_flips_an_asserted_verdict(reduced, monkeypatch):
     """Each claim that reaches a verdict (holds or differs) is pinned: by GOLDEN, else on
-    fixed per-call times (Figs. 8/9) or on the paper's own times (Table II, both families).
+    fixed per-call times (Figs. 8/9), on the paper's own times (Table II, both families) or
+    on those with the sloped edge made slow (the conclusion, a tie on the paper's times).
     Inverting every condition at once must flip each of these verdicts."""
     paper = [studies.TimingRow(c, studies.TABLE_II_LABELS[c], p, p, [p], 40, 800.0, 40.0)
              for c, p in studies.PAPER_TABLE_II.items()]
