@@ -1,0 +1,327 @@
+"""The master's tick, row by row, on parts small enough to compute by hand.
+
+An integrator plant (x' = u, exact in one step), blocks whose outputs are a function of the
+tick, faults from ``testbench.config.faults``: every trace value below is worked out from
+the module order of ``testbench.master.algorithm`` (read the plants, deliver delayed
+outputs, sensor faults, call the blocks in order, actuator faults and the feedthrough
+pass, record the row, step the plants).
+"""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from testbench.config.faults import BiasFault, SaturationFault, make_manipulators
+from testbench.core.blocks import SimulationEnded
+from testbench.core.errors import RunError, ScenarioError
+from testbench.core.latency import Latency
+from testbench.master.algorithm import FixedStepAlgorithm, simulate
+from testbench.master.connections import PlantConnection, Wiring
+
+DT = 0.01
+
+
+class Integrator:
+    """x(t + dt) = x(t) + u dt: exact, so every row is a hand sum."""
+
+    outputs = ("x",)
+
+    def __init__(self, name="plant", period=DT, x0=0.0, input_name="u"):
+        self.name, self.period, self.x0 = name, period, x0
+        self.inputs = (input_name,)
+
+    def reset(self):
+        self.x, self.u, self.steps, self.reads = self.x0, 0.0, [], 0
+
+    def get_outputs(self):
+        self.reads += 1
+        return np.array([self.x])
+
+    def set_inputs(self, values):
+        self.u = float(values[0])
+
+    def do_step(self, t, dt):
+        self.steps.append((round(t, 9), dt, self.u))
+        self.x += self.u * dt
+
+
+class Limiter:
+    """A direct-feedthrough plant: out = clip(u, -lim, lim) within the tick."""
+
+    inputs, outputs, feedthrough = ("u",), ("u_lim",), {"u_lim": ("u",)}
+
+    def __init__(self, lim=0.5):
+        self.name, self.period, self.lim, self.u = "limiter", DT, lim, 0.0
+
+    def reset(self):
+        self.u = 0.0
+
+    def get_outputs(self):
+        return np.array([min(max(self.u, -self.lim), self.lim)])
+
+    def set_inputs(self, values):
+        self.u = float(values[0])
+
+    def do_step(self, t, dt):
+        pass
+
+
+class Block:
+    """Outputs f(t, inputs); keeps what it was called with."""
+
+    diagnostics = None
+
+    def __init__(self, name, f, inputs=(), outputs=("u",), period=DT):
+        self.name, self.f, self.inputs, self.outputs, self.period = name, f, inputs, outputs, period
+
+    def reset(self):
+        self.seen = []
+
+    def step(self, t, inputs):
+        self.seen.append((round(t, 9), tuple(float(v) for v in inputs)))
+        return self.f(t, inputs)
+
+
+def _u_is_the_tick(t, inputs):
+    return np.array([round(t / DT)])
+
+
+def test_rows_hold_the_outputs_at_t_and_the_input_held_over_the_step():
+    plant = Integrator()
+    trace = simulate([plant], [Block("ctrl", _u_is_the_tick)], duration=0.05, base_step=DT)
+    # row k: x(t_k) = sum_{j<k} j dt, u = k for k < 5; the last row keeps the last command
+    assert trace.signal("x").tolist() == pytest.approx([0.0, 0.0, 0.01, 0.03, 0.06, 0.10])
+    assert trace.signal("u").tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 4.0]
+    assert [s[2] for s in plant.steps] == [0.0, 1.0, 2.0, 3.0, 4.0]  # 5 steps, none at t = 0.05
+    assert trace.calls["ctrl"].ticks == [0, 1, 2, 3, 4]  # no call at the last tick
+    assert trace.last_tick == 5 and trace.failure is None and trace.ended is None
+
+
+def test_a_slower_block_is_held_and_a_slower_plant_is_read_and_stepped_at_its_rate():
+    plant = Integrator(period=0.02)
+    ctrl = Block("ctrl", _u_is_the_tick, period=0.03)
+    trace = simulate([plant], [ctrl], duration=0.08, base_step=DT)
+    assert trace.calls["ctrl"].ticks == [0, 3, 6]
+    assert trace.signal("u").tolist() == [0, 0, 0, 3, 3, 3, 6, 6, 6]
+    assert plant.steps == [(0.0, 0.02, 0.0), (0.02, 0.02, 0.0), (0.04, 0.02, 3.0),
+                           (0.06, 0.02, 6.0)]
+    assert plant.reads == 5  # ticks 0, 2, 4, 6, 8
+    # x is read at even ticks and held in between: 0, 0, 0, 0, 0.06 (after 3 * 0.02)
+    assert trace.signal("x").tolist() == pytest.approx([0, 0, 0, 0, 0, 0, 0.06, 0.06, 0.18])
+
+
+def test_a_block_listed_first_feeds_the_next_in_the_same_tick_even_under_a_sensor_fault():
+    ref = Block("ref", lambda t, i: np.array([10.0 + round(t / DT)]), outputs=("r",))
+    ctrl = Block("ctrl", lambda t, i: np.array([i[0] - i[1]]), inputs=("r", "x"))
+    bias = make_manipulators([BiasFault(signal="x", value=0.5)], DT)
+    trace = simulate([Integrator()], [ref, ctrl], 0.03, DT, manipulators=bias)
+    # the controller sees this tick's r (not the last tick's) and the biased x
+    assert [s[1][0] for s in ctrl.seen] == [10.0, 11.0, 12.0]
+    x = trace.signal("x")
+    assert [s[1][1] for s in ctrl.seen] == pytest.approx((x[:3] + 0.5).tolist())
+    assert trace.signal("x.measured")[:3] == pytest.approx((x[:3] + 0.5).tolist())
+    # u0 = 10 - 0.5; x1 = 0.095, u1 = 11 - 0.595; x2 = 0.095 + 0.10405, u2 = 12 - 0.69905
+    assert trace.signal("u")[:3] == pytest.approx([9.5, 10.405, 11.30095])
+
+
+def test_an_actuator_fault_changes_what_the_plant_gets_not_the_bus():
+    ctrl = Block("ctrl", lambda t, i: np.array([2.0 * round(t / DT) - 3.0]))
+    sat = make_manipulators([SaturationFault(signal="u", min=-1.0, max=1.0)], DT)
+    plant = Integrator()
+    trace = simulate([plant], [ctrl], 0.04, DT, manipulators=sat)
+    assert trace.signal("u").tolist() == [-3.0, -1.0, 1.0, 3.0, 3.0]
+    assert trace.signal("u.applied").tolist() == [-1.0, -1.0, 1.0, 1.0, 1.0]
+    assert [s[2] for s in plant.steps] == [-1.0, -1.0, 1.0, 1.0]
+    assert trace.signal_names == ("x", "u", "u.applied")
+
+
+def test_a_fixed_latency_delivers_after_whole_base_steps_rounded_up():
+    ctrl = Block("ctrl", lambda t, i: np.array([1.0 + round(t / DT)]), period=0.02)
+    plant = Integrator()
+    trace = simulate([plant], [ctrl], 0.08, DT, latency=Latency("fixed", 0.025))
+    # 0.025 s -> 3 ticks: the command of tick 0 reaches the plant at tick 3, of tick 2 at 5
+    assert trace.signal("u").tolist() == [0, 0, 0, 1, 1, 3, 3, 5, 5]
+    assert trace.calls["ctrl"].delay_ticks == [3, 3, 3, 3]
+    assert [s[2] for s in plant.steps] == [0, 0, 0, 1, 1, 3, 3, 5]
+
+
+def test_latency_applies_only_to_blocks_that_drive_a_plant():
+    ref = Block("ref", lambda t, i: np.array([5.0]), outputs=("r",))
+    ctrl = Block("ctrl", lambda t, i: np.array([i[0]]), inputs=("r",))
+    trace = simulate([Integrator()], [ref, ctrl], 0.03, DT, latency=Latency("fixed", 0.01))
+    assert trace.calls["ref"].delay_ticks == [0, 0, 0]
+    assert trace.calls["ctrl"].delay_ticks == [1, 1, 1]
+    assert [s[1] for s in ctrl.seen] == [(5.0,)] * 3  # r reached ctrl in the same tick
+    assert trace.signal("u").tolist() == [0.0, 5.0, 5.0, 5.0]
+
+
+def test_measured_latency_is_the_call_time_in_base_steps_rounded_up():
+    def slow(t, inputs):
+        time.sleep(0.015)
+        return np.array([1.0])
+
+    trace = simulate([Integrator()], [Block("ctrl", slow, period=0.05)], 0.1, DT,
+                     latency=Latency("measured"))
+    log = trace.calls["ctrl"]
+    assert log.delay_ticks == [math.ceil(w / DT) for w in log.wall_times]
+    assert all(d >= 2 for d in log.delay_ticks)
+    first = log.delay_ticks[0]
+    assert trace.signal("u")[first - 1] == 0.0 and trace.signal("u")[first] == 1.0
+    assert log.overruns == 0  # 15 ms calls, 50 ms period
+
+
+def test_a_call_longer_than_its_period_is_an_overrun():
+    def slow(t, inputs):
+        time.sleep(0.012)
+        return np.array([0.0])
+
+    trace = simulate([Integrator()], [Block("ctrl", slow)], 0.03, DT)
+    assert trace.calls["ctrl"].overruns == 3
+
+
+def test_a_feedthrough_plant_passes_the_command_within_the_tick():
+    ctrl = Block("ctrl", lambda t, i: np.array([2.0 if t < 0.015 else -2.0]))
+    vehicle = Integrator(input_name="u_lim")
+    trace = simulate([Limiter(0.5), vehicle], [ctrl], 0.04, DT)
+    assert trace.signal("u_lim").tolist() == [0.5, 0.5, -0.5, -0.5, -0.5]
+    assert [s[2] for s in vehicle.steps] == [0.5, 0.5, -0.5, -0.5]
+
+
+def test_an_actuator_fault_on_a_feedthrough_output_acts_once_it_is_read():
+    ctrl = Block("ctrl", lambda t, i: np.array([0.4]))
+    vehicle = Integrator(input_name="u_lim")
+    sat = make_manipulators([SaturationFault(signal="u_lim", min=-0.1, max=0.1)], DT)
+    trace = simulate([Limiter(0.5), vehicle], [ctrl], 0.02, DT, manipulators=sat)
+    assert trace.signal("u_lim").tolist() == [0.4, 0.4, 0.4]
+    assert trace.signal("u_lim.applied").tolist() == [0.1, 0.1, 0.1]
+    assert [s[2] for s in vehicle.steps] == [0.1, 0.1]
+
+
+def test_a_connection_feeds_a_plant_input_from_another_signal():
+    ctrl = Block("ctrl", lambda t, i: np.array([3.0]), outputs=("cmd",))
+    plant = Integrator()
+    wiring = Wiring([PlantConnection("cmd", "plant", "u")])
+    trace = simulate([plant], [ctrl], 0.02, DT, wiring=wiring)
+    assert [s[2] for s in plant.steps] == [3.0, 3.0]
+    assert trace.signal("x").tolist() == pytest.approx([0.0, 0.03, 0.06])
+
+
+def test_a_raising_block_keeps_its_outputs_and_the_run_goes_on():
+    def flaky(t, inputs):
+        if 0.015 < t < 0.035:
+            raise ZeroDivisionError("division by zero")
+        return np.array([round(t / DT)])
+
+    ctrl = Block("ctrl", flaky)
+    trace = simulate([Integrator()], [ctrl], 0.05, DT)
+    assert trace.signal("u").tolist() == [0, 1, 1, 1, 4, 4]
+    log = trace.calls["ctrl"]
+    assert log.errors == 2 and log.ticks == [0, 1, 2, 3, 4]
+    assert log.last_error == "t = 0.03 s: ZeroDivisionError: division by zero"
+    assert ctrl.diagnostics.status == "error" and ctrl.diagnostics.scalars == {"errors": 2.0}
+    assert trace.failure is None
+
+
+def test_a_block_returning_the_wrong_number_of_values_is_a_block_error():
+    trace = simulate([Integrator()], [Block("ctrl", lambda t, i: np.array([1.0, 2.0]))], 0.01, DT)
+    assert trace.calls["ctrl"].last_error == \
+        "t = 0 s: ValueError: returned 2 values for outputs u"
+    scalar = simulate([Integrator()], [Block("ctrl", lambda t, i: 1.0)], 0.01, DT)
+    assert scalar.calls["ctrl"].last_error == \
+        "t = 0 s: ValueError: returned a scalar values for outputs u"
+
+
+class Exploding(Integrator):
+    def get_outputs(self):
+        return np.array([math.inf if self.x > 0.015 else self.x])
+
+
+def test_a_non_finite_plant_output_ends_the_run_at_that_tick_with_its_name():
+    trace = simulate([Exploding()], [Block("ctrl", lambda t, i: np.array([1.0]))], 0.1, DT)
+    assert trace.failure == "t = 0.02 s: output x of 'plant' is not finite (NaN or infinite)"
+    assert isinstance(trace.error, RunError)
+    assert trace.last_tick == 1 and len(trace.signal("x")) == 2
+
+
+class Stopping(Integrator):
+    """Asks to end the run in the step from ``at``; stops at ``stop`` (s)."""
+
+    def __init__(self, at, stop):
+        super().__init__()
+        self.at, self.stop = at, stop
+
+    def do_step(self, t, dt):
+        super().do_step(t, dt)
+        if t >= self.at - 1e-12:
+            raise SimulationEnded(self.name, self.stop, "the FMU asked to end the simulation")
+
+
+def test_a_plant_that_ends_at_its_step_end_makes_that_tick_the_last_row():
+    ctrl = Block("ctrl", lambda t, i: np.array([1.0]))
+    trace = simulate([Stopping(at=0.02, stop=0.03)], [ctrl], 0.1, DT)
+    assert trace.last_tick == 3 and trace.failure is None
+    assert trace.ended.time == 0.03 and trace.ended.plant == "plant"
+    assert trace.calls["ctrl"].ticks == [0, 1, 2]  # the last row calls no block
+    assert trace.signal("x").tolist() == pytest.approx([0.0, 0.01, 0.02, 0.03])
+
+
+def test_a_plant_that_stops_short_of_its_step_end_makes_the_tick_it_left_the_last():
+    trace = simulate([Stopping(at=0.02, stop=0.025)], [Block("ctrl", _u_is_the_tick)], 0.1, DT)
+    assert trace.last_tick == 2 and trace.ended.time == 0.025 and trace.failure is None
+
+
+def test_ctrl_c_ends_the_run_with_the_rows_so_far():
+    def interrupt(t, inputs):
+        if t > 0.025:
+            raise KeyboardInterrupt
+        return np.array([1.0])
+
+    trace = simulate([Integrator()], [Block("ctrl", interrupt)], 0.1, DT)
+    assert trace.failure == "interrupted by the user after t = 0.02 s"
+    assert isinstance(trace.error, KeyboardInterrupt) and trace.last_tick == 2
+
+
+class Observer:
+    def start(self, info):
+        self.events = [("start", info.n_ticks, info.signal_names)]
+
+    def step_complete(self, tick):
+        self.events.append(("row", tick))
+
+    def block_stepped(self, tick, block, wall):
+        self.events.append(("call", tick, block.name))
+
+    def finish(self, last_tick, failure):
+        self.events.append(("finish", last_tick, failure))
+
+
+def test_observers_hear_the_calls_before_the_row_and_the_finish_last():
+    seen = Observer()
+    simulate([Integrator()], [Block("ctrl", _u_is_the_tick, period=0.02)], 0.03, DT,
+             observers=[seen])
+    assert seen.events == [("start", 3, ("x", "u")), ("call", 0, "ctrl"), ("row", 0), ("row", 1),
+                           ("call", 2, "ctrl"), ("row", 2), ("row", 3), ("finish", 3, None)]
+
+
+def test_setup_refuses_a_fault_on_a_signal_nobody_provides_and_steps_nothing():
+    plant = Integrator()
+    bias = make_manipulators([BiasFault(signal="y")], DT)
+    algorithm = FixedStepAlgorithm([plant], [Block("ctrl", _u_is_the_tick)], DT,
+                                   manipulators=bias)
+    with pytest.raises(ScenarioError, match=r"fault 'faults\[0\]' acts on signal 'y', which no "
+                                            r"block provides \(signals: x, u\)"):
+        algorithm.setup(0.05)
+    assert not hasattr(plant, "steps")  # never reset, never stepped
+
+
+def test_a_second_run_of_the_same_algorithm_starts_from_scratch():
+    plant = Integrator(x0=1.0)
+    algorithm = FixedStepAlgorithm([plant], [Block("ctrl", _u_is_the_tick)], DT)
+    algorithm.setup(0.03)
+    algorithm.initialize()
+    first = algorithm.run().signal("x").copy()
+    algorithm.initialize()
+    second = algorithm.run().signal("x")
+    assert first.tolist() == second.tolist() == pytest.approx([1.0, 1.0, 1.01, 1.03])
