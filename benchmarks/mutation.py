@@ -116,9 +116,9 @@ def _sync(group: Group, workdir: Path) -> None:
     (workdir / "pyproject.toml").write_text((ROOT / "pyproject.toml").read_text() + config)
 
 
-def _mutmut(workdir: Path, args: list[str], deadline: float) -> bool:
+def _mutmut(workdir: Path, args: list[str], deadline: float, niceness: int) -> bool:
     """Run mutmut under nice until it ends or the deadline; True if it finished."""
-    cmd = ["nice", "-n", "19", sys.executable, "-m", "mutmut", *args]
+    cmd = ["nice", "-n", str(niceness), sys.executable, "-m", "mutmut", *args]
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # mutmut sets the path
     with open(workdir / "mutmut.log", "a") as log:
         proc = subprocess.Popen(cmd, cwd=workdir, stdout=log, stderr=subprocess.STDOUT,
@@ -127,12 +127,14 @@ def _mutmut(workdir: Path, args: list[str], deadline: float) -> bool:
             proc.wait(timeout=max(1.0, deadline - time.monotonic()))
             return True
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGINT)  # mutmut saves what it has and stops
-            try:
-                proc.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+            # every verdict so far is already in mutants/*.meta: stop the whole group
+            for sig, grace in ((signal.SIGINT, 20), (signal.SIGTERM, 10), (signal.SIGKILL, 0)):
+                os.killpg(proc.pid, sig)
+                try:
+                    proc.wait(timeout=grace or None)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
             return False
 
 
@@ -143,7 +145,7 @@ def _exit_codes(workdir: Path) -> dict[str, int | None]:
     return codes
 
 
-def run_group(group: Group, deadline: float, retest: bool) -> None:
+def run_group(group: Group, deadline: float, retest: bool, niceness: int) -> None:
     workdir = SCRATCH / group.name
     workdir.mkdir(parents=True, exist_ok=True)
     _sync(group, workdir)
@@ -156,7 +158,7 @@ def run_group(group: Group, deadline: float, retest: bool) -> None:
         if not names:
             return
     start = time.monotonic()
-    done = _mutmut(workdir, ["run", "--max-children", "1", *names], deadline)
+    done = _mutmut(workdir, ["run", "--max-children", "1", *names], deadline, niceness)
     took = time.monotonic() - start
     with open(workdir / "timing.json", "a") as f:
         f.write(json.dumps({"seconds": round(took), "finished": done, "retest": retest}) + "\n")
@@ -281,6 +283,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="wall-clock seconds for this invocation (default 4 h)")
     parser.add_argument("--retest", action="store_true",
                         help="re-run only the survivors (after adding tests)")
+    parser.add_argument("--nice", type=int, default=10, help="niceness of mutmut (default 10)")
     parser.add_argument("--report", action="store_true", help="only rewrite the results")
     args = parser.parse_args(argv)
     unknown = [g for g in args.groups if g not in BY_NAME]
@@ -292,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
             if time.monotonic() >= deadline:
                 print(f"{name}: not run (budget spent)")
                 continue
-            run_group(BY_NAME[name], deadline, args.retest)
+            run_group(BY_NAME[name], deadline, args.retest, args.nice)
     report()
     return 0
 
