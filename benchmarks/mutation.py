@@ -57,9 +57,9 @@ GROUPS: tuple[Group, ...] = (
     Group("metrics", ("testbench/assembly/metrics.py",),
           ("tests/test_metrics.py", "tests/test_off_road.py", "tests/test_metrics_exact.py")),
     Group("faults", ("testbench/config/faults.py", "testbench/master/fault_stages.py"),
-          ("tests/test_faults.py", "tests/test_faults_exact.py")),
+          ("tests/test_faults_exact.py", "tests/test_master_exact.py")),
     Group("pid", ("controllers/pid.py",),
-          ("tests/test_golden.py", "tests/test_pid_exact.py")),
+          ("tests/test_pid_exact.py", "tests/test_scheduler.py")),
     Group("config", ("testbench/config/scenario.py", "testbench/core/tables.py"),
           ("tests/test_scenario.py", "tests/test_bad_scenarios.py", "tests/test_config_exact.py")),
     Group("mpc", ("controllers/mpc/*.py",),
@@ -116,9 +116,25 @@ def _sync(group: Group, workdir: Path) -> None:
     (workdir / "pyproject.toml").write_text((ROOT / "pyproject.toml").read_text() + config)
 
 
+# mutmut's fork-server runner hands a mutant's tests to pytest in set order; its plain fork
+# runner sorts them fastest first, which is what makes a kill cheap. Same here.
+_FAST_FIRST = """
+import sys
+from mutmut.__main__ import cli
+from mutmut.state import state
+from mutmut.workers.isolation import ForkServerRunner
+submit = ForkServerRunner.submit
+def fast_first(self, name, tests, *args):
+    return submit(self, name, sorted(tests, key=lambda t: state().duration_by_test[t]), *args)
+ForkServerRunner.submit = fast_first
+sys.argv[0] = "mutmut"
+cli()
+"""
+
+
 def _mutmut(workdir: Path, args: list[str], deadline: float, niceness: int) -> bool:
     """Run mutmut under nice until it ends or the deadline; True if it finished."""
-    cmd = ["nice", "-n", str(niceness), sys.executable, "-m", "mutmut", *args]
+    cmd = ["nice", "-n", str(niceness), sys.executable, "-c", _FAST_FIRST, *args]
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # mutmut sets the path
     with open(workdir / "mutmut.log", "a") as log:
         proc = subprocess.Popen(cmd, cwd=workdir, stdout=log, stderr=subprocess.STDOUT,

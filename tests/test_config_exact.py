@@ -1,0 +1,193 @@
+"""The table engine and the scenario's checks: each value reaches its field typed, and each
+bad value is one line naming the file, the field and what to do."""
+
+import math
+from dataclasses import dataclass, field
+
+import pytest
+
+from testbench.config.scenario import (
+    MAX_LANES, MAX_TICKS, RoadSettings, Scenario, load_scenario, resolve_defaults,
+    scenario_from_dict,
+)
+from testbench.core.errors import ScenarioError
+from testbench.core.tables import (
+    apply_override, fill_dataclass, parse_value, read_toml, set_value,
+)
+
+
+@dataclass
+class Knobs:
+    gain: float = 1.0
+    count: int = 2
+    on: bool = False
+    label: str = "a"
+    points: list[float] = field(default_factory=list)
+    weights: dict[str, int] = field(default_factory=dict)
+    limit: float | None = None
+    latency: str | float = "zero"
+
+
+@pytest.mark.parametrize("text, value", [
+    ("25", 25), ("0.3", 0.3), ("true", True), ('"wet"', "wet"), ("[1, 2.5]", [1, 2.5]),
+    ("1e3", 1000.0), ("inf", math.inf), ("wet", "wet"), ("plant.v", "plant.v"),
+])
+def test_a_command_line_value_is_read_as_toml_would_read_it(text, value):
+    got = parse_value(text)
+    assert got == value and type(got) is type(value)
+
+
+def test_overrides_make_the_tables_they_need_and_strip_the_blanks():
+    data = {"plant": {"v": 30.0}}
+    apply_override(data, " plant.v = 25 ")
+    apply_override(data, "mpc.weights.q=2.5")
+    apply_override(data, "latency=measured")
+    assert data == {"plant": {"v": 25}, "mpc": {"weights": {"q": 2.5}}, "latency": "measured"}
+
+
+@pytest.mark.parametrize("item", ["plant.v", "=3", " =3", "plant..v=1", ".v=1", "plant.=1"])
+def test_an_override_that_is_no_key_value_says_how_to_write_it(item):
+    with pytest.raises(ScenarioError) as caught:
+        apply_override({}, item)
+    assert str(caught.value) == f"--set {item!r}: write it as key=value, e.g. --set plant.v=25"
+
+
+def test_an_override_into_a_value_names_the_value():
+    with pytest.raises(ScenarioError) as caught:
+        apply_override({"duration": 1.0}, "duration.x=2")
+    assert str(caught.value) == "--set 'duration.x=2': 'duration' is a value, not a table"
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"a": {"b": 1}}, "a.b.c", [1, "x"])
+    assert str(caught.value) == """--set 'a.b.c=[1, "x"]': 'a.b' is a value, not a table"""
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"a": 1}, "a.b", 2, shown="a.b=two")
+    assert str(caught.value) == "--set 'a.b=two': 'a' is a value, not a table"
+
+
+def test_fill_dataclass_types_every_field():
+    k = fill_dataclass(Knobs, {"gain": 2, "count": 3, "on": True, "label": "b",
+                               "points": [1, 2.5], "weights": {"q": 4}, "limit": "none",
+                               "latency": 0.02}, "s.toml", "t.")
+    assert k == Knobs(gain=2.0, count=3, on=True, label="b", points=[1.0, 2.5],
+                      weights={"q": 4}, limit=None, latency=0.02)
+    assert type(k.gain) is float and type(k.points[0]) is float
+    assert fill_dataclass(Knobs, {"limit": None, "latency": "measured"}, "s", "").latency == "measured"
+    assert fill_dataclass(Knobs, {"limit": 3}, "s", "").limit == 3.0
+
+
+@pytest.mark.parametrize("raw, words", [
+    ({"gian": 1.0}, "s.toml: unknown key 't.gian': did you mean 't.gain'?"),
+    ({"zzz": 1.0}, "s.toml: unknown key 't.zzz': valid: gain, count, on, label, points, weights, "
+                   "limit, latency"),
+    ({"gain": True}, "s.toml: t.gain = True: expected a number"),
+    ({"gain": "fast"}, "s.toml: t.gain = 'fast': expected a number"),
+    ({"gain": math.nan}, "s.toml: t.gain = nan: expected a finite number"),
+    ({"gain": -math.inf}, "s.toml: t.gain = -inf: expected a finite number"),
+    ({"count": 2.0}, "s.toml: t.count = 2.0: expected a whole number"),
+    ({"count": False}, "s.toml: t.count = False: expected a whole number"),
+    ({"on": 1}, "s.toml: t.on = 1: expected true or false"),
+    ({"label": 1}, "s.toml: t.label = 1: expected a text in quotes"),
+    ({"points": 1.0}, "s.toml: t.points = 1.0: expected a list like [0, 1]"),
+    ({"points": [1.0, "x"]}, "s.toml: t.points[1] = 'x': expected a number"),
+    ({"weights": [1]}, "s.toml: t.weights = [1]: expected a table"),
+    ({"weights": {"q": 0.5}}, "s.toml: t.weights.q = 0.5: expected a whole number"),
+    ({"limit": "big"}, "s.toml: t.limit = 'big': expected a number"),
+    # a number that is no finite number: the number's error, not "expected a text"
+    ({"latency": math.nan}, "s.toml: t.latency = nan: expected a finite number"),
+    ({"latency": [1]}, "s.toml: t.latency = [1]: expected a text in quotes"),
+])
+def test_each_wrong_value_names_the_file_the_field_and_the_type(raw, words):
+    with pytest.raises(ScenarioError) as caught:
+        fill_dataclass(Knobs, raw, "s.toml", "t.")
+    assert str(caught.value) == words
+
+
+def test_skipped_fields_are_unknown_keys():
+    with pytest.raises(ScenarioError, match=r"unknown key 'count': valid: gain, on, label"):
+        fill_dataclass(Knobs, {"count": 1}, "s", "", skip={"count"})
+
+
+def test_read_toml_names_the_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("a = [1,\n")
+    with pytest.raises(ScenarioError, match=r"^my.toml: not valid TOML: "):
+        read_toml(bad, "my.toml")
+    with pytest.raises(ScenarioError, match=r"^gone.toml: cannot be read: "):
+        read_toml(tmp_path / "missing.toml", "gone.toml")
+    good = tmp_path / "good.toml"
+    good.write_text('[plant]\nv = 25.0\n')
+    assert read_toml(good, "good.toml") == {"plant": {"v": 25.0}}
+
+
+def test_overrides_reach_the_fields_that_consume_them():
+    s = load_scenario("overtake", ["road.friction=0.3", "lead.y=7.5", "plant.theta0=0.1",
+                                   "plant.x0=-3", "reference.y=7.5", "plant.v=25"],
+                      duration=2.0)
+    assert s.road.friction == 0.3 and s.mpc_settings.friction == 0.3  # the MPC gets it
+    assert s.lead.y == 7.5 and s.reference.y == 7.5 and s.mpc_settings.y_ref == 7.5
+    assert s.plant.parameters["theta0"] == 0.1 and s.plant.parameters["x0"] == -3.0
+    assert s.ego_speed == 25.0 and s.mpc_settings.v == 25.0 and s.duration == 2.0
+    assert s.source == "overtake"
+    # what [mpc] says itself wins over what it would inherit
+    own = load_scenario("overtake", ["road.friction=0.3", "mpc.friction=0.5", "mpc.v=20"])
+    assert own.mpc_settings.friction == 0.5 and own.mpc_settings.v == 20.0
+
+
+def test_the_wheelbase_sets_the_outline_length_and_the_width_stays_the_study_car():
+    s = resolve_defaults(Scenario(plant=scenario_from_dict({"plant": {"l": 3.0}}).plant))
+    assert (s.vehicle.wheelbase, s.vehicle.length, s.vehicle.width) == (3.0, 3.0, 1.8)
+    assert s.mpc_settings.l == 3.0
+    plain = scenario_from_dict({})
+    assert (plain.vehicle.wheelbase, plain.vehicle.length, plain.ego_speed) == (4.7, 4.7, 30.0)
+    assert plain.plant_parameter("v", 12.0) == 12.0 and plain.source == "<dict>"
+
+
+def test_lane_centres():
+    road = RoadSettings(lane_width=4.0)
+    assert [road.lane_centre(k) for k in range(3)] == [2.0, 6.0, 10.0]
+
+
+@pytest.mark.parametrize("data, words", [
+    ({"base_step": 0.0}, "s: base_step = 0.0: must be a positive number of seconds"),
+    ({"base_step": 1e-10}, "s: base_step = 1e-10 s: must be between 1 ns (1e-9 s) and 1e9 s, e.g. 0.01"),
+    ({"base_step": 2e9, "duration": 2e9}, "s: base_step = 2000000000.0 s: must be between 1 ns"),
+    ({"plant": {"implementation": "c"}}, "s: plant.implementation = 'c': use 'fmu' or 'python'"),
+    ({"plant": {"fmi_version": 1}}, "s: plant.fmi_version = 1: use 2 or 3"),
+    ({"plant": {"mode": "x"}}, "s: plant.mode = 'x': a model parameter must be a number"),
+    ({"plant": {"v": True}}, "s: plant.v = True: a model parameter must be a number"),
+    ({"road": {"lanes": 0}}, "s: road: need at least one lane of positive width"),
+    ({"road": {"lane_width": 0.0}}, "s: road: need at least one lane of positive width"),
+    ({"road": {"lanes": MAX_LANES + 1}}, f"s: road.lanes = {MAX_LANES + 1}: at most {MAX_LANES} lanes"),
+    ({"road": {"friction": 0.0}}, "s: road.friction = 0.0: must be > 0"),
+    ({"road": 3}, "s: 'road' must be a table ([road]), not a value"),
+    ({"duration": 2e9}, "s: duration = 2000000000.0 s: too long, at most 1e9 s"),
+    ({"duration": 1e5 + 0.01}, f"s: duration = 100000.01 s is 10000001 base steps of 0.01 s, "
+                               f"more than the {MAX_TICKS} a run can hold"),
+    ({"duration": 1.0, "latency": 1.5}, "s: latency = 1.5: a delay of 1.5 s is longer than the "
+                                        "run (duration 1 s): use a delay below the duration"),
+    ({"latency": "soon"}, "s: latency = 'soon': use 'zero', 'measured' or a delay in seconds"),
+    ({"mpc": {"T": 2e9}}, "s: mpc.T = 2000000000.0 s: too long, at most 1e9 s"),
+])
+def test_scenario_checks_name_the_field_and_what_to_do(data, words):
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict(data, "s")
+    assert str(caught.value).startswith(words)
+
+
+@pytest.mark.parametrize("data", [
+    {"base_step": 1e-9, "duration": 1e-3},
+    {"base_step": 1e9, "duration": 1e9, "plant": {"period": 1e9}, "pid": {"period": 1e9},
+     "open_loop": {"period": 1e9}},
+    {"road": {"lanes": MAX_LANES}}, {"road": {"lanes": 1, "lane_width": 0.1}},
+    {"duration": 1e5}, {"duration": 1.0, "latency": 1.0}, {"mpc": {"T": 1e9}},
+    {"plant": {"fmi_version": 2, "implementation": "python"}},
+])
+def test_values_on_the_limits_are_accepted(data):
+    scenario_from_dict(data, "s")
+
+
+def test_an_unknown_scenario_lists_the_built_in_ones():
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario("overtak")
+    assert str(caught.value) == ("scenario 'overtak': no such built-in scenario or file "
+                                 "(built-in: lane-change, overtake)")
