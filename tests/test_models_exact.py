@@ -1,0 +1,162 @@
+"""The Python twins against closed-form motion, not against a copy of their C code.
+
+A kinematic bicycle at constant speed v and wheel angle delta turns at omega = v / l tan
+delta on a circle of radius v / omega: from (x0, y0, theta0) its state at t is
+theta0 + omega t, x0 + R (sin theta - sin theta0), y0 - R (cos theta - cos theta0). RK4 at
+1 ms is exact to ~1e-13 here. The lead car's braking and lane change are closed forms too.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from models.kinematic_bicycle import KinematicBicycle
+from models.lead_vehicle import LeadVehicle
+from models.stepping import MAX_SUBSTEPS, check_step, substeps
+from testbench.core.errors import RunError, ScenarioError
+
+
+def _drive(plant, delta, steps, dt=0.01):
+    plant.reset()
+    plant.set_inputs(np.array([delta]))
+    for k in range(steps):
+        plant.do_step(k * dt, dt)
+    return plant.get_outputs()
+
+
+@pytest.mark.parametrize("x0, y0, theta0, delta", [
+    (0.0, 2.5, 0.0, 0.05), (-3.0, 2.5, 0.1, 0.05), (10.0, -1.0, -0.4, -0.2), (0.0, 0.0, 3.0, 0.3),
+])
+def test_the_bicycle_drives_the_circle_from_its_initial_pose(x0, y0, theta0, delta):
+    v, l = 30.0, 4.7
+    plant = KinematicBicycle({"v": v, "l": l, "x0": x0, "y0": y0, "theta0": theta0})
+    x, y, theta = _drive(plant, delta, 200)  # 2 s
+    omega = v / l * math.tan(delta)
+    R, th = v / omega, theta0 + omega * 2.0
+    assert theta == pytest.approx(th, abs=1e-12)
+    assert x == pytest.approx(x0 + R * (math.sin(th) - math.sin(theta0)), abs=1e-9)
+    assert y == pytest.approx(y0 - R * (math.cos(th) - math.cos(theta0)), abs=1e-9)
+    assert plant.time == pytest.approx(2.0)
+
+
+def test_straight_ahead_along_the_initial_heading_and_back_to_the_start_on_reset():
+    plant = KinematicBicycle({"v": 20.0, "x0": 1.0, "y0": 2.0, "theta0": 0.3})
+    x, y, theta = _drive(plant, 0.0, 50)
+    assert (x, y, theta) == pytest.approx((1.0 + 10 * math.cos(0.3), 2.0 + 10 * math.sin(0.3), 0.3),
+                                          abs=1e-12)
+    plant.reset()
+    assert plant.get_outputs().tolist() == [1.0, 2.0, 0.3] and plant.delta == 0.0
+    assert plant.parameters["theta0"] == 0.3
+
+
+def test_a_coarse_integration_step_is_less_exact_and_a_fine_one_is_not_worse():
+    def error(h):
+        plant = KinematicBicycle({"integration_step": h, "theta0": 0.2})
+        x, y, _ = _drive(plant, 0.3, 10, dt=0.1)
+        omega = 30.0 / 4.7 * math.tan(0.3)
+        R = 30.0 / omega
+        return abs(x - R * (math.sin(0.2 + omega) - math.sin(0.2)))
+    assert error(0.1) > 1e-6 > 1e-9 > error(0.001)
+
+
+def test_substeps_split_a_step_into_equal_pieces_no_longer_than_h():
+    assert substeps("p", 0.0, 0.01, 0.001) == 10
+    assert substeps("p", 0.0, 0.0105, 0.001) == 11
+    assert substeps("p", 0.0, 0.001, 0.01) == 1
+    assert substeps("p", 0.0, 0.03, 0.01) == 3  # 0.03 / 0.01 = 2.9999999999999996
+    with pytest.raises(RunError) as caught:
+        substeps("p", 1.5, 1.0, 1e-8)
+    assert str(caught.value) == (f"p: step at t = 1.5 s: step 1 needs more than {MAX_SUBSTEPS} "
+                                 "substeps of integration_step=1e-08")
+    assert substeps("p", 0.0, MAX_SUBSTEPS * 1e-3, 1e-3) == MAX_SUBSTEPS
+
+
+@pytest.mark.parametrize("t, dt", [(0.0, 0.0), (0.0, -0.01), (0.0, math.nan), (math.inf, 0.01),
+                                   (0.0, math.inf)])
+def test_a_step_that_is_not_finite_and_positive_is_refused(t, dt):
+    with pytest.raises(RunError, match=rf"^p: step at t = .* s: communication step {dt} must be "
+                                       "finite and > 0$"):
+        check_step("p", t, dt, -1.0)
+
+
+def test_an_injected_failure_starts_at_its_time():
+    check_step("p", 0.99, 0.01, 1.0)
+    check_step("p", 5.0, 0.01, -1.0)
+    with pytest.raises(RunError) as caught:
+        check_step("p", 1.0, 0.01, 1.0)
+    assert str(caught.value) == "p: step failed at t = 1 s: injected failure (fail_at_time=1)"
+    check_step("p", 0.0, 0.01, -0.5)  # negative: never
+    with pytest.raises(RunError, match="injected failure"):
+        check_step("p", 0.0, 0.01, 0.0)
+    plant = KinematicBicycle({"fail_at_time": 0.02})
+    plant.do_step(0.0, 0.01)
+    plant.do_step(0.01, 0.01)
+    with pytest.raises(RunError, match="plant: step failed at t = 0.02 s: injected failure"):
+        plant.do_step(0.02, 0.01)
+
+
+def test_a_state_that_becomes_infinite_is_a_run_error_naming_it():
+    plant = KinematicBicycle({"v": 1e308})  # the RK4 sum of the x rates overflows
+    plant.set_inputs(np.array([0.0]))
+    with pytest.raises(RunError, match=r"^plant: step failed at t = 0 s: state became non-finite "
+                                       r"\(x=inf, y=2.5, theta=0, delta=0\)$"):
+        plant.do_step(0.0, 0.01)
+
+
+@pytest.mark.parametrize("values, words", [
+    ({"v": math.nan}, "p (kinematic-bicycle): parameter v must be finite, got nan"),
+    ({"theta0": math.inf}, "parameter theta0 must be finite, got inf"),
+    ({"x0": -math.inf}, "parameter x0 must be finite, got -inf"),
+    ({"y0": math.nan}, "parameter y0 must be finite, got nan"),
+    ({"l": 0.0}, "parameter l must be a finite length > 0, got 0.0"),
+    ({"l": math.inf}, "parameter l must be a finite length > 0, got inf"),
+    ({"integration_step": 0.0}, "parameter integration_step must be finite and > 0, got 0.0"),
+    ({"integration_step": math.nan}, "parameter integration_step must be finite and > 0"),
+    ({"fail_at_time": math.nan}, "parameter fail_at_time must not be NaN"),
+])
+def test_bad_bicycle_parameters_name_the_parameter(values, words):
+    with pytest.raises(ScenarioError) as caught:
+        KinematicBicycle(values, name="p")
+    assert words in str(caught.value)
+
+
+def _lead_at(lead, t):
+    lead.reset()
+    lead.do_step(0.0, t)
+    return lead.get_outputs().tolist()
+
+
+def test_the_lead_car_brakes_to_its_minimum_speed_in_closed_form():
+    lead = LeadVehicle(x0=50.0, v=20.0, brake_at=2.0, decel=4.0, min_speed=8.0)
+    assert lead.get_outputs().tolist() == [50.0, 2.5, 20.0]
+    assert _lead_at(lead, 2.0) == [90.0, 2.5, 20.0]  # braking starts after t = 2
+    # 1 s of braking: 90 + 20 - 2 = 108 at 16 m/s
+    assert _lead_at(lead, 3.0) == pytest.approx([108.0, 2.5, 16.0])
+    # at 8 m/s after 3 s (t = 5): 90 + 60 - 18 = 132, then 8 m/s: 2 s later 148
+    assert _lead_at(lead, 7.0) == pytest.approx([148.0, 2.5, 8.0])
+    slow = LeadVehicle(v=5.0, brake_at=0.0, decel=4.0, min_speed=8.0)  # slower already
+    assert _lead_at(slow, 1.0) == [55.0, 2.5, 5.0]
+
+
+def test_the_lead_car_changes_lane_on_a_half_cosine():
+    lead = LeadVehicle(x0=0.0, v=10.0, lane_change_at=1.0, lane_change_y=7.5,
+                       lane_change_duration=2.0)
+    assert _lead_at(lead, 1.0) == [10.0, 2.5, 10.0]
+    assert _lead_at(lead, 1.5)[1] == pytest.approx(2.5 + 5.0 * 0.5 * (1 - math.cos(math.pi / 4)))
+    assert _lead_at(lead, 2.0)[1] == pytest.approx(5.0)
+    assert _lead_at(lead, 3.0)[1] == pytest.approx(7.5)
+    assert _lead_at(lead, 9.0) == pytest.approx([90.0, 7.5, 10.0])
+
+
+def test_lead_parameters_are_checked_by_name():
+    with pytest.raises(ScenarioError, match=r"^lead \(lead-vehicle\): parameter v must be finite"):
+        LeadVehicle(v=math.inf)
+    with pytest.raises(ScenarioError, match="y0"):
+        LeadVehicle(y0=math.nan)
+    with pytest.raises(ScenarioError, match="x0"):
+        LeadVehicle.from_parameters({"x0": math.nan}, 0.01)
+    lead = LeadVehicle.from_parameters({"x0": 30, "v": 15}, 0.02, "car")
+    assert (lead.name, lead.period, _lead_at(lead, 2.0)) == ("car", 0.02, [60.0, 2.5, 15.0])
+    with pytest.raises(ScenarioError, match="car"):
+        LeadVehicle.from_parameters({"speed": 1.0}, 0.01, "car")
