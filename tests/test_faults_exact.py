@@ -87,6 +87,12 @@ def test_delay_is_whole_base_steps_rounded_up():
     assert _drive(DelayFault(delay=0.03), [0.0, 1.0, 2.0, 3.0, 4.0]) == [0.0, 0.0, 0.0, 0.0, 1.0]
 
 
+def test_a_delay_within_1e_9_ticks_of_a_whole_number_is_that_number():
+    # 0.020000000003 s / 0.01 s = 2.0000000003 ticks: rounding noise, 2 ticks, not 3
+    out = _drive(DelayFault(delay=0.020000000003), [0.0, 1.0, 2.0, 3.0])
+    assert out == [0.0, 0.0, 0.0, 1.0]
+
+
 def test_delay_outside_its_window_passes_the_value_but_keeps_the_history():
     out = _drive(DelayFault(delay=0.02, start=0.03, end=0.05), [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
     assert out == [0.0, 1.0, 2.0, 1.0, 2.0, 5.0]
@@ -140,26 +146,37 @@ def test_parse_faults_fills_every_kind():
 
 
 @pytest.mark.parametrize("entry, words", [
-    ({"kind": "bias", "start": -1.0}, "faults[0] (bias): need 0 <= start < end (got start = -1.0, end = None)"),
-    ({"kind": "bias", "start": 2.0, "end": 2.0}, "need 0 <= start < end (got start = 2.0, end = 2.0)"),
-    ({"kind": "noise", "std": -0.1}, "faults[0] (noise): std = -0.1: must be >= 0"),
-    ({"kind": "noise", "std": math.nan}, "faults[0].std = nan: expected a finite number"),
-    ({"kind": "dropout", "probability": 1.5}, "probability = 1.5: must be in [0, 1]"),
-    ({"kind": "dropout", "probability": -0.5}, "probability = -0.5: must be in [0, 1]"),
-    ({"kind": "delay", "delay": -0.1}, "delay = -0.1: must be >= 0 s"),
-    ({"kind": "saturation", "min": 0.2, "max": 0.1}, "min = 0.2 is above max = 0.1: swap them"),
-    ({"kind": "lead-brake", "decel": 0.0}, "need decel > 0, min_speed >= 0 and at >= 0"),
-    ({"kind": "lead-brake", "min_speed": -1.0}, "need decel > 0, min_speed >= 0 and at >= 0"),
-    ({"kind": "lead-brake", "at": -1.0}, "need decel > 0, min_speed >= 0 and at >= 0"),
-    ({"kind": "lead-lane-change", "duration": 0.0}, "need duration > 0 and at >= 0"),
-    ({"kind": "lead-lane-change", "at": -0.5}, "need duration > 0 and at >= 0"),
-    ({"std": 1.0}, "s.toml: faults[0].kind = None: use one of noise, bias, dropout, delay, "
-                   "saturation, stuck, lead-brake, lead-lane-change"),
+    ({"kind": "bias", "start": -1.0}, "(bias): need 0 <= start < end (got start = -1.0, end = None)"),
+    ({"kind": "bias", "start": 2.0, "end": 2.0}, "(bias): need 0 <= start < end (got start = 2.0, end = 2.0)"),
+    ({"kind": "noise", "std": -0.1}, "(noise): std = -0.1: must be >= 0"),
+    ({"kind": "dropout", "probability": 1.5}, "(dropout): probability = 1.5: must be in [0, 1]"),
+    ({"kind": "dropout", "probability": -0.5}, "(dropout): probability = -0.5: must be in [0, 1]"),
+    ({"kind": "delay", "delay": -0.1}, "(delay): delay = -0.1: must be >= 0 s"),
+    ({"kind": "saturation", "min": 0.2, "max": 0.1}, "(saturation): min = 0.2 is above max = 0.1: swap them"),
+    ({"kind": "lead-brake", "decel": 0.0}, "(lead-brake): need decel > 0, min_speed >= 0 and at >= 0"),
+    ({"kind": "lead-brake", "min_speed": -1.0}, "(lead-brake): need decel > 0, min_speed >= 0 and at >= 0"),
+    ({"kind": "lead-brake", "at": -1.0}, "(lead-brake): need decel > 0, min_speed >= 0 and at >= 0"),
+    ({"kind": "lead-lane-change", "duration": 0.0}, "(lead-lane-change): need duration > 0 and at >= 0"),
+    ({"kind": "lead-lane-change", "at": -0.5}, "(lead-lane-change): need duration > 0 and at >= 0"),
 ])
 def test_bad_fault_settings_name_the_entry_and_what_to_do(entry, words):
     with pytest.raises(ScenarioError) as caught:
+        parse_faults([{"kind": "bias"}, entry], "s.toml")
+    assert str(caught.value) == f"s.toml: faults[1] {words}"
+
+
+@pytest.mark.parametrize("entry, words", [
+    ({"kind": "noise", "std": math.nan}, "s.toml: faults[0].std = nan: expected a finite number"),
+    ({"kind": "bias", "value": "big"}, "s.toml: faults[0].value = 'big': expected a number"),
+    ({"kind": "bias", "vlaue": 1.0}, "s.toml: unknown key 'faults[0].vlaue': did you mean "
+                                     "'faults[0].value'?"),
+    ({"std": 1.0}, "s.toml: faults[0].kind = None: use one of noise, bias, dropout, delay, "
+                   "saturation, stuck, lead-brake, lead-lane-change"),
+])
+def test_a_wrong_key_or_type_names_the_file_and_the_entry(entry, words):
+    with pytest.raises(ScenarioError) as caught:
         parse_faults([entry], "s.toml")
-    assert words in str(caught.value)
+    assert str(caught.value) == words
 
 
 @pytest.mark.parametrize("boundary", [
@@ -169,8 +186,8 @@ def test_bad_fault_settings_name_the_entry_and_what_to_do(entry, words):
     {"kind": "dropout", "probability": 1.0},
     {"kind": "delay", "delay": 0.0},
     {"kind": "saturation", "min": 0.1, "max": 0.1},
-    {"kind": "lead-brake", "at": 0.0, "min_speed": 0.0},
-    {"kind": "lead-lane-change", "at": 0.0},
+    {"kind": "lead-brake", "at": 0.0, "min_speed": 0.0, "decel": 0.5},
+    {"kind": "lead-lane-change", "at": 0.0, "duration": 0.5},
 ])
 def test_settings_on_the_boundary_are_accepted(boundary):
     assert len(parse_faults([boundary], "s.toml")) == 1

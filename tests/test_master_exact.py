@@ -126,6 +126,33 @@ def test_a_block_listed_first_feeds_the_next_in_the_same_tick_even_under_a_senso
     assert trace.signal("u")[:3] == pytest.approx([9.5, 10.405, 11.30095])
 
 
+def test_each_changed_signal_has_its_own_column_in_the_order_of_the_faults():
+    ctrl = Block("ctrl", lambda t, i: np.array([2.0]), inputs=("x",))
+    faults = make_manipulators([SaturationFault(signal="u", min=-1.0, max=1.0),
+                                BiasFault(signal="x", value=0.5),
+                                BiasFault(signal="x", value=0.25)], DT)
+    trace = simulate([Integrator()], [ctrl], 0.02, DT, manipulators=faults)
+    assert trace.signal_names == ("x", "u", "u.applied", "x.measured")
+    assert trace.signal("u.applied").tolist() == [1.0, 1.0, 1.0]
+    # two faults on x act one after the other on the same column: x + 0.5 + 0.25
+    assert trace.signal("x.measured").tolist() == pytest.approx([0.75, 0.76, 0.77])
+    assert ctrl.seen[1] == (0.01, (pytest.approx(0.76),))
+
+
+class OddStage:
+    name, stage, signal = "odd", "sense", "x"
+
+    def reset(self):
+        pass
+
+
+def test_a_manipulator_of_no_known_stage_is_refused():
+    with pytest.raises(ScenarioError) as caught:
+        simulate([Integrator()], [Block("ctrl", _u_is_the_tick)], 0.02, DT,
+                 manipulators=[OddStage()])
+    assert str(caught.value) == "fault 'odd': stage 'sense' is not 'measure' or 'actuate'"
+
+
 def test_an_actuator_fault_changes_what_the_plant_gets_not_the_bus():
     ctrl = Block("ctrl", lambda t, i: np.array([2.0 * round(t / DT) - 3.0]))
     sat = make_manipulators([SaturationFault(signal="u", min=-1.0, max=1.0)], DT)

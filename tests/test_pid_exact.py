@@ -76,6 +76,7 @@ def test_the_paper_gains_saturate_at_pi_over_8():
     assert _call(pid, 2.5, 7.5) == math.pi / 8  # 0.13 * 5 + 0.001 * 0.5 = 0.6505 > 0.3927
     assert pid.diagnostics.scalars["unsaturated"] == pytest.approx(0.6505, abs=1e-12)
     assert _call(pid, 2.5, -2.5) == -math.pi / 8
+    assert Pid(PidSettings()).diagnostics is None  # no call yet
     assert pid.period == 0.1 and pid.inputs == ("y", "y_ref") and pid.outputs == ("delta",)
 
 
@@ -95,6 +96,7 @@ def test_bad_pid_settings_are_refused_with_the_field(settings, words):
 def test_the_lane_reference_is_constant():
     ref = LaneReference(7.5, 0.1, name="ref")
     ref.reset()
+    assert ref.diagnostics is None  # nothing to report, not an empty report
     assert ref.step(3.0, np.array([]))[0] == 7.5 and ref.name == "ref" and ref.period == 0.1
 
 
