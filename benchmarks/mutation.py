@@ -53,11 +53,10 @@ class Group:
 GROUPS: tuple[Group, ...] = (
     Group("master", ("testbench/master/algorithm.py", "testbench/master/connections.py",
                      "testbench/master/feedthrough.py", "testbench/master/trace.py"),
-          ("tests/test_master_exact.py", "tests/test_scheduler.py", "tests/test_golden.py",
-           "tests/test_faults.py", "tests/test_system.py")),
+          ("tests/test_master_exact.py", "tests/test_scheduler.py", "tests/test_golden.py")),
     Group("metrics", ("testbench/assembly/metrics.py",),
           ("tests/test_metrics_exact.py", "tests/test_metrics.py",
-           "tests/test_reproduce_measures.py", "tests/test_off_road.py")),
+           "tests/test_reproduce_measures.py")),
     Group("faults", ("testbench/config/faults.py", "testbench/master/fault_stages.py"),
           ("tests/test_faults_exact.py", "tests/test_master_exact.py")),
     Group("pid", ("controllers/pid.py", "controllers/reference.py"),

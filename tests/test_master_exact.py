@@ -352,3 +352,38 @@ def test_a_second_run_of_the_same_algorithm_starts_from_scratch():
     algorithm.initialize()
     second = algorithm.run().signal("x")
     assert first.tolist() == second.tolist() == pytest.approx([1.0, 1.0, 1.01, 1.03])
+
+
+def test_a_plant_that_stops_within_1e_9_of_its_step_end_got_there():
+    # within 1e-9 (relative beyond 1 s) of the step end: that tick is the last row
+    def last_tick(stop):
+        return simulate([Stopping(at=0.02, stop=stop)], [Block("ctrl", _u_is_the_tick)],
+                        0.1, DT).last_tick
+
+    assert last_tick(0.03 - 1e-9) == 3  # exactly 1e-9 short still counts
+    assert last_tick(0.03 - 1.1e-9) == 2
+    # at t = 100 s the tolerance is 1e-7 s: 5e-8 short counts as there
+    late = Stopping(at=99.0, stop=100.0 - 5e-8)
+    late.period = 1.0
+    trace = simulate([late], [Block("ctrl", _u_is_the_tick, period=1.0)], 200.0, 1.0)
+    assert trace.last_tick == 100 and trace.ended.time == 100.0 - 5e-8
+
+
+class TwoOutputs(Integrator):
+    outputs = ("x", "y")
+
+    def get_outputs(self):
+        return np.array([math.nan, -math.inf]) if self.x > 0 else np.array([0.0, 0.0])
+
+
+def test_every_output_that_is_not_finite_is_named():
+    trace = simulate([TwoOutputs()], [Block("ctrl", lambda t, i: np.array([1.0]))], 0.1, DT)
+    assert trace.failure == "t = 0.01 s: output x, y of 'plant' is not finite (NaN or infinite)"
+
+
+def test_ctrl_c_at_the_first_call_says_t_0():
+    def interrupt(t, inputs):
+        raise KeyboardInterrupt
+
+    trace = simulate([Integrator()], [Block("ctrl", interrupt)], 0.1, DT)
+    assert trace.failure == "interrupted by the user after t = 0 s" and trace.last_tick == -1
