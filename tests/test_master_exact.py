@@ -387,3 +387,74 @@ def test_ctrl_c_at_the_first_call_says_t_0():
 
     trace = simulate([Integrator()], [Block("ctrl", interrupt)], 0.1, DT)
     assert trace.failure == "interrupted by the user after t = 0 s" and trace.last_tick == -1
+
+
+class Gain(Limiter):
+    """out = k * in within the tick; its names chosen by the test."""
+
+    def __init__(self, name, inp, out, k=2.0, declare=True):
+        super().__init__()
+        self.name, self.inputs, self.outputs, self.k = name, (inp,), (out,), k
+        self.feedthrough = {out: (inp,)} if declare else None
+
+    def get_outputs(self):
+        return np.array([self.k * self.u])
+
+
+def test_feedthrough_plants_are_evaluated_in_dependency_order_whatever_their_listing():
+    first, second = Gain("first", "u", "a", k=2.0), Gain("second", "a", "b", k=3.0)
+    vehicle = Integrator(input_name="b")
+    trace = simulate([second, vehicle, first], [Block("ctrl", lambda t, i: np.array([1.0]))],
+                     0.02, DT)
+    assert trace.signal("a").tolist() == [2.0, 2.0, 2.0]
+    assert trace.signal("b").tolist() == [6.0, 6.0, 6.0]  # 3 * (2 * 1) within the tick
+    assert [s[2] for s in vehicle.steps] == [6.0, 6.0]
+
+
+def test_the_wiring_can_declare_feedthrough_for_a_plant_that_does_not():
+    gain = Gain("gain", "u", "a", k=2.0, declare=False)
+    vehicle = Integrator(input_name="a")
+    ctrl = Block("ctrl", lambda t, i: np.array([1.0]))
+    undeclared = simulate([gain, vehicle], [ctrl], 0.02, DT)
+    assert [s[2] for s in vehicle.steps] == [0.0, 2.0]  # a is read before the plant gets u
+    declared = simulate([gain, vehicle], [ctrl], 0.02, DT,
+                        wiring=Wiring(feedthrough={"gain": {"a": ("u",)}}))
+    assert declared.signal("a").tolist() == [2.0, 2.0, 2.0]
+    assert [s[2] for s in vehicle.steps] == [2.0, 2.0]
+
+
+def test_an_algebraic_loop_is_refused_with_its_path():
+    a, b = Gain("a", "in_a", "out_a"), Gain("b", "in_b", "out_b")
+    wiring = Wiring([PlantConnection("out_b", "a", "in_a"), PlantConnection("out_a", "b", "in_b")])
+    with pytest.raises(ScenarioError) as caught:
+        simulate([a, b], [], 0.02, DT, wiring=wiring)
+    assert str(caught.value) == (
+        "algebraic loop: out_b -> [a] -> out_a -> [b] -> out_b; break it with a block with no "
+        "direct feedthrough (a delay or a lag, e.g. steering-actuator with tau > 0) or remove "
+        "a connection")
+    selfish = Gain("s", "in_s", "out_s")
+    with pytest.raises(ScenarioError, match=r"^algebraic loop: out_s -> \[s\] -> out_s; "):
+        simulate([selfish], [], 0.02, DT, wiring=Wiring([PlantConnection("out_s", "s", "in_s")]))
+
+
+@pytest.mark.parametrize("plants, blocks, connections, words", [
+    (lambda: [Integrator()], lambda: [Block("c", _u_is_the_tick), Block("d", _u_is_the_tick)], (),
+     "signal 'u' is written by both 'c' and 'd': map one of them to another name"),
+    (lambda: [Integrator(), Integrator("other")], lambda: [Block("c", _u_is_the_tick)], (),
+     "signal 'x' is written by both 'plant' and 'other': map one of them to another name"),
+    (lambda: [Integrator()], lambda: [Block("c", _u_is_the_tick, inputs=("x", "v"))], (),
+     "'c' reads signal 'v' but no block provides it (signals: x, u)"),
+    (lambda: [Integrator()], lambda: [Block("c", _u_is_the_tick, outputs=("w",))], (),
+     "'plant' reads signal 'u' but no block provides it (signals: x, w)"),
+    (lambda: [Integrator()], lambda: [Block("c", _u_is_the_tick)],
+     (PlantConnection("u", "plant", "u"), PlantConnection("x", "plant", "u")),
+     "connection x -> plant.u: plant.u is already fed by another connection; an input takes "
+     "one connection"),
+    (lambda: [Integrator()], lambda: [Block("c", _u_is_the_tick)],
+     (PlantConnection("u", "car", "u"),), "connection u -> car.u: no plant 'car' with input 'u'"),
+])
+def test_a_bus_that_cannot_be_wired_is_refused_naming_the_signal(plants, blocks, connections,
+                                                                  words):
+    with pytest.raises(ScenarioError) as caught:
+        simulate(plants(), blocks(), 0.02, DT, wiring=Wiring(connections))
+    assert str(caught.value) == words
