@@ -17,6 +17,7 @@ from testbench.config.faults import BiasFault, SaturationFault, make_manipulator
 from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import RunError, ScenarioError
 from testbench.core.latency import Latency
+from testbench.core.observers import Geometry
 from testbench.master.algorithm import FixedStepAlgorithm, simulate
 from testbench.master.connections import PlantConnection, Wiring
 
@@ -458,3 +459,87 @@ def test_a_bus_that_cannot_be_wired_is_refused_naming_the_signal(plants, blocks,
     with pytest.raises(ScenarioError) as caught:
         simulate(plants(), blocks(), 0.02, DT, wiring=Wiring(connections))
     assert str(caught.value) == words
+
+
+class TickFault:
+    """A user's manipulator that adds the tick it is handed (the protocol passes it)."""
+
+    def __init__(self, stage, signal):
+        self.name, self.stage, self.signal = "tick", stage, signal
+
+    def reset(self):
+        pass
+
+    def apply(self, tick, t, value):
+        return value + 100.0 * tick
+
+
+@pytest.mark.parametrize("stage, signal, column", [("measure", "x", "x.measured"),
+                                                   ("actuate", "u", "u.applied"),
+                                                   ("actuate", "a", "a.applied")])
+def test_a_manipulator_is_handed_the_tick(stage, signal, column):
+    plants = [Gain("gain", "u", "a", k=1.0), Integrator(input_name="a")]
+    trace = simulate(plants, [Block("ctrl", lambda t, i: np.array([0.0]))], 0.02, DT,
+                     manipulators=[TickFault(stage, signal)])
+    assert trace.signal(column).tolist() == [0.0, 100.0, 200.0]
+
+
+def test_a_block_not_due_does_not_keep_a_later_one_from_its_call():
+    slow = Block("slow", _u_is_the_tick, outputs=("s",), period=0.02)
+    fast = Block("fast", _u_is_the_tick)
+    trace = simulate([Integrator()], [slow, fast], 0.04, DT)
+    assert trace.calls["slow"].ticks == [0, 2] and trace.calls["fast"].ticks == [0, 1, 2, 3]
+
+
+def test_plants_that_end_the_run_at_its_last_tick_the_first_is_named():
+    a, b = Stopping(at=0.02, stop=0.03), Stopping(at=0.02, stop=0.03)
+    a.name, b.name = "a", "b"
+    b.outputs = ("xb",)
+    trace = simulate([a, b], [Block("ctrl", _u_is_the_tick)], 0.03, DT)
+    assert trace.last_tick == 3 and trace.failure is None
+    assert trace.ended.plant == "a"
+    earlier = Stopping(at=0.01, stop=0.02)
+    earlier.name, earlier.outputs = "early", ("xe",)
+    trace = simulate([a, earlier], [Block("ctrl", _u_is_the_tick)], 0.1, DT)
+    assert trace.ended.plant == "early" and trace.last_tick == 2
+
+
+class Blowing(Gain):
+    def get_outputs(self):
+        return np.array([math.inf if self.u > 0 else 0.0])
+
+
+def test_a_feedthrough_output_that_is_not_finite_ends_the_run_with_its_name():
+    plants = [Blowing("gain", "u", "a"), Integrator(input_name="a")]
+    trace = simulate(plants, [Block("ctrl", lambda t, i: np.array([1.0]))], 0.1, DT)
+    assert trace.failure == "t = 0 s: output a of 'gain' is not finite (NaN or infinite)"
+
+
+def test_observers_get_the_run_as_the_master_sees_it():
+    class Reader(Observer):
+        def start(self, info):
+            super().start(info)
+            self.info, self.rows = info, []
+
+        def step_complete(self, tick):
+            super().step_complete(tick)
+            self.rows.append(self.info.trace[tick].tolist())
+
+    seen = Reader()
+    geometry = Geometry(lane_width=4.0)
+    algorithm = FixedStepAlgorithm([Integrator()], [Block("ctrl", _u_is_the_tick)], DT,
+                                   observers=[seen])
+    algorithm.setup(0.02)
+    algorithm.initialize("my-scenario", "my-controller", geometry)
+    algorithm.run()
+    info = seen.info
+    assert (info.scenario, info.controller, info.base_step, info.n_ticks) == \
+        ("my-scenario", "my-controller", 0.01, 2)
+    assert info.geometry is geometry and info.times.tolist() == [0.0, 0.01, 0.02]
+    assert seen.rows == [[0.0, 0.0], [0.0, 1.0], [0.01, 1.0]]  # each row as it was completed
+    plain = Reader()
+    algorithm = FixedStepAlgorithm([Integrator()], [Block("ctrl", _u_is_the_tick)], DT,
+                                   observers=[plain])
+    algorithm.setup(0.01)
+    algorithm.initialize()
+    assert (plain.info.scenario, plain.info.controller, plain.info.geometry) == ("", "", Geometry())
