@@ -98,6 +98,7 @@ def test_rows_hold_the_outputs_at_t_and_the_input_held_over_the_step():
     assert [s[2] for s in plant.steps] == [0.0, 1.0, 2.0, 3.0, 4.0]  # 5 steps, none at t = 0.05
     assert trace.calls["ctrl"].ticks == [0, 1, 2, 3, 4]  # no call at the last tick
     assert trace.last_tick == 5 and trace.failure is None and trace.ended is None
+    assert trace.error is None
 
 
 def test_a_slower_block_is_held_and_a_slower_plant_is_read_and_stepped_at_its_rate():
@@ -259,6 +260,14 @@ def test_a_block_returning_the_wrong_number_of_values_is_a_block_error():
     scalar = simulate([Integrator()], [Block("ctrl", lambda t, i: 1.0)], 0.01, DT)
     assert scalar.calls["ctrl"].last_error == \
         "t = 0 s: ValueError: returned a scalar values for outputs u"
+    two = Block("ctrl", lambda t, i: np.array([1.0]), outputs=("u", "w"))
+    assert simulate([Integrator()], [two], 0.01, DT).calls["ctrl"].last_error == \
+        "t = 0 s: ValueError: returned 1 values for outputs u, w"
+    # a value that is no number is the block's error, not a crash of the run
+    words = simulate([Integrator()], [Block("ctrl", lambda t, i: ["fast"])], 0.01, DT)
+    assert words.calls["ctrl"].last_error == \
+        "t = 0 s: ValueError: could not convert string to float: 'fast'"
+    assert words.failure is None
 
 
 class Exploding(Integrator):
@@ -320,6 +329,7 @@ class Observer:
 
     def block_stepped(self, tick, block, wall):
         self.events.append(("call", tick, block.name))
+        self.walls = getattr(self, "walls", []) + [wall]
 
     def finish(self, last_tick, failure):
         self.events.append(("finish", last_tick, failure))
@@ -327,10 +337,19 @@ class Observer:
 
 def test_observers_hear_the_calls_before_the_row_and_the_finish_last():
     seen = Observer()
-    simulate([Integrator()], [Block("ctrl", _u_is_the_tick, period=0.02)], 0.03, DT,
-             observers=[seen])
+    trace = simulate([Integrator()], [Block("ctrl", _u_is_the_tick, period=0.02)], 0.03, DT,
+                     observers=[seen])
+    assert seen.walls == trace.calls["ctrl"].wall_times and all(w > 0 for w in seen.walls)
     assert seen.events == [("start", 3, ("x", "u")), ("call", 0, "ctrl"), ("row", 0), ("row", 1),
                            ("call", 2, "ctrl"), ("row", 2), ("row", 3), ("finish", 3, None)]
+
+
+def test_observers_are_finished_with_the_failure():
+    seen = Observer()
+    simulate([Exploding()], [Block("ctrl", lambda t, i: np.array([1.0]))], 0.1, DT,
+             observers=[seen])
+    assert seen.events[-1] == ("finish", 1, "t = 0.02 s: output x of 'plant' is not finite "
+                                            "(NaN or infinite)")
 
 
 def test_setup_refuses_a_fault_on_a_signal_nobody_provides_and_steps_nothing():
