@@ -191,3 +191,50 @@ def test_an_unknown_scenario_lists_the_built_in_ones():
         load_scenario("overtak")
     assert str(caught.value) == ("scenario 'overtak': no such built-in scenario or file "
                                  "(built-in: lane-change, overtake)")
+
+
+@dataclass
+class MineSettings:
+    gain: float = 1.0
+    period: float | None = 0.1
+
+
+def _own(name):
+    return {"mine": MineSettings} if name == "mine-ctrl" else {}
+
+
+def test_a_user_controller_gets_its_own_tables_typed():
+    s = load_scenario("lane-change", ["mine.gain=3"], controller="mine-ctrl", own_tables=_own,
+                      values={"mine.period": 0.2})
+    assert s.controller_settings == {"mine": MineSettings(gain=3.0, period=0.2)}
+    by_key = scenario_from_dict({"controller": "mine-ctrl"}, "s", own_tables=_own)
+    assert by_key.controller_settings == {"mine": MineSettings()}
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict({"mine": {}}, "s", controller="other", own_tables=_own)
+    # another controller's run: the table is no key of the scenario
+    assert str(caught.value) == ("s: unknown key 'mine': valid: name, description, duration, "
+                                 "base_step, controller, latency")
+
+
+@pytest.mark.parametrize("data, words", [
+    ({"mien": {}}, "s: unknown key 'mien': did you mean 'mine'?"),
+    ({"mine": 3}, "s: 'mine' must be a table ([mine]), not a value"),
+    ({"mine": {"gian": 1}}, "s: unknown key 'mine.gian': did you mean 'mine.gain'?"),
+    ({"mine": {"period": 0.0}}, "s: mine.period = 0.0 s: must be a positive number of seconds, "
+                                "at most 1e9 s"),
+    ({"mine": {"period": 2e9}}, "s: mine.period = 2000000000.0 s: must be a positive number"),
+    ({"mine": {"period": 0.015}}, "s: mine.period = 0.015 s is not a whole multiple"),
+])
+def test_a_user_controller_table_is_checked_by_name(data, words):
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict(data, "s", controller="mine-ctrl", own_tables=_own)
+    assert str(caught.value).startswith(words)
+
+
+def test_a_scenario_file_is_named_by_its_path(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text('duration = 1.5\n[plant]\nv = 20.0\n')
+    s = load_scenario(path)
+    assert s.source == str(path) and s.duration == 1.5 and s.ego_speed == 20.0
+    with pytest.raises(ScenarioError, match=rf"^{path}: road.friction = 0.0: must be > 0$"):
+        load_scenario(path, ["road.friction=0"])
