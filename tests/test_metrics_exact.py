@@ -121,8 +121,12 @@ def test_an_empty_trace_has_the_figures_of_nothing():
 
 def test_a_plant_that_is_no_vehicle_has_no_vehicle_figures():
     s = _summarize({"time": T, "delta": np.array([0.0, -0.4, 0.1, 0.0, 0.0, 0.0])},
-                   wall_times=[0.001], statuses=["ok"],
+                   wall_times=[0.001], statuses=["ok"], overruns=2, fallbacks=3,
+                   failure="t = 0.5 s: boom", errors=4, last_error="t = 0.4 s: E: e",
                    ended=SimulationEnded("p.fmu", 0.5, "done"))
+    assert (s.controller_timing.overruns, s.fallbacks, s.failure, s.completed) == \
+        (2, 3, "t = 0.5 s: boom", False)
+    assert (s.controller_errors, s.last_controller_error) == (4, "t = 0.4 s: E: e")
     assert (s.scenario, s.controller, s.plant) == ("hand", "pid", "twin")
     assert s.simulated_time == 0.5 and s.max_abs_delta == 0.4
     assert s.controller_timing.calls == 1 and s.statuses == {"ok": 1}
@@ -223,7 +227,8 @@ def test_the_summary_table_with_every_optional_row():
     table = _summary(
         completed=False, failure="t = 3 s: boom", ended_by="p.fmu: asked", ended_at=2.5,
         min_clearance=3.14159, collision=False, left_road=True, left_road_time=4.56789,
-        left_road_edge="beyond y = 0", lost_control=False, tyre_peak_slip=0.2,
+        left_road_edge="beyond y = 0", lost_control=True, lost_control_time=6.0,
+        lost_control_reason="|theta| > pi/2", max_lateral_acceleration=2.5, tyre_peak_slip=0.2,
         controller_timing=timing, fallbacks=4, failed_solves=5, max_slack=0.25,
         controller_errors=2, last_controller_error="t = 1 s: ValueError: x",
         roles={"v": {"plant": 30.0, "plant_variable": "v", "plant_how": "parameter",
@@ -242,12 +247,12 @@ def test_the_summary_table_with_every_optional_row():
         "min clearance         3.142 m",
         "collision             no",
         "left the road         yes, at t = 4.568 s (beyond y = 0)",
-        "lost control          no",
+        "lost control          yes, at t = 6 s (|theta| > pi/2)",
         "max |delta|           0.1 rad",
         "max |theta|           0.05 rad",
         "final y               7.5 m",
         "time in left lane     0 s",
-        "max lateral accel     -",
+        "max lateral accel     2.5 m/s^2",
         "tyre peak slip        0.2 rad (11.5 deg)",
         "controller calls      120",
         "compute median / max  1.23 / 3.46 ms",
