@@ -48,6 +48,10 @@ def test_the_lane_change_time_is_the_first_row_within_5_percent_of_a_lane():
     # rows at 0.2, 0.3, 0.4 are beyond y = 5, each held 0.1 s; the last row holds no time
     assert s.time_in_left_lane == pytest.approx(0.3, abs=1e-12)
     assert s.completed and s.failure is None and s.ended_by is None and s.ended_at is None
+    assert s.controller_errors == 0 and s.last_controller_error is None
+    # exactly 5 % of a lane away (7.25 m) is within it
+    edge = _summarize(_signals(y=np.array([2.5, 3.5, 7.25, 7.9, 7.6, 7.5])))
+    assert edge.lane_change_time == 0.2
 
 
 def test_a_run_that_never_gets_there_has_no_lane_change_time_and_no_overshoot():
@@ -59,6 +63,8 @@ def test_clearance_is_the_gap_between_the_rectangles_and_a_touch_is_a_collision(
     s = _summarize(_signals())
     # same lane, 6 m between centres: 6 - 4.7; later rows are further (diagonal)
     assert s.min_clearance == pytest.approx(1.3, abs=1e-12) and s.collision is False
+    close = _summarize(_signals(lead_x=30.0 * T + 5.2))  # 0.5 m nose to tail: no collision
+    assert close.min_clearance == pytest.approx(0.5, abs=1e-12) and close.collision is False
     beside = _summarize(_signals(lead_x=30.0 * T + 4.7, lead_y=np.full(6, 7.5)))
     assert beside.min_clearance == 0.0 and beside.collision is True  # touching at row 3
     none = _summarize(_signals(lead_x=None, lead_y=None))
@@ -109,6 +115,10 @@ def test_off_road_and_loss_of_control_on_a_synthetic_trace():
     assert spun.lost_control is True and spun.lost_control_time == pytest.approx(0.4)
     assert spun.lost_control_reason == "|theta| > pi/2"
     assert spun.tyre_peak_slip is None  # no beta: the peak slip is not the plant's
+    slid = _summarize(_signals(beta=np.array([0.0, 0.05, 0.15, 0.0, 0.0, 0.0])), peak_slip=0.1)
+    assert slid.lost_control is True and slid.lost_control_time == pytest.approx(0.2)
+    assert slid.lost_control_reason == "|beta| > tyre peak slip 0.1 rad"
+    assert slid.tyre_peak_slip == 0.1
 
 
 def test_an_empty_trace_has_the_figures_of_nothing():
