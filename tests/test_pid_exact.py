@@ -102,6 +102,7 @@ def test_the_lane_reference_is_constant():
 
 def test_the_overtake_reference_switches_at_x_s_ahead_and_back_at_x_s_behind():
     ref = OvertakeReference(travel_y=2.5, passing_y=7.5, x_s=20.0, period=0.1)
+    assert ref.diagnostics is None  # no call yet
 
     def aim(x, lead_x):
         return float(ref.step(0.0, np.array([x, lead_x]))[0]), ref.diagnostics.status
