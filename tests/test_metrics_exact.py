@@ -303,3 +303,26 @@ def test_the_diagnostics_log_pads_late_scalars_with_nan():
     cost, slack = log.scalars["a"]["cost"], log.scalars["a"]["slack"]
     assert math.isnan(cost[0]) and cost[1:] == [1.0, 2.0]
     assert all(math.isnan(v) for v in slack[:2]) and slack[2] == 0.5 and len(slack) == 3
+
+
+def test_corners_of_a_turned_car_by_hand():
+    from testbench.assembly.metrics import rectangle_corners
+
+    c, s = math.cos(math.pi / 6), math.sin(math.pi / 6)
+    got = rectangle_corners(np.array([10.0]), np.array([2.0]), np.array([math.pi / 6]), 4.0, 2.0)
+    # the local corners (2, 1), (-2, 1), (-2, -1), (2, -1) turned by 30 degrees and shifted
+    expected = [[10 + c * lx - s * ly, 2 + s * lx + c * ly]
+                for lx, ly in ((2, 1), (-2, 1), (-2, -1), (2, -1))]
+    assert got[0].tolist() == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_shortest_traces_that_have_a_figure():
+    t3 = np.array([0.0, 0.1, 0.2])
+    assert lateral_acceleration(t3, np.zeros(3), np.array([0.0, 0.0, 0.02]), np.zeros(3)) == \
+        pytest.approx([2.0])
+    assert time_beyond(np.array([0.0, 0.5]), np.array([6.0, 0.0]), 5.0) == 0.5
+    nan = np.full(3, np.nan)
+    assert max_lateral_acceleration({"time": t3, "x": nan, "y": nan, "theta": nan}) == \
+        (None, "trace")
+    spun = _summarize(_signals(theta=np.array([0.0, -0.5, 0.3, 0.0, 0.0, 0.0])))
+    assert spun.max_abs_theta == 0.5
