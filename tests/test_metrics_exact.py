@@ -313,7 +313,7 @@ def test_corners_of_a_turned_car_by_hand():
     # the local corners (2, 1), (-2, 1), (-2, -1), (2, -1) turned by 30 degrees and shifted
     expected = [[10 + c * lx - s * ly, 2 + s * lx + c * ly]
                 for lx, ly in ((2, 1), (-2, 1), (-2, -1), (2, -1))]
-    assert got[0].tolist() == pytest.approx(expected, abs=1e-12)
+    assert np.allclose(got[0], expected, rtol=0, atol=1e-12)
 
 
 def test_the_shortest_traces_that_have_a_figure():
