@@ -435,7 +435,7 @@ def test_the_wiring_can_declare_feedthrough_for_a_plant_that_does_not():
     gain = Gain("gain", "u", "a", k=2.0, declare=False)
     vehicle = Integrator(input_name="a")
     ctrl = Block("ctrl", lambda t, i: np.array([1.0]))
-    undeclared = simulate([gain, vehicle], [ctrl], 0.02, DT)
+    simulate([gain, vehicle], [ctrl], 0.02, DT)
     assert [s[2] for s in vehicle.steps] == [0.0, 2.0]  # a is read before the plant gets u
     declared = simulate([gain, vehicle], [ctrl], 0.02, DT,
                         wiring=Wiring(feedthrough={"gain": {"a": ("u",)}}))
