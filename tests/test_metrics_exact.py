@@ -19,7 +19,7 @@ from testbench.core.blocks import Diagnostics, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
 
 T = np.round(np.arange(6) * 0.1, 12)
-Y = np.array([2.5, 3.5, 7.3, 7.9, 7.6, 7.5])
+Y = np.array([2.5, 5.5, 7.3, 7.9, 7.6, 7.5])
 
 
 def _signals(**changes):
@@ -40,13 +40,13 @@ def _summarize(signals, **changes):
 
 def test_the_lane_change_time_is_the_first_row_within_5_percent_of_a_lane():
     s = _summarize(_signals())
-    # |y - 7.5| <= 0.25 first at y = 7.3 (t = 0.2); y = 3.5 is 4 m away (50 % would take it)
+    # |y - 7.5| <= 0.25 first at y = 7.3 (t = 0.2); y = 5.5 is 2 m away (50 % would take it)
     assert s.lane_change_time == 0.2
     assert s.overshoot == pytest.approx(0.4, abs=1e-12)  # 7.9 - 7.5
     assert s.final_y == 7.5 and s.simulated_time == 0.5
     assert s.max_abs_delta == 0.3 and s.max_abs_theta == 0.0
-    # rows at 0.2, 0.3, 0.4 are beyond y = 5, each held 0.1 s; the last row holds no time
-    assert s.time_in_left_lane == pytest.approx(0.3, abs=1e-12)
+    # rows at 0.1 ... 0.4 are beyond y = 5, each held 0.1 s; the last row holds no time
+    assert s.time_in_left_lane == pytest.approx(0.4, abs=1e-12)
     assert s.completed and s.failure is None and s.ended_by is None and s.ended_at is None
     assert s.controller_errors == 0 and s.last_controller_error is None
     # exactly 5 % of a lane away (7.25 m) is within it
@@ -74,8 +74,8 @@ def test_clearance_is_the_gap_between_the_rectangles_and_a_touch_is_a_collision(
 def test_the_lateral_acceleration_comes_from_the_trace_without_ay():
     s = _summarize(_signals())
     # theta = 0: y'' by second differences, (y[k+1] - 2 y[k] + y[k-1]) / 0.01:
-    # 280, -320, -90, 20
-    assert s.max_lateral_acceleration == pytest.approx(320.0, rel=1e-9)
+    # -120, -120, -90, 20
+    assert s.max_lateral_acceleration == pytest.approx(120.0, rel=1e-9)
     assert s.lateral_acceleration_source == "trace"
     with_ay = _summarize(_signals(ay=np.array([np.nan, 1.0, -4.5, 2.0, 0.0, 0.0])))
     assert with_ay.max_lateral_acceleration == 4.5 and with_ay.lateral_acceleration_source == "ay"
@@ -108,7 +108,7 @@ def test_off_road_and_loss_of_control_on_a_synthetic_trace():
     s = _summarize(_signals())
     assert s.left_road is False and s.left_road_time is None and s.lost_control is False
     # 9.2 + 0.9 (half the width) > 10 at t = 0.3
-    out = _summarize(_signals(y=np.array([2.5, 3.5, 7.3, 9.2, 7.6, 7.5])))
+    out = _summarize(_signals(y=np.array([2.5, 5.5, 7.3, 9.2, 7.6, 7.5])))
     assert out.left_road is True and out.left_road_time == pytest.approx(0.3)
     assert out.left_road_edge == "beyond y = 10"
     spun = _summarize(_signals(theta=np.array([0.0, 0.0, 0.0, 0.0, 2.0, 0.0])), peak_slip=0.1)
