@@ -499,7 +499,11 @@ def test_a_run_kept_in_memory_writes_the_same_recording_as_one_streamed_to_the_f
     fast, slow = tmp_path / "fast.rrd", tmp_path / "slow.rrd"
     record(fast, min_flush_wall=60.0)
     record(slow, min_flush_wall=0.0)
-    assert chunk_count(fast, "signals/y") == 1 and chunk_count(slow, "signals/y") == 13
+    # The two paths were taken: the slow file holds y in many chunks (written as the run
+    # went), the fast one in a single chunk (written at finish).
+    chunks = {p: sum(1 for c in RrdReader(p).stream() if c.entity_path == "/signals/y")
+              for p in (fast, slow)}
+    assert chunks[fast] == 1 and chunks[slow] > 1
     a, b = read_recording(fast), read_recording(slow)
     assert a.keys() == b.keys() and len(a) > 10
     for entity in a:

@@ -26,7 +26,7 @@ lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its 
 
 STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand",
                  "testbench.studies.reproduce.targets"} | {
-    f"testbench.studies.{study}{part}" for study in ("tuning", "sweep", "reproduce")
+    f"testbench.studies.{study}{part}" for study in ("tuning", "sweep", "reproduce", "falsify")
     for part in ("", ".cli")}
 """What of the studies the parser may load: their subcommands' arguments, nothing else."""
 

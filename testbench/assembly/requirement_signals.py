@@ -188,6 +188,10 @@ class RequirementMonitor:
     def step_complete(self, tick: int) -> None:
         pass
 
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows in stretches are as good as one by one: the formulas are judged at the end
+        (so the compiled loop may run with requirements)."""
+
     def block_stepped(self, tick, block, wall_time: float) -> None:
         pass
 
