@@ -430,8 +430,8 @@ def test_the_layout_is_in_every_file_also_when_reused(tmp_path):
         stores.add(RrdReader(tmp_path / f"r{i}.rrd").blueprints()[0].recording_id)
     assert len(stores) == 3
     for view in ("Road (whole run)", "Road around ego (x relative to ego)", "Lateral position y (m)",
-                 "Steering angle delta (rad)", "Heading theta (rad)", "Controller wall time (s)",
-                 "Controller diagnostics", "Other signals", "Controller status, run log"):
+                 "Steering angle delta (rad)", "Heading theta (rad)", "Controller time (s)",
+                 "Cost", "Max slack (m)", "Other signals", "Controller status, run log"):
         assert view in names[0]
 
 

@@ -1,10 +1,13 @@
 """The default viewer layout saved into every recording.
 
-Two maps: the whole road (an overview: hundreds of metres long, 10 m wide, so the cars are
-small) and a window that follows the ego car (the same entities seen from ``map_relative``,
-whose transform moves with the ego car), then the time series a reviewer of the overtaking
-study looks at first: lateral position, steering, heading, controller timing and diagnostics,
-the other signals, and the controller status / run log.
+The road first, as a window that follows the ego car (the ``map`` entities seen from
+``map_relative``, whose transform moves with the ego car: 120 m of road around it, so the
+cars, the prediction and the keep-out region are large enough to read), with the whole
+road (hundreds of metres long and 10 m wide, an overview of the driven paths) in a tab
+behind it. Then the time series a reviewer of the overtaking study looks at first: lateral
+position, steering, heading; the controllers' times; their diagnostics, one panel per
+scale (a cost of ~5e6 beside iteration counts and a slack in metres would flatten all but
+the cost); the other signals; and the controller status / run log.
 """
 
 from __future__ import annotations
@@ -31,12 +34,37 @@ LATERAL = ("y", "y_ref", "lead_y")
 STEERING = ("delta",)
 HEADING = ("theta",)
 
+# Controller diagnostics by scale: (panel name, the scalar keys it shows). A key not listed
+# goes to its block's own "diagnostics" panel, so one block's scales stay apart from another's.
+TIMES = ("Controller time (s)", ("wall_time", "solve_time", "step_time", "build_time"))
+DIAGNOSTIC_SCALES = (
+    ("Cost", ("cost", "qp_fval")),
+    ("Iterations, QP solves, fallbacks", ("iterations", "solver_iterations", "qp_solves", "fallbacks")),
+    ("Max slack (m)", ("max_slack",)),
+)
+
 
 def _series(name: str, signals: Sequence[str], wanted: Sequence[str]) -> rrb.TimeSeriesView | None:
     paths = [f"/signals/{rr.escape_entity_path_part(s)}" for s in wanted if s in signals]
     if not paths:
         return None
     return rrb.TimeSeriesView(name=name, origin="/signals", contents=paths)
+
+
+def _controller_views(blocks: Sequence[str]) -> tuple[rrb.View, list[rrb.View]]:
+    """The time panel and the diagnostics tabs (one per scale, then one per block for the rest)."""
+
+    def paths(keys: Sequence[str]) -> list[str]:
+        return [f"/controllers/{b}/{k}" for b in blocks for k in keys]
+
+    name, keys = TIMES
+    timing = rrb.TimeSeriesView(name=name, origin="/controllers", contents=paths(keys))
+    tabs = [rrb.TimeSeriesView(name=n, origin="/controllers", contents=paths(k)) for n, k in DIAGNOSTIC_SCALES]
+    known = keys + tuple(k for _, ks in DIAGNOSTIC_SCALES for k in ks)
+    for b in blocks:
+        rest = [f"/controllers/{b}/**", *(f"- /controllers/{b}/{k}" for k in known)]
+        tabs.append(rrb.TimeSeriesView(name=f"{b} diagnostics", origin="/controllers", contents=rest))
+    return timing, tabs
 
 
 def build_blueprint(
@@ -47,7 +75,6 @@ def build_blueprint(
     road_width = geometry.n_lanes * geometry.lane_width
     # The map is drawn with y flipped (the viewer's 2-D y axis points down), so the road
     # occupies y in [-road_width, 0] in the frames these views look from.
-    overview = rrb.Spatial2DView(name="Road (whole run)", origin="/", contents="/map/**")
     follow = rrb.Spatial2DView(
         name="Road around ego (x relative to ego)",
         origin="/map_relative",
@@ -57,6 +84,8 @@ def build_blueprint(
             y_range=[-road_width - FOLLOW_MARGIN, FOLLOW_MARGIN],
         ),
     )
+    overview = rrb.Spatial2DView(name="Road (whole run)", origin="/", contents="/map/**")
+    road = rrb.Tabs(follow, overview, active_tab=0)
 
     series = [
         v
@@ -72,15 +101,8 @@ def build_blueprint(
     controllers: list[rrb.View | rrb.Container] = []
     tabs: list[rrb.View] = []
     if blocks:
-        timing = [f"/controllers/{b}/wall_time" for b in blocks]
-        controllers.append(rrb.TimeSeriesView(name="Controller wall time (s)", origin="/controllers", contents=timing))
-        tabs.append(
-            rrb.TimeSeriesView(
-                name="Controller diagnostics",
-                origin="/controllers",
-                contents=["$origin/**", *(f"- {p}" for p in timing)],
-            )
-        )
+        timing, tabs = _controller_views(blocks)
+        controllers.append(timing)
     if rest:
         tabs.append(rrb.TimeSeriesView(name="Other signals", origin="/signals", contents=rest))
     if tabs:
@@ -90,7 +112,7 @@ def build_blueprint(
     )
     lower = rrb.Horizontal(rrb.Vertical(*series), rrb.Vertical(*controllers)) if series else rrb.Vertical(*controllers)
     # Panels collapsed: the views get the screen; the simplified time panel still scrubs.
-    return rrb.Blueprint(rrb.Vertical(overview, follow, lower, row_shares=[1, 2, 5]), collapse_panels=True)
+    return rrb.Blueprint(rrb.Vertical(road, lower, row_shares=[2, 5]), collapse_panels=True)
 
 
 # --- sending it cheaply ---------------------------------------------------------------------
