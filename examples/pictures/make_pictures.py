@@ -1,7 +1,7 @@
 """Make the README's pictures from real runs: the Fig. 10 overtake plot and a screenshot of a
 recording in Rerun's web viewer (rendered in headless Chromium).
 
-    pip install -e '.[pictures]'          # playwright; Chromium itself: apt-get install chromium
+    pip install -e '.[pictures]'          # playwright; Chromium: apt-get install -y chromium
     python examples/pictures/make_pictures.py [--out DIR] [--only fig10|viewer]
 
 Writes ``fig10-overtake.png`` and ``rerun-viewer.png`` into DIR (default: this folder). Not
