@@ -86,8 +86,6 @@ def _free_port() -> int:
 def viewer(out: Path) -> Path:
     """A recording of the sloped-edge MPC's overtake in Rerun's web viewer, with the
     recording's own layout, at VIEWER_TIME."""
-    from playwright.sync_api import sync_playwright  # the `pictures` extra
-
     if not Path(CHROMIUM).exists():
         raise SystemExit(f"{CHROMIUM} not found: apt-get install -y chromium")
     with tempfile.TemporaryDirectory() as tmp:
@@ -102,14 +100,16 @@ def viewer(out: Path) -> Path:
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy"
-            return _screenshot(url, out / "rerun-viewer.png", VIEWER_TIME / result.times[-1], sync_playwright)
+            return _screenshot(url, out / "rerun-viewer.png", VIEWER_TIME / result.times[-1])
         finally:
             server.terminate()
             server.wait(timeout=10)
 
 
-def _screenshot(url: str, path: Path, at: float, sync_playwright) -> Path:
+def _screenshot(url: str, path: Path, at: float) -> Path:
     """The page at ``url`` once drawn, its time cursor at ``at`` (0 = start, 1 = end of the run)."""
+    from playwright.sync_api import Error, sync_playwright  # the `pictures` extra
+
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         try:
@@ -119,7 +119,7 @@ def _screenshot(url: str, path: Path, at: float, sync_playwright) -> Path:
                 try:
                     page.goto(url)
                     break
-                except Exception:  # noqa: BLE001 - playwright's connection errors: retry
+                except Error:  # connection refused while the server starts: retry
                     if time.monotonic() > deadline:
                         raise
                     time.sleep(0.5)
