@@ -42,10 +42,11 @@ def indented_commands(text: str) -> list[str]:
     lines = text.splitlines()
     out: list[str] = []
     for i, line in enumerate(lines):
-        if not re.match(r"^ {4}(\S.*)?testbench ", line) or not line.strip().startswith(("testbench ", "pip ")):
-            continue
         command = line.strip()
-        command = command.split("&& ", 1)[1] if command.startswith("pip ") else command
+        if command.startswith("pip ") and "&& testbench " in command:
+            command = command.split("&& ", 1)[1]
+        if not line.startswith("    ") or not command.startswith("testbench "):
+            continue
         indent = len(line) - len(line.lstrip())
         j = i + 1
         while j < len(lines) and (command.endswith("\\") or (
@@ -78,14 +79,11 @@ def bracketed(synopsis: str) -> set[str]:
     """The options and positionals a synopsis shows inside [...] (optional)."""
     depth, inside, token = 0, set(), ""
     for ch in synopsis + " ":
-        if ch == "[":
-            depth += 1
-        elif ch == "]":
-            depth -= 1
         if ch in " []|":
-            if token and depth > 0 or (token and ch == "]"):
+            if token and depth > 0:
                 inside.add(token)
             token = ""
+            depth += {"[": 1, "]": -1}.get(ch, 0)
         else:
             token += ch
     return inside
