@@ -29,6 +29,8 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 # README blocks that are not a whole file of examples/, and where they are checked instead.
 FRAGMENTS = {
     '[project.entry-points."testbench.controllers"]': "examples/my_controllers/pyproject.toml",
+    # tests/test_user_controller.py adds this table to the built-in overtake
+    "[stanley]                # examples/stanley.py's StanleySettings": "examples/stanley.toml",
 }
 RUN_ELSEWHERE = {
     'controller = "their_pid.fmu"': "tests/test_controller_fmu.py runs this block from the README",
