@@ -31,6 +31,8 @@ FRAGMENTS = {
     '[project.entry-points."testbench.controllers"]': "examples/my_controllers/pyproject.toml",
     # tests/test_user_controller.py adds this table to the built-in overtake
     "[stanley]                # examples/stanley.py's StanleySettings": "examples/stanley.toml",
+    # the README's requirements, added to an overtake of 15 s
+    "[[requirements]]": "examples/requirements.toml",
 }
 RUN_ELSEWHERE = {
     'controller = "their_pid.fmu"': "tests/test_controller_fmu.py runs this block from the README",
@@ -73,11 +75,15 @@ def test_the_annotated_scenario_is_the_built_in_overtake_plus_a_noise_fault():
     builtin = load_scenario("overtake")
     assert [(type(f).__name__, f.signal) for f in example.faults] == [("NoiseFault", "y")]
     assert not builtin.faults
+    judged = [(r.name, r.formula) for r in example.requirements]
+    assert judged == [(r.name, r.formula) for r in builtin.requirements] and len(judged) == 5
     same = dataclasses.replace(example, faults=builtin.faults, description=builtin.description,
-                               source=builtin.source)
+                               source=builtin.source, requirements=builtin.requirements)
     assert same == builtin
-    done = run_cli("run", "--scenario", "examples/scenario.toml", "--no-record")
+    # The scenario's PID breaks eq. (25c), the steering-rate limit (exit 3).
+    done = run_cli("run", "--scenario", "examples/scenario.toml", "--no-record", code=3)
     assert re.search(r"^completed\s+yes$", done.stdout, re.M)
+    assert "requirement violated: eq25c-steering-rate" in done.stderr
 
 
 @pytest.fixture(scope="module")
@@ -171,3 +177,21 @@ def test_the_pictures_script_screenshots_the_web_viewer(tmp_path):
 
     image = matplotlib.image.imread(tmp_path / "rerun-viewer.png")
     assert image.shape[:2] == (1000, 1600)
+
+
+def test_the_requirements_example_is_judged_as_computed_by_hand():
+    """examples/requirements.toml: no collision's robustness is the least clearance of the
+    run (the summary's, computed from the rectangles), and back-in-lane's is the best start
+    t in [0, 12] s of the worst |y - 2.5| over [t, t + 1] s, both ends included."""
+    result = testbench.run(scenario=EXAMPLES / "requirements.toml", record=False)
+    verdicts = {v.name: v for v in result.verdicts}
+    assert set(verdicts) == {"no-collision", "back-in-lane"}
+    assert verdicts["no-collision"].robustness == pytest.approx(result.summary.min_clearance,
+                                                                abs=1e-9)
+    t, y = result.times, result.signals["y"]
+    steps_per_second = round(1 / (t[1] - t[0]))
+    margin = 0.5 - np.abs(y - 2.5)
+    best = max(margin[k:k + steps_per_second + 1].min()
+               for k in range(len(t)) if t[k] <= 12 + 1e-9)
+    assert verdicts["back-in-lane"].robustness == pytest.approx(best, abs=1e-12)
+    assert all(v.holds for v in verdicts.values())

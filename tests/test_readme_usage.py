@@ -174,7 +174,8 @@ def printed_rows(*args: str, cwd: Path, code: int = 0) -> set[str]:
     assert done.returncode == code, done.stderr
     rows = set()
     for line in done.stdout.splitlines():
-        if not line.strip() or line.startswith(("recording:", "summary:")):
+        if not line.strip() or line.startswith(("recording:", "summary:", " ")):  # " ": a
+            # block's entry (a requirement under `requirements`)
             continue
         rows.add(re.split(r"\s{2,}", line, maxsplit=1)[0])
     return rows
