@@ -137,9 +137,8 @@ def test_the_numpy_kernels_give_rtamts_robustness_on_random_formulas() -> None:
         x = np.asarray(data.draw(st.lists(st.floats(-1, 1), min_size=n, max_size=n)))
         y = np.round(x[::-1] * 0.7, 1)  # ties with x happen
         compiled = _compile(Requirement("r", formula, "test"), {"x", "y"}, 0.1)
-        root = compiled.spec.ast.specs[0]
         ours = NumpyVisitor(compiled.spec, 100_000_000).evaluate(
-            root, {alias: {"x": x, "y": y}[name] for name, alias in compiled.aliases.items()})
+            compiled.tree, {alias: {"x": x, "y": y}[name] for name, alias in compiled.aliases.items()})
         stock = _stock_rtamt(formula, t, x, y)
         np.testing.assert_allclose(ours, stock, atol=1e-12, err_msg=formula)
 

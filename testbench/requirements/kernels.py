@@ -12,17 +12,62 @@ over it (rtamt's Python ``min`` gives an order-dependent answer there). Any othe
 (``until``, ``since``, ``rise``, ``prev``, past-time operators) is handed, with its whole
 subtree, to rtamt's own interpreter. ``tests/test_requirements.py`` holds the two equal on
 random formulas and traces.
+
+The visitor walks a ``Node`` tree, plain data made from rtamt's parse (``stl``): a tree
+without a ``source`` (no rtamt node left in it) needs no rtamt to evaluate, and is what the
+parse cache (``parse_cache``) keeps on disk, so that a warm run never imports rtamt.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
 Array = np.ndarray
+
+KERNEL_VERSION = 1
+"""The form of ``Node`` and the kernels' meaning: the parse cache's entries are keyed by it,
+so bump it when either changes."""
+
+
+@dataclass(frozen=True)
+class Node:
+    """One operator of a parsed formula, as the kernels need it: its rtamt class name
+    (``kind``), its operands, and per kind the alias of a ``Variable``, the value of a
+    ``Constant``, the comparison of a ``Predicate`` (rtamt's operator name: ``LESS``,
+    ``GEQ``, ...) or a bounded operator's window in ns. ``source`` is rtamt's node where no
+    kernel applies (its subtree goes to rtamt's interpreter)."""
+
+    kind: str
+    children: tuple[Node, ...] = ()
+    var: str = ""
+    val: float = 0.0
+    op: str = ""
+    begin_ns: Fraction = Fraction(0)
+    end_ns: Fraction = Fraction(0)
+    source: Any = None
+
+    def walk(self) -> Iterator[Node]:
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+    def to_data(self) -> list[Any]:
+        """JSON-ready: [kind, children, var, val, op, begin_ns, end_ns] (no ``source``)."""
+        return [self.kind, [c.to_data() for c in self.children], self.var, self.val,
+                self.op, str(self.begin_ns), str(self.end_ns)]
+
+    @classmethod
+    def from_data(cls, data: list[Any]) -> Node:
+        kind, children, var, val, op, begin, end = data
+        if kind not in KERNELS:
+            raise ValueError(f"no kernel for {kind!r}")
+        return cls(str(kind), tuple(cls.from_data(c) for c in children), str(var),
+                   float(val), str(op), Fraction(begin), Fraction(end))
 
 
 def window(x: Array, begin: int, end: int, op: Callable[[Array, Array], Array],
@@ -41,35 +86,30 @@ def window(x: Array, begin: int, end: int, op: Callable[[Array, Array], Array],
 
 
 class NumpyVisitor:
-    """Evaluates a parsed rtamt specification's nodes on numpy signals."""
+    """Evaluates a ``Node`` tree on numpy signals; ``spec`` is rtamt's parsed specification,
+    needed only by a tree with ``source`` nodes (None for a tree from the parse cache)."""
 
     def __init__(self, spec: Any, period_ns: int) -> None:
         self.spec = spec
         self.period = Fraction(period_ns)
         self.signals: dict[str, Array] = {}
         self._fallback: Any = None
-        self._kernels = _kernels()
 
-    def evaluate(self, node: Any, signals: dict[str, Array]) -> Array:
+    def evaluate(self, node: Node, signals: dict[str, Array]) -> Array:
         """The robustness of ``node`` at every sample of ``signals`` (alias -> array)."""
         self.signals = signals
         self.length = len(next(iter(signals.values()))) if signals else 0
         return self.visit(node)
 
-    def visit(self, node: Any) -> Array:
-        kernel = self._kernels.get(type(node).__name__)
-        if kernel is None or (type(node).__name__ == "Variable" and node.field):
-            return self._rtamt(node)
-        return kernel(self, node)
+    def visit(self, node: Node) -> Array:
+        if node.source is not None:
+            return self._rtamt(node.source)
+        return KERNELS[node.kind](self, node)
 
-    def bounds(self, node: Any) -> tuple[int, int]:
+    def bounds(self, node: Node) -> tuple[int, int]:
         """A bounded operator's window in samples (its bounds are whole samples: checked
         when the formula was compiled)."""
-        unit = self.spec.ast.U
-        default = self.spec.ast.unit
-        begin = Fraction(node.begin) * unit[node.begin_unit or node.end_unit or default]
-        end = Fraction(node.end) * unit[node.end_unit or default]
-        return int(begin / self.period), int(end / self.period)
+        return int(node.begin_ns / self.period), int(node.end_ns / self.period)
 
     def _rtamt(self, node: Any) -> Array:
         """rtamt's own interpreter on this subtree (fresh lists: it pads them in place)."""
@@ -83,26 +123,23 @@ class NumpyVisitor:
         return np.asarray(self._fallback.visit(node, self.length), dtype=float)
 
 
-def _kernels() -> dict[str, Callable[[NumpyVisitor, Any], Array]]:
-    from rtamt.semantics.enumerations.comp_oper import StlComparisonOperator as Op
-
-    def unary(f: Callable[[Array], Array]) -> Callable[[NumpyVisitor, Any], Array]:
+def _kernels() -> dict[str, Callable[[NumpyVisitor, Node], Array]]:
+    def unary(f: Callable[[Array], Array]) -> Callable[[NumpyVisitor, Node], Array]:
         return lambda v, node: f(v.visit(node.children[0]))
 
-    def binary(f: Callable[[Array, Array], Array]) -> Callable[[NumpyVisitor, Any], Array]:
+    def binary(f: Callable[[Array, Array], Array]) -> Callable[[NumpyVisitor, Node], Array]:
         return lambda v, node: f(v.visit(node.children[0]), v.visit(node.children[1]))
 
-    def predicate(v: NumpyVisitor, node: Any) -> Array:
+    def predicate(v: NumpyVisitor, node: Node) -> Array:
         left, right = v.visit(node.children[0]), v.visit(node.children[1])
-        op = node.operator.value
-        if op in (Op.LESS.value, Op.LEQ.value):
+        if node.op in ("LESS", "LEQ"):
             return right - left
-        if op in (Op.GREATER.value, Op.GEQ.value):
+        if node.op in ("GREATER", "GEQ"):
             return left - right
-        return -np.abs(left - right) if op == Op.EQ.value else np.abs(left - right)
+        return -np.abs(left - right) if node.op == "EQ" else np.abs(left - right)
 
     def timed(op: Callable[[Array, Array], Array], fill: float):
-        def kernel(v: NumpyVisitor, node: Any) -> Array:
+        def kernel(v: NumpyVisitor, node: Node) -> Array:
             begin, end = v.bounds(node)
             return window(v.visit(node.children[0]), begin, end, op, fill)
         return kernel
@@ -112,7 +149,7 @@ def _kernels() -> dict[str, Callable[[NumpyVisitor, Any], Array]]:
 
     return {
         "Variable": lambda v, node: np.asarray(v.signals[node.var], dtype=float),
-        "Constant": lambda v, node: np.full(v.length, float(node.val)),
+        "Constant": lambda v, node: np.full(v.length, node.val),
         "Predicate": predicate,
         "Abs": unary(np.abs), "Sqrt": unary(np.sqrt), "Exp": unary(np.exp),
         "Pow": binary(np.power), "Addition": binary(np.add),
@@ -127,3 +164,7 @@ def _kernels() -> dict[str, Callable[[NumpyVisitor, Any], Array]]:
         "TimedAlways": timed(np.fmin, np.inf),
         "TimedEventually": timed(np.fmax, -np.inf),
     }
+
+
+KERNELS = _kernels()
+"""rtamt node class name -> its numpy kernel."""

@@ -1,6 +1,6 @@
 """STL formulas parsed and judged by rtamt, in discrete time at the trace's sampling period.
 
-rtamt parses a formula (once per process) and defines what it means; its tree is evaluated
+rtamt parses a formula (once per machine: ``parse_cache``) and defines what it means; its tree is evaluated
 by the numpy kernels of ``kernels`` (rtamt's own interpreter for the operators they do not
 cover). The trace is sampled at the base step (0.01 s) and read in rtamt's discrete time at
 that period: a time bound in seconds (``eventually[0:12]``, ``always[0:1.5]``) covers the
@@ -8,7 +8,8 @@ samples within it, both ends included (``[0:1]`` is 101 samples at 0.01 s) and m
 whole number of samples. A bounded window that runs past the end of the trace is cut there
 (``always`` judges what is left, ``eventually`` fails unless it happened).
 
-rtamt (and its ANTLR runtime) is imported on first use, never when no requirement is set.
+rtamt (and its ANTLR runtime) is imported on first use, never when no requirement is set,
+nor when every formula's parse is in the parse cache (``parse_cache``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ import logging
 import re
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -28,7 +28,9 @@ import numpy as np
 
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
-from testbench.requirements.kernels import NumpyVisitor
+from testbench.requirements import parse_cache
+from testbench.requirements.kernels import KERNELS, Node, NumpyVisitor
+from testbench.requirements.parse_cache import Parsed
 from testbench.requirements.requirement import HOLDS_AT, Requirement, Verdict
 
 NS_PER_S = 1_000_000_000
@@ -86,7 +88,14 @@ def _identifier_tokens(formula: str) -> list[Any]:
 
 def signals_of(requirement: Requirement) -> list[str]:
     """The signal names a requirement's formula reads, in order."""
-    return list(_aliased(requirement.formula)[1])
+    kept = _kept(requirement.formula)
+    return list((kept.aliases if kept else _aliased(requirement.formula)[1]))
+
+
+@functools.lru_cache(maxsize=256)
+def _kept(formula: str) -> Parsed | None:
+    """The parse cache's entry for ``formula``, read once per process."""
+    return parse_cache.load(formula)
 
 
 @functools.lru_cache(maxsize=256)
@@ -102,47 +111,44 @@ def _aliased(formula: str) -> tuple[str, dict[str, str]]:
     return "".join(text) + formula[end:], aliases
 
 
-@dataclass(frozen=True)
-class _Compiled:
-    """A parsed formula: rtamt's specification and signal -> alias (``_aliased``)."""
+def _compile(requirement: Requirement, known: set[str], period: float | None) -> Parsed:
+    """The parsed formula (from the parse cache, else rtamt's), its signals checked against
+    ``known`` and (with ``period``) its time bounds against the sampling period."""
+    compiled = _kept(requirement.formula)
+    if compiled is None:
+        formula, aliases = _aliased(requirement.formula)  # cached: do not change it
+        _check_signals(requirement, aliases, known)
+        with _quiet():
+            from rtamt import RTAMTException
+        try:
+            compiled = _parse(requirement.formula, formula, tuple(aliases.items()))
+        except RTAMTException as error:
+            raise ScenarioError(f"{requirement.where}: {_message(error)}") from None
+    else:
+        _check_signals(requirement, compiled.aliases, known)
+    if period is not None:
+        step = Fraction(round(period * NS_PER_S))
+        for bound, unit, ns in compiled.time_bounds:
+            if (ns / step).denominator != 1:
+                raise ScenarioError(
+                    f"{requirement.where}: time bound {bound:g} {unit or 's'} is not a "
+                    f"whole number of samples (the trace is sampled every {period:g} s)")
+    return compiled
 
-    spec: Any
-    aliases: dict[str, str]
 
-
-def _compile(requirement: Requirement, known: set[str], period: float | None) -> _Compiled:
-    """The parsed formula, its signals checked against ``known`` and (with ``period``) its
-    time bounds against the sampling period."""
-    formula, aliases = _aliased(requirement.formula)  # cached: do not change it
+def _check_signals(requirement: Requirement, aliases: Mapping[str, str],
+                   known: set[str]) -> None:
     for name in aliases:
         if name not in known:
             raise ScenarioError(f"{requirement.where}: unknown signal {name!r}"
                                 f"{did_you_mean(name, [*known, *OPERATORS])}; "
                                 f"signals: {', '.join(sorted(known))}")
-    with _quiet():
-        from rtamt import RTAMTException
-    try:
-        compiled = _parse(formula, tuple(aliases.items()))
-    except RTAMTException as error:
-        raise ScenarioError(f"{requirement.where}: {_message(error)}") from None
-    if period is not None:
-        step = Fraction(round(period * NS_PER_S))
-        spec = compiled.spec
-        for node in _nodes(spec.ast.specs[0]):
-            if hasattr(node, "begin") and hasattr(node, "end"):
-                for bound, unit in ((node.begin, node.begin_unit), (node.end, node.end_unit)):
-                    ns = Fraction(bound) * spec.ast.U[unit or spec.ast.unit]
-                    if (ns / step).denominator != 1:
-                        raise ScenarioError(
-                            f"{requirement.where}: time bound {float(bound):g} "
-                            f"{unit or 's'} is not a whole number of samples "
-                            f"(the trace is sampled every {period:g} s)")
-    return compiled
 
 
 @functools.lru_cache(maxsize=256)
-def _parse(formula: str, aliases: tuple[tuple[str, str], ...]) -> _Compiled:
-    """rtamt's parse of an aliased formula, once per process (a sweep's runs share it)."""
+def _parse(original: str, formula: str, aliases: tuple[tuple[str, str], ...]) -> Parsed:
+    """rtamt's parse of an aliased formula, once per process (a sweep's runs share it),
+    kept in the parse cache under the ``original`` text for the next process."""
     with _quiet():
         import rtamt
 
@@ -151,10 +157,39 @@ def _parse(formula: str, aliases: tuple[tuple[str, str], ...]) -> _Compiled:
             spec.declare_var(alias, "float")
         spec.spec = formula
         spec.parse()
-    return _Compiled(spec, dict(aliases))
+    root = spec.ast.specs[0]
+    time_bounds = tuple(
+        (float(bound), unit or "", Fraction(bound) * spec.ast.U[unit or spec.ast.unit])
+        for node in _nodes(root) if hasattr(node, "begin") and hasattr(node, "end")
+        for bound, unit in ((node.begin, node.begin_unit), (node.end, node.end_unit)))
+    parsed = Parsed(formula, dict(aliases), _plain(root, spec.ast), time_bounds, spec)
+    parse_cache.store(original, parsed)
+    return parsed
 
 
-def _judge(requirement: Requirement, compiled: _Compiled, period: float, t: np.ndarray,
+def _plain(node: Any, ast: Any) -> Node:
+    """rtamt's tree as the kernels' ``Node`` tree; a node without a kernel keeps its rtamt
+    subtree as ``source``."""
+    kind = type(node).__name__
+    if kind not in KERNELS or (kind == "Variable" and node.field):
+        return Node(kind, source=node)
+    children = tuple(_plain(child, ast) for child in node.children)
+    if kind == "Variable":
+        return Node(kind, var=node.var)
+    if kind == "Constant":
+        return Node(kind, val=float(node.val))
+    if kind == "Predicate":  # its operator's enum is not rtamt's public one: by value
+        from rtamt.semantics.enumerations.comp_oper import StlComparisonOperator
+
+        return Node(kind, children, op=StlComparisonOperator(node.operator.value).name)
+    if kind in ("TimedAlways", "TimedEventually"):
+        begin = Fraction(node.begin) * ast.U[node.begin_unit or node.end_unit or ast.unit]
+        end = Fraction(node.end) * ast.U[node.end_unit or ast.unit]
+        return Node(kind, children, begin_ns=begin, end_ns=end)
+    return Node(kind, children)
+
+
+def _judge(requirement: Requirement, compiled: Parsed, period: float, t: np.ndarray,
            signals: Mapping[str, np.ndarray]) -> Verdict:
     """Robustness, verdict and time of violation of one parsed formula on the trace."""
     n = len(t)
@@ -164,8 +199,8 @@ def _judge(requirement: Requirement, compiled: _Compiled, period: float, t: np.n
     visitor = NumpyVisitor(compiled.spec, round(period * NS_PER_S))
     values = {alias: np.asarray(signals[name], dtype=float)
               for name, alias in compiled.aliases.items()}
-    root = compiled.spec.ast.specs[0]
-    kind = type(root).__name__
+    root = compiled.tree
+    kind = root.kind
     with _quiet():
         if kind in ("Always", "TimedAlways"):  # its body's margin over time, min in the window
             rho = visitor.evaluate(root.children[0], values)
