@@ -25,7 +25,7 @@ from testbench.assembly.requirement_signals import requirement_signals  # noqa: 
 from testbench.assembly.runner import scene_geometry  # noqa: E402
 from testbench.config.scenario import load_scenario  # noqa: E402
 from testbench.requirements import evaluate, signals_of  # noqa: E402
-from testbench.requirements.stl import _compile, sampling_period  # noqa: E402
+from testbench.requirements.stl import _aliased, _parse, sampling_period  # noqa: E402
 
 
 def timed(fn) -> float:
@@ -70,7 +70,8 @@ def main() -> None:
 
     def stock() -> None:  # rtamt's own interpreter, the same parsed formulas
         for r in spec.requirements:
-            compiled = _compile(r, set(signals), period)
+            formula, aliases = _aliased(r.formula)  # rtamt's parse: the cache's has no spec
+            compiled = _parse(r.formula, formula, tuple(aliases.items()))
             data = {"time": signals["t"].tolist()}
             data.update({a: signals[n].tolist() for n, a in compiled.aliases.items()})
             compiled.spec.set_sampling_period(round(period * 1e9), "ns", 0.1)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -18,11 +19,12 @@ ROOT = Path(__file__).resolve().parent.parent
 NOT_FOR_A_PLAIN_RUN = (
     "control", "scipy", "casadi", "matplotlib", "pyarrow", "pandas", "dask", "distributed",
     "rerun", "numpy.ma", "importlib.metadata", "testbench.recording", "testbench.config.ssp",
-    "lxml",
+    "lxml", "rtamt", "antlr4",
 )
 """Packages and modules a run without recording, with a built-in controller, never needs
 (numpy.ma comes with np.median/np.percentile; importlib.metadata with the entry points;
-lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its build)."""
+lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its build;
+rtamt and its ANTLR runtime once every requirement's parse is in the parse cache)."""
 
 STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand",
                  "testbench.studies.reproduce.targets"} | {
@@ -38,16 +40,22 @@ VERDICT_EXIT = {"pid": 3, "mpc-sloped": 0}
 def modules_after(*argv: str) -> tuple[int, set[str]]:
     """The exit code of ``testbench ARGV`` run in a fresh interpreter, and every module
     loaded by the time it returned."""
+    exit_code, modules, _ = run_in_a_fresh_interpreter(*argv)
+    return exit_code, modules
+
+
+def run_in_a_fresh_interpreter(*argv: str) -> tuple[int, set[str], str]:
+    """``modules_after``, and what the command printed."""
     code = ("import contextlib, io, json, sys\n"
             "from testbench.cli import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "with contextlib.redirect_stdout(io.StringIO()) as printed:\n"
             f"    code = main({list(argv)!r})\n"
-            "print(json.dumps([code, sorted(sys.modules)]))\n")
+            "print(json.dumps([code, sorted(sys.modules), printed.getvalue()]))\n")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, env=env, check=True).stdout
-    exit_code, modules = json.loads(out.splitlines()[-1])
-    return exit_code, set(modules)
+    exit_code, modules, printed = json.loads(out.splitlines()[-1])
+    return exit_code, set(modules), printed
 
 
 def unwanted(modules: set[str]) -> list[str]:
@@ -72,3 +80,18 @@ def test_a_recorded_run_does_load_rerun(tmp_path):
                                        str(tmp_path / "run.rrd"))
     assert exit_code == VERDICT_EXIT["pid"]
     assert "rerun" in modules and "testbench.recording" in modules
+
+
+def test_a_cold_run_parses_with_rtamt_and_a_warm_one_gives_the_same_verdicts(fmu_cache):
+    """The parse cache's two sides, whole processes: the first run after the cache is emptied
+    parses the scenario's requirements with rtamt; the next loads no rtamt and prints the
+    same verdicts (the check above alone would pass if requirements were never parsed)."""
+    shutil.rmtree(fmu_cache / "stl", ignore_errors=True)
+    runs = [run_in_a_fresh_interpreter("run", "--no-record", "--duration", "3")
+            for _ in range(2)]
+    (cold_exit, cold, cold_out), (warm_exit, warm, warm_out) = runs
+    assert "rtamt" in cold and "antlr4" in cold
+    assert "rtamt" not in warm and "antlr4" not in warm
+    assert warm_exit == cold_exit == VERDICT_EXIT["pid"]
+    verdicts = [out.split("\nrequirements\n")[1] for out in (cold_out, warm_out)]
+    assert verdicts[0] == verdicts[1] and "VIOLATED" in verdicts[0]
