@@ -43,7 +43,7 @@ def timed(command: list[str], tree: Path | None) -> tuple[float, float]:
     _, status, usage = os.wait4(process.pid, 0)
     wall = time.perf_counter() - start
     process.returncode = os.waitstatus_to_exitcode(status)
-    if process.returncode != 0:
+    if process.returncode not in (0, 3):  # 3: a requirement violated (PID's eq. (25c))
         raise SystemExit(f"{' '.join(command)} failed: {process.stderr.read().decode()}")
     process.stderr.close()
     return usage.ru_utime + usage.ru_stime, wall

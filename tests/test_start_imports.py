@@ -95,3 +95,22 @@ def test_a_cold_run_parses_with_rtamt_and_a_warm_one_gives_the_same_verdicts(fmu
     assert warm_exit == cold_exit == VERDICT_EXIT["pid"]
     verdicts = [out.split("\nrequirements\n")[1] for out in (cold_out, warm_out)]
     assert verdicts[0] == verdicts[1] and "VIOLATED" in verdicts[0]
+
+
+def test_a_run_judged_by_requirements_keeps_the_compiled_tick_loop(monkeypatch):
+    """The requirement monitor judges the trace at the end: it must take rows in stretches,
+    or every run with requirements (the overtake's five) falls back to the Python loop."""
+    import testbench
+    from testbench.master import algorithm
+
+    loops = []
+
+    def recorded(run):
+        loops.append(compiled_loop(run))
+        return loops[-1]
+
+    compiled_loop = algorithm.compiled_loop
+    monkeypatch.setattr(algorithm, "compiled_loop", recorded)
+    result = testbench.run(controller="pid", scenario="overtake", record=False)
+    assert len(result.verdicts) == 5
+    assert loops and loops[0] is not None

@@ -188,6 +188,10 @@ class RequirementMonitor:
     def step_complete(self, tick: int) -> None:
         pass
 
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows in stretches are as good: the verdicts are made from the trace at the end,
+        and without this the run would leave the compiled tick loop for Python's."""
+
     def block_stepped(self, tick, block, wall_time: float) -> None:
         pass
 
