@@ -214,6 +214,27 @@ def test_cache_rebuilds_after_an_edit_in_place_in_the_same_process(cache, monkey
     assert after.name.split("-")[-1] == source_hash("kinematic-bicycle", 2)[:16] + ".fmu"
 
 
+def test_two_source_trees_sharing_the_cache_each_keep_their_stamp(cache, tmp_path,
+                                                                   monkeypatch):
+    """Two checkouts (or a branch switched back and forth) using one cache: neither may
+    make the other hash its sources again (an XML parse and every file read) at each run."""
+    trees = [tmp_path / "one", tmp_path / "two"]
+    for tree in trees:
+        shutil.copytree(SOURCE_DIR, tree, ignore=shutil.ignore_patterns("__pycache__"))
+    built = []
+    for tree in trees:
+        _with_sources(monkeypatch, tree)
+        built.append(cached_fmu("kinematic-bicycle", 2))
+    build._HASHES.clear()  # the next process
+
+    def refuse(*_):
+        raise AssertionError("the sources were hashed again")
+    monkeypatch.setattr(build, "source_hash", refuse)
+    for tree, fmu in zip(trees, built):
+        _with_sources(monkeypatch, tree)
+        assert cached_fmu("kinematic-bicycle", 2) == fmu
+
+
 def test_a_damaged_or_stale_kept_description_or_stamp_is_not_believed(cache):
     """A built FMU's parsed description and its source stamp are kept beside it for the
     next process; garbage there, or a description of another FMU, must not be used."""

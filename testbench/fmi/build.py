@@ -180,6 +180,11 @@ def cached_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3) -> Path:
     return target
 
 
+_STAMPS_KEPT = 16
+"""Stamps kept per model and FMI version: two checkouts (or a branch switched back and
+forth) sharing the cache each keep theirs, instead of hashing again at every turn."""
+
+
 def _known_hash(spec, fmi_version: int, stamps: Path) -> str:
     """The source hash (16 digits) of ``spec``'s build, remembered by the stat of its files
     in this process and in ``stamps`` for the next: hashing parses the model description
@@ -189,14 +194,17 @@ def _known_hash(spec, fmi_version: int, stamps: Path) -> str:
     key = _HASHES.get(stamp)
     if key is not None:
         return key
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        key = json.loads(stamps.read_text()).get(stamp)
+    known: dict = {}
+    with contextlib.suppress(OSError, ValueError):
+        known = json.loads(stamps.read_text())
+    key = known.get(stamp) if isinstance(known, dict) else None
     if not isinstance(key, str):
         key = source_hash(spec.name, fmi_version)[:16]
+        kept = list(known.items())[-(_STAMPS_KEPT - 1):] if isinstance(known, dict) else []
         with contextlib.suppress(OSError):
             stamps.parent.mkdir(parents=True, exist_ok=True)
             temporary = stamps.with_name(f".{stamps.name}.{os.getpid()}")
-            temporary.write_text(json.dumps({stamp: key}))
+            temporary.write_text(json.dumps({**dict(kept), stamp: key}))
             os.replace(temporary, stamps)  # atomic: sweep workers may write it at once
     _HASHES[stamp] = key
     return key

@@ -17,7 +17,6 @@ from __future__ import annotations
 import contextlib
 import functools
 import io
-import logging
 import re
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
@@ -201,7 +200,9 @@ def _judge(requirement: Requirement, compiled: Parsed, period: float, t: np.ndar
               for name, alias in compiled.aliases.items()}
     root = compiled.tree
     kind = root.kind
-    with _quiet():
+    quiet = _quiet() if any(node.source is not None for node in root.walk()) else \
+        contextlib.nullcontext()
+    with quiet:  # rtamt's interpreter: only for the operators left to it
         if kind in ("Always", "TimedAlways"):  # its body's margin over time, min in the window
             rho = visitor.evaluate(root.children[0], values)
             first, last = visitor.bounds(root) if kind == "TimedAlways" else (0, n - 1)
@@ -241,6 +242,8 @@ def _message(error: Exception) -> str:
 def _quiet():
     """rtamt prints a version note of its ANTLR code, logs implicit declarations, and its
     ANTLR code imports the deprecated typing.io."""
+    import logging  # 2 ms, for rtamt only: a run whose parses are cached needs none of this
+
     logger = logging.getLogger()
     level = logger.level
     logger.setLevel(logging.ERROR)
