@@ -96,6 +96,9 @@ def test_a_warm_parse_gives_the_cold_parses_errors(cache, monkeypatch) -> None:
 @pytest.mark.parametrize("damage", [b"", b"{not json", b'{"formula": "always (x > 0.2)"}',
                                     b'{"formula": "always (x > 0.2)", "aliased": "x", '
                                     b'"aliases": [], "tree": ["Until", [], "", 0, "", "0", "0"],'
+                                    b' "time_bounds": []}',
+                                    b'{"formula": "always (x > 0.2)", "aliased": "x", '
+                                    b'"aliases": [], "tree": ["Always", [], "", 0, "", "0", "0"],'
                                     b' "time_bounds": []}'])
 def test_a_damaged_entry_is_parsed_again_and_rewritten(cache, damage) -> None:
     signals = trace()

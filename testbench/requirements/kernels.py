@@ -64,8 +64,8 @@ class Node:
     @classmethod
     def from_data(cls, data: list[Any]) -> Node:
         kind, children, var, val, op, begin, end = data
-        if kind not in KERNELS:
-            raise ValueError(f"no kernel for {kind!r}")
+        if kind not in KERNELS or len(children) != ARITY.get(kind, 1):
+            raise ValueError(f"not a kernel's node: {kind!r} of {len(children)} operands")
         return cls(str(kind), tuple(cls.from_data(c) for c in children), str(var),
                    float(val), str(op), Fraction(begin), Fraction(end))
 
@@ -168,3 +168,9 @@ def _kernels() -> dict[str, Callable[[NumpyVisitor, Node], Array]]:
 
 KERNELS = _kernels()
 """rtamt node class name -> its numpy kernel."""
+
+ARITY = {"Variable": 0, "Constant": 0, **dict.fromkeys(
+    ("Predicate", "Pow", "Addition", "Subtraction", "Multiplication", "Division",
+     "Conjunction", "Disjunction", "Implies", "Iff", "Xor"), 2)}
+"""Each kernel's number of operands (1 unless listed): what of rtamt's children a tree
+keeps (rtamt's nodes may list an operand twice), and what a cache entry must hold."""

@@ -28,7 +28,7 @@ import numpy as np
 from testbench.core.errors import ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.requirements import parse_cache
-from testbench.requirements.kernels import KERNELS, Node, NumpyVisitor
+from testbench.requirements.kernels import ARITY, KERNELS, Node, NumpyVisitor
 from testbench.requirements.parse_cache import Parsed
 from testbench.requirements.requirement import HOLDS_AT, Requirement, Verdict
 
@@ -172,7 +172,7 @@ def _plain(node: Any, ast: Any) -> Node:
     kind = type(node).__name__
     if kind not in KERNELS or (kind == "Variable" and node.field):
         return Node(kind, source=node)
-    children = tuple(_plain(child, ast) for child in node.children)
+    children = tuple(_plain(child, ast) for child in node.children[:ARITY.get(kind, 1)])
     if kind == "Variable":
         return Node(kind, var=node.var)
     if kind == "Constant":
