@@ -1,12 +1,13 @@
 """STL formulas parsed and judged by rtamt, in discrete time at the trace's sampling period.
 
-rtamt parses a formula (once per machine: ``parse_cache``) and defines what it means; its tree is evaluated
-by the numpy kernels of ``kernels`` (rtamt's own interpreter for the operators they do not
-cover). The trace is sampled at the base step (0.01 s) and read in rtamt's discrete time at
-that period: a time bound in seconds (``eventually[0:12]``, ``always[0:1.5]``) covers the
-samples within it, both ends included (``[0:1]`` is 101 samples at 0.01 s) and must be a
-whole number of samples. A bounded window that runs past the end of the trace is cut there
-(``always`` judges what is left, ``eventually`` fails unless it happened).
+rtamt parses a formula (once per machine: ``parse_cache``) and defines what it means; its
+tree is evaluated by the numpy kernels of ``kernels`` (rtamt's own interpreter for the
+operators they do not cover). The trace is sampled at the base step (0.01 s) and read in
+rtamt's discrete time at that period: a time bound in seconds (``eventually[0:12]``,
+``always[0:1.5]``) covers the samples within it, both ends included (``[0:1]`` is 101
+samples at 0.01 s) and must be a whole number of samples. A bounded window that runs past
+the end of the trace is cut there (``always`` judges what is left, ``eventually`` fails
+unless it happened).
 
 rtamt (and its ANTLR runtime) is imported on first use, never when no requirement is set,
 nor when every formula's parse is in the parse cache (``parse_cache``).
@@ -88,7 +89,7 @@ def _identifier_tokens(formula: str) -> list[Any]:
 def signals_of(requirement: Requirement) -> list[str]:
     """The signal names a requirement's formula reads, in order."""
     kept = _kept(requirement.formula)
-    return list((kept.aliases if kept else _aliased(requirement.formula)[1]))
+    return list(kept.aliases if kept else _aliased(requirement.formula)[1])
 
 
 @functools.lru_cache(maxsize=256)
