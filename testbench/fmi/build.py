@@ -194,17 +194,18 @@ def _known_hash(spec, fmi_version: int, stamps: Path) -> str:
     key = _HASHES.get(stamp)
     if key is not None:
         return key
-    known: dict = {}
+    known = None
     with contextlib.suppress(OSError, ValueError):
         known = json.loads(stamps.read_text())
-    key = known.get(stamp) if isinstance(known, dict) else None
+    known = known if isinstance(known, dict) else {}
+    key = known.get(stamp)
     if not isinstance(key, str):
         key = source_hash(spec.name, fmi_version)[:16]
-        kept = list(known.items())[-(_STAMPS_KEPT - 1):] if isinstance(known, dict) else []
+        kept = dict(list(known.items())[-(_STAMPS_KEPT - 1):])
         with contextlib.suppress(OSError):
             stamps.parent.mkdir(parents=True, exist_ok=True)
             temporary = stamps.with_name(f".{stamps.name}.{os.getpid()}")
-            temporary.write_text(json.dumps({**dict(kept), stamp: key}))
+            temporary.write_text(json.dumps({**kept, stamp: key}))
             os.replace(temporary, stamps)  # atomic: sweep workers may write it at once
     _HASHES[stamp] = key
     return key
