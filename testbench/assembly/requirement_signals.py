@@ -189,8 +189,8 @@ class RequirementMonitor:
         pass
 
     def steps_complete(self, first: int, last: int) -> None:
-        """Rows in stretches are as good as one by one: the formulas are judged at the end
-        (so the compiled loop may run with requirements)."""
+        """Rows in stretches are as good: the verdicts are made from the trace at the end,
+        and without this the run would leave the compiled tick loop for Python's."""
 
     def block_stepped(self, tick, block, wall_time: float) -> None:
         pass
