@@ -1,6 +1,7 @@
 """Issue 15, goal 1: the marginal cost of one 0.01 s plant tick.
 
-The 12 s PID overtake (one FMU, the lead car, a 0.1 s controller, recording off) is run for
+The 12 s PID overtake (one FMU, the lead car, a 0.1 s controller, recording off, without
+the scenario's requirements: ``requirements=[]``; with them as one more case) is run for
 120 s and for 12 s; (t_120 - t_12) / 10800 is the cost of one tick, everything included
 (controller calls, trace, observers), without the fixed cost of a run. Measured, interleaved
 repeat by repeat, for:
@@ -13,18 +14,27 @@ repeat by repeat, for:
   C call for the whole run: set + doStep + get + the trace row per tick).
 
 The two PID cases are also timed inside the master alone (``simulate``: the tick loop, the
-controller calls, the trace), without the setup and the summary of the run around it.
+controller calls, the trace) and inside the summary alone (the runner's ``_signals``, the
+trace's columns, and ``summarize``: clearance, lateral acceleration, the road), the two
+parts of the run that grow with its length; and ``summarize`` alone, called on a run's own
+trace outside the run. With ``--summary-of REV`` these are also timed with the summary of
+git revision REV (its ``metrics.summarize`` and its runner's ``_signals``, e.g. ``main``),
+interleaved: the baseline of the same run; the bench checks that both summaries of the
+120 s run are equal.
 Prints median, p95 and max per tick (us) and the ratios of the medians.
 
-    python benchmarks/bench_tick.py [--repeats N] [--all-cores]
+    python benchmarks/bench_tick.py [--repeats N] [--all-cores] [--summary-of REV]
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import os
+import subprocess
 import sys
 import time
+import types
 from collections.abc import Callable
 from pathlib import Path
 
@@ -42,41 +52,139 @@ from testbench.master.algorithm import simulate  # noqa: E402
 from testbench.master.fast_loop import OFF_VARIABLE  # noqa: E402
 
 SHORT, LONG, DT = 12.0, 120.0, 0.01
+NO_REQUIREMENTS = ("requirements=[]",)
+"""The tick as the goal states it: the run without the scenario's requirements, which are
+judged on the whole trace at the end (their own case below)."""
 TICKS = round((LONG - SHORT) / DT)
 
 
-class MasterClock:
-    """Time spent in the master (``simulate``) during the last ``testbench.run``: wraps the
-    runner's reference to it, so the rest of the run (setup, summary) can be told apart."""
+class Clock:
+    """Time spent in one function the runner calls (``runner.<name>``: ``simulate``, the
+    master; ``summarize``, the summary) during the last ``testbench.run``; wraps the
+    runner's reference to it. ``inner`` is the function called (swapped for a baseline)."""
 
-    def __init__(self) -> None:
+    def __init__(self, name: str) -> None:
         self.seconds = 0.0
-        self._simulate = runner.simulate
-        runner.simulate = self._timed
+        self.inner = self.own = getattr(runner, name)
+        setattr(runner, name, self._timed)
 
     def _timed(self, *args: object, **kwargs: object) -> object:
         start = time.perf_counter()
         try:
-            return self._simulate(*args, **kwargs)
+            return self.inner(*args, **kwargs)
         finally:
             self.seconds = time.perf_counter() - start
 
 
-def pid_run(python_loop: bool, clock: MasterClock | None = None,
-            master_only: bool = False) -> Callable[[float], object]:
-    """The PID overtake for ``duration`` s; with ``master_only`` the time to report is the
-    master's alone (``clock``), else the whole run's."""
+SIGNALS = Clock("_signals")
+"""The runner's ``_signals``: the trace's columns, the summary's input."""
+
+
+def pid_run(python_loop: bool, clock: tuple[Clock, ...] = (), summary: Clock | None = None,
+            summarize: Callable | None = None,
+            overrides: tuple[str, ...] = NO_REQUIREMENTS) -> Callable[[float], object]:
+    """The PID overtake for ``duration`` s, summarised by ``summarize`` (default: this
+    tree's) through the clock ``summary``; the time to report is the sum of ``clock``'s
+    if given (the master's, or the summary's with its signals'), else the whole run's."""
     def run(duration: float) -> float | None:
         if python_loop:
             os.environ[OFF_VARIABLE] = "1"
+        if summary is not None:
+            summary.inner = summarize or summary.own
+        if summarize is not None:
+            SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
         try:
-            result = testbench.run(None, "pid", "overtake", duration=duration, record=False)
+            result = testbench.run(None, "pid", "overtake", duration=duration,
+                                   overrides=overrides, record=False)
         finally:
             os.environ.pop(OFF_VARIABLE, None)
+            SIGNALS.inner = SIGNALS.own
+            if summary is not None:
+                summary.inner = summary.own
         if not result.ok:
             raise SystemExit(f"the run failed: {result.failure}")
-        return clock.seconds if master_only else None
+        return sum(c.seconds for c in clock) if clock else None
     return run
+
+
+def source_at(revision: str, path: str) -> str:
+    root = Path(__file__).resolve().parents[1]
+    return subprocess.run(["git", "-C", str(root), "show", f"{revision}:{path}"],
+                          capture_output=True, text=True, check=True).stdout
+
+
+def signals_of(revision: str) -> Callable:
+    """The runner's ``_signals`` (the trace's columns for the summary) at a git revision."""
+    tree = ast.parse(source_at(revision, "testbench/assembly/runner.py"))
+    function = next(node for node in tree.body
+                    if isinstance(node, ast.FunctionDef) and node.name == "_signals")
+    namespace: dict = {"np": np}
+    exec(compile(ast.Module([function], []), f"{revision}:runner._signals", "exec"), namespace)
+    return namespace["_signals"]
+
+
+def summarize_of(revision: str) -> Callable:
+    """``summarize`` of ``testbench/assembly/metrics.py`` at a git revision, loaded beside
+    this tree's (its imports are this tree's modules)."""
+    source = source_at(revision, "testbench/assembly/metrics.py")
+    module = types.ModuleType(f"metrics_at_{revision}")
+    sys.modules[module.__name__] = module  # dataclasses look their module up
+    exec(compile(source, f"{revision}:testbench/assembly/metrics.py", "exec"), module.__dict__)
+
+    def summarize(signals: dict, **settings: object) -> object:
+        # as main's runner called it: the wall times as a list (an array has no truth value)
+        return module.summarize(signals, **{**settings,
+                                            "wall_times": list(settings["wall_times"])})
+    summarize.signals = signals_of(revision)  # the run gives it the signals as REV did
+    return summarize
+
+
+def summary_inputs(summary: Clock, signals: Callable = SIGNALS.own
+                   ) -> dict[float, tuple[dict, dict]]:
+    """The arguments ``summarize`` gets at the end of the 12 s and the 120 s run, the
+    trace's columns taken by ``signals`` (the runner's ``_signals`` of a revision)."""
+    inputs: dict[float, tuple[dict, dict]] = {}
+    for duration in (SHORT, LONG):
+        def keep(columns: dict, **settings: object) -> object:
+            inputs[duration] = (columns, settings)
+            return summary.own(columns, **settings)
+        summary.inner, SIGNALS.inner = keep, signals
+        try:
+            pid_run(False)(duration)
+        finally:
+            summary.inner, SIGNALS.inner = summary.own, SIGNALS.own
+    return inputs
+
+
+def summary_alone(summarize: Callable, inputs: dict[float, tuple[dict, dict]]
+                  ) -> Callable[[float], float]:
+    """``summarize`` on a run's own trace, without the run: the median of 5 calls (s)."""
+    def run(duration: float) -> float:
+        signals, settings = inputs[duration]
+        spans = []
+        for _ in range(5):
+            start = time.perf_counter()
+            summarize(signals, **settings)
+            spans.append(time.perf_counter() - start)
+        return float(np.median(spans))
+    return run
+
+
+def same_summaries(summary: Clock, baseline: Callable) -> bool:
+    """Whether this tree's summary of the 120 s run equals the baseline's, field by field."""
+    results = []
+    for summarize in (None, baseline):
+        summary.inner = summarize or summary.own
+        SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
+        try:
+            results.append(testbench.run(None, "pid", "overtake", duration=LONG,
+                                         overrides=NO_REQUIREMENTS,
+                                         record=False).summary.to_dict())
+        finally:
+            summary.inner, SIGNALS.inner = summary.own, SIGNALS.own
+    own, base = ({k: v for k, v in r.items() if k != "controller_timing"}  # wall clock
+                 for r in results)
+    return own == base
 
 
 def ctypes_loop(plant: FmuPlant) -> Callable[[float], object]:
@@ -129,20 +237,40 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--all-cores", action="store_true", help="do not pin to one core")
+    parser.add_argument("--summary-of", metavar="REV",
+                        help="also time the run with the summary of git revision REV")
     args = parser.parse_args()
+    baseline = summarize_of(args.summary_of) if args.summary_of else None
     print(f"machine: {machine()}" + ("" if args.all_cores else "; pinned to one core"))
     if not args.all_cores:
         pin_to_one_core()
     with FmuPlant(cached_fmu("kinematic-bicycle", 3)) as plant:
-        clock = MasterClock()
+        master, summary = Clock("simulate"), Clock("summarize")
         cases = {
             "compiled loop (default)": pid_run(False),
             "Python path (TESTBENCH_PYTHON_LOOP=1)": pid_run(True),
-            "  of which the master, compiled loop": pid_run(False, clock, True),
-            "  of which the master, Python path": pid_run(True, clock, True),
+            "  of which the master, compiled loop": pid_run(False, (master,)),
+            "  of which the master, Python path": pid_run(True, (master,)),
+            "  of which the summary, compiled loop": pid_run(False, (summary, SIGNALS)),
+            "  of which the summary, Python path": pid_run(True, (summary, SIGNALS)),
+            "summary alone, on the run's trace": summary_alone(summary.own,
+                                                                summary_inputs(summary)),
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
             "floor: bare C loop (one block call)": c_loop(plant),
+            "compiled loop, with the 5 requirements": pid_run(False, overrides=()),
         }
+        if baseline is not None:
+            rev = args.summary_of
+            cases.update({
+                f"compiled loop, summary of {rev}": pid_run(False, (), summary, baseline),
+                f"Python path, summary of {rev}": pid_run(True, (), summary, baseline),
+                f"  of which the summary of {rev}": pid_run(False, (summary, SIGNALS), summary,
+                                                            baseline),
+                f"summary of {rev} alone, on the run's trace": summary_alone(
+                    baseline, summary_inputs(summary, baseline.signals)),
+            })
+            print(f"summaries of the 120 s run equal to {rev}'s: "
+                  f"{'yes' if same_summaries(summary, baseline) else 'NO'}")
         for fn in cases.values():  # warm up: builds, caches, first-call costs
             marginal(fn)
         times: dict[str, list[float]] = {name: [] for name in cases}
@@ -153,12 +281,22 @@ def main() -> None:
           f"{args.repeats} interleaved repeats")
     for name, values in times.items():
         print(row(name, np.array(values), 1e6, "us"))
-    medians = {name: stats(np.array(values))[0] for name, values in times.items()}
-    compiled, python, _, _, bare_py, bare_c = medians.values()
+    medians = [stats(np.array(values))[0] for values in times.values()]
+    compiled, python, _, _, summary_c, summary_py, alone, bare_py, bare_c = medians[:9]
     print(f"\nratios of the medians: Python path / compiled {python / compiled:.2f}; "
           f"compiled / ctypes floor {compiled / bare_py:.2f}; "
           f"compiled / C floor {compiled / bare_c:.2f}; ctypes floor / C floor "
           f"{bare_py / bare_c:.2f}")
+    print(f"the summary's share of the whole run's tick: compiled loop "
+          f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}; the "
+          f"scenario's requirements add {(medians[9] - compiled) * 1e6:.3g} us per tick "
+          f"({medians[9] / compiled:.2f}x the compiled run)")
+    if baseline is not None:
+        old_c, old_py, old_summary, old_alone = medians[10:]
+        print(f"against the summary of {args.summary_of}: whole run, compiled loop "
+              f"{compiled / old_c:.2f}x, Python path {python / old_py:.2f}x; the summary "
+              f"in the run {summary_c / old_summary:.3f}x (its share then: compiled loop "
+              f"{old_summary / old_c:.1%}); alone on the trace {alone / old_alone:.3f}x")
 
 
 if __name__ == "__main__":

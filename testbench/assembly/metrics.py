@@ -1,18 +1,20 @@
-"""What a run achieved: the summary table of a run, and the geometry behind it.
+"""What a run achieved: the summary table of a run, computed once over its whole trace.
 
-Cars are rectangles (length x width) centred on their (x, y) and turned by their heading;
-the ego car by theta, the lead car drives straight. Clearance is the shortest distance
-between the two rectangles, zero when they overlap (a collision). Whether the ego car left
-the road or lost control is ``testbench.assembly.off_road``'s.
+The clearance between the cars is ``testbench.assembly.clearance``'s (its functions are
+importable from here too, where they lived before); whether the ego car left the road or
+lost control is ``testbench.assembly.off_road``'s.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections import Counter
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from testbench.assembly.clearance import (  # noqa: F401 - importable from here as before
+    min_car_clearance, min_rectangle_clearance, rectangle_clearance, rectangle_corners)
 from testbench.assembly.off_road import left_road, lost_control
 from testbench.core.blocks import DiscreteBlock, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
@@ -28,70 +30,6 @@ def quantile(ascending: np.ndarray, q: float) -> float:
     low = int(position)
     high = min(low + 1, len(ascending) - 1)
     return float(ascending[low] + (ascending[high] - ascending[low]) * (position - low))
-
-
-def rectangle_corners(x: np.ndarray, y: np.ndarray, heading: np.ndarray,
-                      length: float, width: float) -> np.ndarray:
-    """Corners of centred, turned rectangles: shape (n, 4, 2), counter-clockwise."""
-    local = 0.5 * np.array([[length, width], [-length, width], [-length, -width], [length, -width]])
-    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
-    cx = x[:, None] + c * local[:, 0] - s * local[:, 1]
-    cy = y[:, None] + s * local[:, 0] + c * local[:, 1]
-    return np.stack([cx, cy], axis=-1)
-
-
-@np.errstate(invalid="ignore", over="ignore")
-def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ab = b - a
-    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(p - closest, axis=-1)
-
-
-def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Separating-axis test for pairs of convex quadrilaterals, (n, 4, 2) each."""
-    overlapping = np.ones(a.shape[0], dtype=bool)
-    for poly in (a, b):
-        for i in range(2):  # a rectangle has two edge directions
-            edge = poly[:, i + 1] - poly[:, i]
-            axis = np.stack([-edge[:, 1], edge[:, 0]], axis=-1)
-            pa = np.einsum("nkd,nd->nk", a, axis)
-            pb = np.einsum("nkd,nd->nk", b, axis)
-            separated = (pa.max(1) < pb.min(1)) | (pb.max(1) < pa.min(1))
-            overlapping &= ~separated
-    return overlapping
-
-
-def rectangle_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Shortest distance between rectangles a[i] and b[i]; 0 where they overlap."""
-    # Every corner of one against every edge of the other, both ways, in one broadcast of
-    # shape (2 n, 4 corners, 4 edges): the same arithmetic as 32 calls, 2-14 x faster.
-    points = np.concatenate([a, b])[:, :, None, :]
-    edges = np.concatenate([b, a])
-    start, end = edges[:, None, :, :], np.roll(edges, -1, axis=1)[:, None, :, :]
-    dists = _point_segment_distance(points, start, end).reshape(2, len(a), 16)
-    return np.where(_overlap(a, b), 0.0, dists.min(axis=(0, 2)))
-
-
-def _length(d: np.ndarray) -> np.ndarray:
-    return np.hypot(d[:, 0], d[:, 1])
-
-
-def min_rectangle_clearance(a: np.ndarray, b: np.ndarray) -> float:
-    """The smallest clearance over all pairs, computing the exact value only where needed.
-
-    The distance of the centres bounds the clearance from above, and that distance less
-    both half-diagonals bounds it from below; only pairs whose lower bound is below the
-    smallest upper bound can hold the minimum.
-    """
-    centre_a, centre_b = a.mean(axis=1), b.mean(axis=1)
-    upper = _length(centre_a - centre_b)  # hypot: no overflow for cars 1e300 m apart
-    reach = _length(a[:, 0] - centre_a) + _length(b[:, 0] - centre_b)
-    # "not >" keeps NaN rows (cars at the float limit) among the candidates
-    candidates = np.flatnonzero(~(upper - reach > np.nanmin(upper, initial=np.inf)))
-    if len(candidates) == 0:
-        return float("nan")
-    return float(rectangle_clearance(a[candidates], b[candidates]).min())
 
 
 SLACK_SHOWN = 1e-3
@@ -354,7 +292,7 @@ def summarize(
     passing_y: float,
     lane_width: float,
     geometry: Geometry,
-    wall_times: list[float],
+    wall_times: Sequence[float] | np.ndarray,
     overruns: int,
     statuses: list[str],
     fallbacks: int,
@@ -381,14 +319,12 @@ def summarize(
     min_clearance = None
     collision = None
     if "lead_x" in signals and len(t):
-        ego = rectangle_corners(signals["x"], y, signals["theta"],
-                                geometry.car_length, geometry.car_width)
-        lead = rectangle_corners(signals["lead_x"], signals["lead_y"], np.zeros_like(t),
-                                 geometry.car_length, geometry.car_width)
-        min_clearance = min_rectangle_clearance(ego, lead)
+        min_clearance = min_car_clearance(signals["x"], y, signals["theta"],
+                                          signals["lead_x"], signals["lead_y"],
+                                          geometry.car_length, geometry.car_width)
         collision = bool(min_clearance <= 0.0)
     timing = None
-    if wall_times:
+    if len(wall_times):
         ms = np.sort(np.asarray(wall_times) * 1e3)
         timing = ControllerTiming(len(ms), quantile(ms, 0.5), quantile(ms, 0.95),
                                   float(ms[-1]), float(ms.sum()), overruns)
@@ -398,9 +334,7 @@ def summarize(
     beta = signals.get("beta")
     peak_slip = peak_slip if beta is not None else None
     loss = lost_control(t, signals["theta"], beta, peak_slip)
-    counts: dict[str, int] = {}
-    for status in statuses:
-        counts[status] = counts.get(status, 0) + 1
+    counts = dict(Counter(statuses))  # in the order first seen
     return Summary(
         scenario=scenario,
         controller=controller,
@@ -425,7 +359,7 @@ def summarize(
         lateral_acceleration_source=lateral_source,
         max_slack=max_slack(scalars) if scalars is not None else None,
         max_slack_at_start=slack_at_start(scalars) if scalars is not None else None,
-        failed_solves=failed_solves(statuses),
+        failed_solves=sum(n for status, n in counts.items() if _failed(status)),
         ended_by=None if ended is None else f"{ended.plant}: {ended.reason}",
         ended_at=None if ended is None else float(ended.time),
         left_road=off.happened,
@@ -440,8 +374,9 @@ def summarize(
 
 def _without_vehicle(signals: dict[str, np.ndarray], scenario: str, controller: str,
                      plant: str, failure: str | None, ended: SimulationEnded | None,
-                     wall_times: list[float], overruns: int, statuses: list[str],
-                     fallbacks: int, errors: int, last_error: str | None) -> Summary:
+                     wall_times: Sequence[float] | np.ndarray, overruns: int,
+                     statuses: list[str], fallbacks: int, errors: int,
+                     last_error: str | None) -> Summary:
     """The summary of a run whose plant is no vehicle: time, controller and end only."""
     t = signals["time"]
     delta = signals.get("delta")
@@ -482,10 +417,12 @@ def lateral_acceleration(t: np.ndarray, x: np.ndarray, y: np.ndarray,
     """
     if len(t) < 3:
         return np.empty(0)
-    h1, h2 = np.diff(t)[:-1], np.diff(t)[1:]
+    dt = np.diff(t)
+    h1, h2 = dt[:-1], dt[1:]
+    h = h1 + h2
 
     def second(v: np.ndarray) -> np.ndarray:
-        return 2.0 * ((v[2:] - v[1:-1]) / h2 - (v[1:-1] - v[:-2]) / h1) / (h1 + h2)
+        return 2.0 * ((v[2:] - v[1:-1]) / h2 - (v[1:-1] - v[:-2]) / h1) / h
 
     th = theta[1:-1]
     return -second(x) * np.sin(th) + second(y) * np.cos(th)
@@ -495,12 +432,20 @@ def max_lateral_acceleration(signals: Mapping[str, np.ndarray]) -> tuple[float |
     """Largest |lateral acceleration| and its source: the plant's ``ay`` if it has one
     (a dynamic model knows its own, with tyre slip), else ``lateral_acceleration``."""
     if "ay" in signals:
-        ay = np.abs(np.asarray(signals["ay"], dtype=float))
-        return (float(np.nanmax(ay)) if len(ay) and not np.isnan(ay).all() else None), "ay"
+        return _largest_magnitude(np.asarray(signals["ay"], dtype=float)), "ay"
     if not all(k in signals for k in ("time", "x", "y", "theta")):
         return None, ""
-    a = np.abs(lateral_acceleration(signals["time"], signals["x"], signals["y"], signals["theta"]))
-    return (float(np.nanmax(a)) if len(a) and not np.isnan(a).all() else None), "trace"
+    a = lateral_acceleration(signals["time"], signals["x"], signals["y"], signals["theta"])
+    return _largest_magnitude(a), "trace"
+
+
+def _largest_magnitude(values: np.ndarray) -> float | None:
+    """max |values| over the rows that are not NaN (None if none is): one pass each way,
+    no temporary (the largest of max and -min is the largest |value|, bit for bit)."""
+    if not len(values):
+        return None
+    largest = max(np.fmax.reduce(values), -np.fmin.reduce(values))  # fmax/fmin skip NaN
+    return None if np.isnan(largest) else float(abs(largest))  # -0.0 as np.abs gives it: 0.0
 
 
 def max_slack(scalars: Mapping[str, np.ndarray]) -> float | None:
@@ -521,4 +466,8 @@ def slack_at_start(scalars: Mapping[str, np.ndarray]) -> bool | None:
 
 def failed_solves(statuses: list[str]) -> int:
     """Calls that fell back (MPC statuses 'fallback-...') or raised (status 'error')."""
-    return sum(1 for s in statuses if s.startswith("fallback") or s == "error")
+    return sum(1 for s in statuses if _failed(s))
+
+
+def _failed(status: str) -> bool:
+    return status.startswith("fallback") or status == "error"

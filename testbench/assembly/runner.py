@@ -299,10 +299,15 @@ def _recording_path(record: bool, out: str | Path | None, scenario: str,
 
 
 def _signals(trace) -> dict[str, np.ndarray]:
-    """The trace's valid rows as one array per signal, "time" first."""
+    """The trace's valid rows as one array per signal, "time" first.
+
+    Each signal is a contiguous copy of its column (one transposing pass over the trace):
+    the summary and the user read each signal several times, and a column of the row-major
+    trace puts each of its values on another cache line; as views they cost the summary
+    ~4x. The trace itself is then free to go."""
     n = trace.last_tick + 1
     signals = {"time": trace.times[:n]}
-    signals.update({s: trace.values[:n, i] for i, s in enumerate(trace.signal_names)})
+    signals.update(zip(trace.signal_names, trace.values[:n].T.copy()))
     return signals
 
 
@@ -335,7 +340,7 @@ def _summary(trace, spec: Scenario, controller: str, label: str, geometry: Geome
         signals,
         scenario=spec.name, controller=controller, plant=label,
         passing_y=spec.reference.passing_y, lane_width=spec.road.lane_width, geometry=geometry,
-        wall_times=list(main.wall_times), overruns=main.overruns, statuses=main.statuses,
+        wall_times=main.wall_times, overruns=main.overruns, statuses=main.statuses,
         fallbacks=int(np.nanmax(fallbacks)) if fallbacks is not None and len(fallbacks) else 0,
         failure=trace.failure,
         ended=trace.ended,
