@@ -270,7 +270,7 @@ def test_the_summary_table_with_every_optional_row():
         "deadline overruns     2",
         "fallbacks             4",
         "failed solves         5",
-        "max slack             0.25",
+        "max slack             0.25 m (the most a plan went beyond a soft limit: keep-out, y or theta)",
         "controller errors     2",
         "last error            t = 1 s: ValueError: x",
         "role v                plant 30 (v, parameter) | controller 30 (mpc.v)",
