@@ -48,9 +48,11 @@ set = ['faults=[{kind = "delay", signal = "y", delay = 0.0}]']
 [falsify]
 requirement = "no-collision"
 """,
-    # The sloped-edge MPC against a lead car that changes into the passing lane: it
-    # collides only when the lead car moves out late enough in the ego car's approach.
-    "mpc-lead-lane-change": """\
+    # The sloped-edge MPC against a lead car that cuts into the passing lane: it collides
+    # only when the lead car moves far and fast enough (y high, duration short) while the
+    # ego car is beside it, a time that depends on the gap and the lead car's speed
+    # (about gap / (30 - lead.v) s): a thin region of the box, away from its centre.
+    "mpc-lead-cut-in": """\
 scenario = "overtake"
 controller = "mpc-sloped"
 set = ['faults=[{kind = "lead-lane-change", at = 3.0, y = 7.5, duration = 2.0}]']
@@ -60,6 +62,7 @@ set = ['faults=[{kind = "lead-lane-change", at = 3.0, y = 7.5, duration = 2.0}]'
 "faults.0.y" = {min = 2.5, max = 7.5}
 "faults.0.duration" = {min = 0.5, max = 4.0}
 "lead.v" = {min = 10.0, max = 28.0}
+"lead.gap" = {min = 30.0, max = 100.0}
 
 [falsify]
 requirement = "no-collision"
@@ -106,12 +109,13 @@ def main() -> int:
     parser.add_argument("--batch", type=int, default=1, help="runs asked at a time")
     parser.add_argument("--case", action="append", choices=list(CASES))
     parser.add_argument("--optimizer", action="append",
-                        help="a nevergrad optimiser, repeatable (default: OnePlusOne, Cobyla)")
+                        help="an optimiser, repeatable (default: RandomCobyla, the default; "
+                             "OnePlusOne, the old one; RCobyla)")
     parser.add_argument("--workers", type=int, default=0,
                         help="worker processes (default 0: this process; runs are counted, "
                              "not timed)")
     args = parser.parse_args()
-    args.optimizer = args.optimizer or ["OnePlusOne", "Cobyla"]
+    args.optimizer = args.optimizer or ["RandomCobyla", "OnePlusOne", "RCobyla"]
     executor = make_executor(args.workers)
     executor.start()
     rows = []

@@ -31,6 +31,7 @@ set = ['faults=[{kind = "delay", signal = "y", delay = 0.0}]']
 requirement = "no-collision"
 budget = 12
 batch = 4
+optimizer = "OnePlusOne"
 seed = 3
 stop_at_violation = true
 """
@@ -115,7 +116,7 @@ def test_best_so_far_never_rises_and_the_plot_marks_the_first_violation(tmp_path
 
 
 @pytest.mark.parametrize("change, message", [
-    (("[falsify]", "[falsify]\noptimizer = \"CMAA\""), "not a nevergrad optimiser (did you mean 'CMA'?)"),
+    (('optimizer = "OnePlusOne"', 'optimizer = "CMAA"'), "not a nevergrad optimiser (did you mean 'CMA'?)"),
     (('requirement = "no-collision"', 'requirement = "no-colision"'),
      "no such requirement (did you mean 'no-collision'?)"),
     (("[search]", "[grid]\n\"lead.gap\" = [30.0]\n[search]"), "[grid] belongs to a sweep"),
@@ -176,8 +177,29 @@ def test_dask_and_this_process_search_the_same_points_to_the_same_robustness(tmp
 
 
 def test_an_optimiser_that_runs_one_at_a_time_is_refused_with_a_batch(tmp_path, capsys):
-    study = write(tmp_path, DELAY_STUDY.replace("[falsify]", '[falsify]\noptimizer = "Cobyla"'))
+    study = write(tmp_path, DELAY_STUDY.replace('"OnePlusOne"', '"Cobyla"'))
     assert main(["falsify", str(study), "--workers", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert "optimizer = 'Cobyla', batch = 4" in err and "use batch = 1" in err
     assert len(err.splitlines()) == 1
+
+
+def test_the_default_optimiser_starts_cobyla_from_the_least_robust_of_its_seeded_random_runs(
+        tmp_path):
+    text = DELAY_STUDY.replace('batch = 4\noptimizer = "OnePlusOne"\n', "")
+    study_file = write(tmp_path, text)
+
+    def evaluations(seed):
+        study = load_falsify_study(study_file, {"seed": seed, "budget": 14, "baseline": "none",
+                                                "stop_at_violation": False})
+        assert (study.settings.optimizer, study.settings.batch) == ("RandomCobyla", 1)
+        result = falsify(study, FalsifyOptions(workers=0, out=tmp_path / f"out{seed}",
+                                               replay=False, progress=False))
+        return [(e.values, e.robustness) for e in result.searches[0].evaluations]
+
+    first = evaluations(1)
+    assert evaluations(1) == first  # the same seed, the same search
+    assert evaluations(2)[0][0] != first[0][0]  # another seed, another start (Cobyla's is fixed)
+    least = min(robustness for _, robustness in first[:10])
+    assert first[10] in [e for e in first[:10] if e[1] == least]  # Cobyla starts at the least
+    assert first[11][0] != first[10][0]  # robust random run (of equals, any), then moves

@@ -50,9 +50,11 @@ class NevergradSampler:
     def __init__(self, name: str, dimensions: int, budget: int, batch: int, seed: int) -> None:
         import nevergrad as ng
 
+        from testbench.studies.falsify.optimizers import optimizer_registry
+
         parametrization = ng.p.Array(shape=(dimensions,), lower=0.0, upper=1.0)
         parametrization.random_state = np.random.RandomState(seed)
-        self._optimizer = ng.optimizers.registry[name](
+        self._optimizer = optimizer_registry()[name](
             parametrization=parametrization, budget=budget, num_workers=batch)
         self._asked: list[Any] = []
 

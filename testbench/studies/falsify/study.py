@@ -18,9 +18,9 @@ without ``n`` and ``seed``) and the search's own settings in ``[falsify]``::
     requirement = "no-collision"           # a requirement of the scenario, by name; or
     # formula = "always (clearance > 0.5)" # one of the study's own
     budget = 200                           # runs per method
-    batch = 4                              # runs asked of the optimiser at a time
+    batch = 1                              # runs asked of the optimiser at a time
     seed = 1
-    optimizer = "OnePlusOne"               # a nevergrad optimiser
+    optimizer = "RandomCobyla"             # ours (the default), or a nevergrad optimiser
     stop_at_violation = false              # true: stop at the first run that violates
     baseline = "random"                    # or "none": no random sampling to compare with
 
@@ -62,12 +62,16 @@ class FalsifySettings:
     """Or a formula of the study's own (then ``requirement`` is its name, default 'falsify')."""
     budget: int = 100
     """Runs per method (the optimiser's, and the random baseline's)."""
-    batch: int = 4
+    batch: int = 1
     """Runs asked of the optimiser at once and run in parallel: part of the search, so the
-    same study gives the same answer on any number of workers."""
+    same study gives the same answer on any number of workers. More than 1 needs an
+    optimiser that keeps several runs in flight (OnePlusOne, CMA, TwoPointsDE; not the
+    default's Cobyla)."""
     seed: int = 0
-    optimizer: str = "OnePlusOne"
-    """A nevergrad optimiser by its registry name (``OnePlusOne``, ``CMA``, ``TwoPointsDE``, ...)."""
+    optimizer: str = "RandomCobyla"
+    """``RandomCobyla`` (``testbench.studies.falsify.optimizers``: random runs, then Cobyla
+    from the least robust), or a nevergrad optimiser by its registry name (``OnePlusOne``,
+    ``CMA``, ``TwoPointsDE``, ...)."""
     stop_at_violation: bool = False
     """Stop a method at the end of the batch with its first violation, else spend the
     whole budget minimising the robustness."""
@@ -193,13 +197,16 @@ def _check_optimizer(settings: FalsifySettings, where: str) -> None:
     """Refuse a name that is no nevergrad optimiser (with the nearest one), and one that
     cannot keep ``batch`` runs in flight (Cobyla, say)."""
     import nevergrad as ng  # loaded only when a study is read
-    from nevergrad.optimization import registry
+
+    from testbench.studies.falsify.optimizers import optimizer_registry
+
+    registry = optimizer_registry()
 
     name = settings.optimizer
     if name == "random" or name not in registry:
         raise ScenarioError(f"{where} optimizer = {name!r}: not a nevergrad optimiser"
-                            f"{did_you_mean(name, registry)} (e.g. OnePlusOne, CMA, "
-                            f"TwoPointsDE, PSO, Cobyla)")
+                            f"{did_you_mean(name, registry)} (e.g. RandomCobyla, OnePlusOne, "
+                            f"CMA, TwoPointsDE)")
     refused = None
     hook = sys.unraisablehook
     sys.unraisablehook = lambda _: None  # a refused optimiser complains again as it goes
