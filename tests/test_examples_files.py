@@ -5,6 +5,7 @@ Python API, and the Fig. 10 part of the pictures script."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import re
@@ -195,3 +196,14 @@ def test_the_requirements_example_is_judged_as_computed_by_hand():
                for k in range(len(t)) if t[k] <= 12 + 1e-9)
     assert verdicts["back-in-lane"].robustness == pytest.approx(best, abs=1e-12)
     assert all(v.holds for v in verdicts.values())
+
+
+def test_the_falsify_example_finds_the_delayed_pids_collision(tmp_path):
+    """examples/falsify-pid-delay.toml, as the README shows it, on a smaller budget: a
+    violation (exit 3), the worst point written and replayed to the same robustness, and
+    its summary a collision by the rectangles."""
+    done = run_cli("falsify", "examples/falsify-pid-delay.toml", "--workers", "0",
+                   "--budget", "20", "--out", str(tmp_path), code=3)
+    assert re.search(r"^replay: robustness -\S+ \(the same\)$", done.stdout, re.M)
+    summary = json.loads((tmp_path / "worst.summary.json").read_text())
+    assert summary["collision"] is True

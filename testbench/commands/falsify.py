@@ -8,12 +8,11 @@ Exit codes: 3 when a run violated the requirement (the requirement is falsified,
 from __future__ import annotations
 
 import argparse
-import sys
 
 from testbench.core.errors import ScenarioError
 from testbench.studies.falsify.engine import FalsifyOptions, falsify
 from testbench.studies.falsify.study import load_falsify_study
-from testbench.studies.sweep.commands import sigterm_as_interrupt
+from testbench.studies.sweep.commands import INTERRUPTED, resumable
 
 FALSIFIED = 3
 
@@ -27,16 +26,11 @@ def falsify_command(args: argparse.Namespace) -> int:
             raise ScenarioError(f"--{name} {options[name]}: need a whole number >= "
                                 f"{1 if name == 'budget' else 0}")
     study = load_falsify_study(args.study, options)
-    try:
-        with sigterm_as_interrupt():
-            result = falsify(study, FalsifyOptions(workers=args.workers, dask=args.dask,
-                                                   out=args.out, progress=not args.quiet))
-    except KeyboardInterrupt:
-        if getattr(args, "debug", False):
-            raise
-        print("testbench: interrupted; the table keeps every finished run: run the same "
-              "command to continue", file=sys.stderr)
-        return 130
+    options = FalsifyOptions(workers=args.workers, dask=args.dask, out=args.out,
+                             progress=not args.quiet)
+    result = resumable(lambda: falsify(study, options), args)
+    if result is None:
+        return INTERRUPTED
     if not args.quiet:
         print(result.text())
     return FALSIFIED if result.falsified else 0

@@ -11,14 +11,16 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import Any, TypeVar
 
 from testbench.core.errors import ModelError, ScenarioError
 from testbench.studies.sweep.engine import SweepSettings, plan_study, run_study
 from testbench.studies.sweep.reporting import report
 from testbench.studies.sweep.study import PointChecker
+
+T = TypeVar("T")
 
 
 def sweep_command(args: argparse.Namespace) -> int:
@@ -44,15 +46,9 @@ def sweep_command(args: argparse.Namespace) -> int:
               f"{f', {plan.remaining} after those' if plan.remaining else ''}"
               f"{f', {refused} refused by their checks' if refused else ''}; table: {plan.table}")
         return 0
-    try:
-        with sigterm_as_interrupt():
-            result = run_study(args.study, settings)
-    except KeyboardInterrupt:
-        if getattr(args, "debug", False):
-            raise
-        print("testbench: interrupted; the table keeps every finished run: run the same "
-              "command to continue", file=sys.stderr)
-        return 130
+    result = resumable(lambda: run_study(args.study, settings), args)
+    if result is None:
+        return INTERRUPTED
     if not args.quiet:
         print(result.text())
     if result.not_run:
@@ -70,6 +66,23 @@ def report_command(args: argparse.Namespace) -> int:
     for figure in result.figures:
         print(f"figure: {figure}")
     return 0
+
+
+INTERRUPTED = 130
+
+
+def resumable(work: Callable[[], T], args: argparse.Namespace) -> T | None:
+    """``work()`` with SIGTERM as Ctrl-C; interrupted: one line saying that the table keeps
+    every finished run, and None (``--debug``: the KeyboardInterrupt itself)."""
+    try:
+        with sigterm_as_interrupt():
+            return work()
+    except KeyboardInterrupt:
+        if getattr(args, "debug", False):
+            raise
+        print("testbench: interrupted; the table keeps every finished run: run the same "
+              "command to continue", file=sys.stderr)
+        return None
 
 
 @contextmanager
