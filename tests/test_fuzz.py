@@ -303,7 +303,8 @@ def map_options(draw: st.DrawFn) -> str:
 # --- the property ------------------------------------------------------------------------------
 
 def run_cli(capsys: pytest.CaptureFixture, args: list[str]) -> None:
-    """Run ``testbench ARGS``; the property: exit 0, 1 or 2 and, on failure, one clean line."""
+    """Run ``testbench ARGS``; the property: exit 0, 1, 2 or 3 (a requirement violated) and,
+    when not 0, one clean line."""
     capsys.readouterr()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -320,7 +321,7 @@ def run_cli(capsys: pytest.CaptureFixture, args: list[str]) -> None:
     # the MPC): they are counted (pytest --hypothesis-show-statistics), not failures.
     for w in caught:
         event(f"warning from {Path(w.filename).name}: {w.message}")
-    assert code in (0, 1, 2), (args, code, err)
+    assert code in (0, 1, 2, 3), (args, code, err)  # 3: a requirement violated
     event(f"exit code {code}")
     assert "Traceback" not in err and "internal error" not in err, (args, err)
     lines = err.strip().splitlines()
@@ -328,7 +329,8 @@ def run_cli(capsys: pytest.CaptureFixture, args: list[str]) -> None:
         assert not [line for line in lines if "error" in line.lower()], (args, err)
         return
     assert len(lines) == 1, (args, err)
-    prefix = "testbench: error: " if code == 2 else "testbench: run failed: "
+    prefix = {1: "testbench: run failed: ", 2: "testbench: error: ",
+              3: "testbench: requirement violated: "}[code]
     assert lines[0].startswith(prefix), (args, err)
 
 
