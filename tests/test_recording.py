@@ -369,7 +369,11 @@ def test_open_viewer_starts_the_bundled_viewer_on_the_file(tmp_path, monkeypatch
 
     monkeypatch.setattr(reader_module.subprocess, "Popen", FakePopen)
     open_viewer(path)
-    assert seen["args"] == [sys.executable, "-m", "rerun_cli", str(path)] and seen["waited"]
+    # the viewer binary itself: its python launcher exits 0 whatever the viewer does, and a
+    # launcher stopped leaves the viewer running
+    binary = Path(seen["args"][0])
+    assert binary.name in ("rerun", "rerun.exe", "Rerun") and binary.is_file()
+    assert seen["args"][1:] == [str(path)] and seen["waited"]
     with pytest.raises(ScenarioError, match="nope.rrd"):
         open_viewer(tmp_path / "nope.rrd")
 

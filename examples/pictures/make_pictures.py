@@ -11,7 +11,6 @@ run by CI: the screenshot needs a browser; the tests run the Fig. 10 part.
 from __future__ import annotations
 
 import argparse
-import shutil
 import socket
 import subprocess
 import sys
@@ -23,10 +22,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 import testbench  # noqa: E402
 from testbench.core.vehicle import STUDY_VEHICLE  # noqa: E402
+from testbench.recording.reader import rerun_binary  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 # The four formulations of the paper's Fig. 10, and the PID for comparison.
@@ -94,8 +93,8 @@ def viewer(out: Path) -> Path:
         if not result.ok:
             raise SystemExit(f"{VIEWER_CONTROLLER}: {result.failure}")
         web, grpc = _free_port(), _free_port()
-        rerun = shutil.which("rerun") or "rerun"
-        server = subprocess.Popen([rerun, "--web-viewer", "--web-viewer-port", str(web), "--port", str(grpc),
+        # The viewer binary itself: stopping the `rerun` launcher would leave it running.
+        server = subprocess.Popen([rerun_binary(), "--web-viewer", "--web-viewer-port", str(web), "--port", str(grpc),
                                    "--bind", "127.0.0.1", str(rrd)],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:

@@ -11,7 +11,6 @@ other, both bound to 127.0.0.1 (reach them from elsewhere with ``ssh -L``).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import signal
 import socket
@@ -24,6 +23,7 @@ from urllib.parse import quote
 
 from testbench.commands.display import missing_display
 from testbench.core.errors import HostError, ScenarioError
+from testbench.recording.reader import rerun_binary
 
 RRD_MAGIC = (b"RRF0", b"RRF1", b"RRF2")
 """The first bytes of every .rrd file Rerun writes (the format's versions so far)."""
@@ -63,23 +63,6 @@ def checked_recording(name: str) -> Path:
         raise ScenarioError(f"{path}: not a Rerun recording (no .rrd header): give the .rrd "
                             f"file a run wrote (`testbench run ... --out RUN.rrd`)")
     return path
-
-
-def rerun_binary() -> str:
-    """The viewer binary that ships in rerun-sdk's ``rerun_cli`` package, found as its own
-    launcher finds it (``RERUN_CLI_PATH`` overrides it)."""
-    if "RERUN_CLI_PATH" in os.environ:
-        return os.environ["RERUN_CLI_PATH"]
-    spec = importlib.util.find_spec("rerun_cli")
-    if spec is None or not spec.submodule_search_locations:
-        raise HostError("the Rerun viewer is not installed (package rerun_cli, part of "
-                        "rerun-sdk): pip install -e .")
-    folder = Path(spec.submodule_search_locations[0])
-    bundled = folder / "Rerun.app" / "Contents" / "MacOS" / "Rerun"  # macOS
-    binary = bundled if bundled.exists() else folder / ("rerun.exe" if os.name == "nt" else "rerun")
-    if not binary.exists():
-        raise HostError(f"the Rerun viewer binary is missing ({binary}): reinstall rerun-sdk")
-    return str(binary)
 
 
 def web_url(web_port: int, grpc_port: int) -> str:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
+import os
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from rerun.chunk import LazyChunkStream, RrdReader
 
-from testbench.core.errors import ScenarioError
+from testbench.core.errors import HostError, ScenarioError
 from testbench.recording.columns import TIMELINE
 
 _SCALARS = "Scalars:scalars"
@@ -109,8 +110,24 @@ def open_viewer(path: Path | str, *, wait: bool = True) -> subprocess.Popen[byte
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: no such recording; record a run first (it writes a .rrd file)")
-    # ``rerun_cli`` is the viewer binary's launcher without the SDK import of ``-m rerun``.
-    proc = subprocess.Popen([sys.executable, "-m", "rerun_cli", str(path)])
+    proc = subprocess.Popen([rerun_binary(), str(path)])
     if wait:
         proc.wait()
     return proc
+
+
+def rerun_binary() -> str:
+    """The viewer binary that ships in rerun-sdk's ``rerun_cli`` package, found as its own
+    launcher finds it (``RERUN_CLI_PATH`` overrides it)."""
+    if "RERUN_CLI_PATH" in os.environ:
+        return os.environ["RERUN_CLI_PATH"]
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is None or not spec.submodule_search_locations:
+        raise HostError("the Rerun viewer is not installed (package rerun_cli, part of "
+                        "rerun-sdk): pip install -e .")
+    folder = Path(spec.submodule_search_locations[0])
+    bundled = folder / "Rerun.app" / "Contents" / "MacOS" / "Rerun"  # macOS
+    binary = bundled if bundled.exists() else folder / ("rerun.exe" if os.name == "nt" else "rerun")
+    if not binary.exists():
+        raise HostError(f"the Rerun viewer binary is missing ({binary}): reinstall rerun-sdk")
+    return str(binary)
