@@ -18,18 +18,7 @@ from testbench.assembly.clearance import (  # noqa: F401 - importable from here 
 from testbench.assembly.off_road import left_road, lost_control
 from testbench.core.blocks import DiscreteBlock, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
-
-
-def quantile(ascending: np.ndarray, q: float) -> float:
-    """The ``q`` quantile of sorted values, interpolated linearly as ``np.percentile`` does.
-
-    Not ``np.median``/``np.percentile``: their first call imports ``numpy.ma`` (10-40 ms),
-    a third of what a plain ``testbench run`` imports beyond numpy and fmpy.
-    """
-    position = q * (len(ascending) - 1)
-    low = int(position)
-    high = min(low + 1, len(ascending) - 1)
-    return float(ascending[low] + (ascending[high] - ascending[low]) * (position - low))
+from testbench.core.quantile import quantile
 
 
 SLACK_SHOWN = 1e-3

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from testbench.core.errors import ScenarioError
+from testbench.core.quantile import quantile
 from testbench.core.suggest import did_you_mean
 from testbench.requirements import parse_cache
 from testbench.requirements.kernels import ARITY, KERNELS, Node, NumpyVisitor
@@ -68,8 +69,7 @@ def sampling_period(t: np.ndarray) -> float:
     if len(t) < 2:
         return 1.0
     steps = np.diff(t)
-    ascending = np.sort(steps)  # the median, without np.median's import of numpy.ma
-    period = float((ascending[(len(steps) - 1) // 2] + ascending[len(steps) // 2]) / 2)
+    period = quantile(np.sort(steps), 0.5)
     if not np.allclose(steps, period, rtol=1e-6, atol=1e-12):
         raise ScenarioError("requirements: the trace is not sampled uniformly "
                             f"(steps from {steps.min():g} to {steps.max():g} s)")
