@@ -6,6 +6,10 @@ importing a small part (``testbench.core.errors``) does not load fmpy, casadi or
 
 from typing import Any
 
+from testbench import float_kernels
+
+float_kernels.pin()  # before anything loads numpy: the same bits on every x86-64 machine
+
 from testbench.core.errors import ModelError, RunError, ScenarioError, TestbenchError
 
 __all__ = ["ModelError", "RunError", "RunResult", "ScenarioError", "TestbenchError", "run"]

@@ -4,6 +4,8 @@ import os
 
 import pytest
 
+import testbench  # noqa: F401  (first: pins the float kernels before numpy loads)
+
 
 @pytest.fixture(scope="session", autouse=True)
 def fmu_cache(tmp_path_factory):

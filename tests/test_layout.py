@@ -165,11 +165,13 @@ def test_no_function_over_80_lines_in(room: str) -> None:
 
 def test_the_kernel_imports_alone() -> None:
     """A user's own block is written against testbench.core: importing it must not pull in
-    fmpy, the solvers, rerun, or any other room of the project."""
+    fmpy, the solvers, rerun, or any other room of the project (only the package's own first
+    step, which pins the float kernels before numpy loads)."""
     code = ("import sys, testbench.core; "
             "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in "
             "('fmpy', 'daqp', 'casadi', 'rerun', 'scipy', 'controllers', 'models') "
-            "or (m.startswith('testbench.') and not m.startswith('testbench.core')))))")
+            "or (m.startswith('testbench.') and not m.startswith('testbench.core') "
+            "and m != 'testbench.float_kernels'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, check=True).stdout.split()
     assert out == []
