@@ -15,7 +15,8 @@ runs resume where they stopped (mutmut keeps every verdict in ``mutants/*.meta``
 
 Writes ``benchmarks/mutation-results.md``: the score per group and every survivor (file,
 line, the mutation), with the survivors judged equivalent (``mutation_equivalent.toml``)
-listed apart with their reason. Not part of CI.
+listed apart with their reason. A group with no mutation state in this checkout keeps the
+row and survivor lines the file already holds (another checkout ran it). Not part of CI.
 """
 
 from __future__ import annotations
@@ -236,12 +237,41 @@ def _equivalent_reason(s: Survivor, known: list[dict]) -> str:
     return ""
 
 
+def _owner(file: str) -> str:
+    """The group whose modules hold this file."""
+    return next((g.name for g in GROUPS for m in g.modules if Path(file).match(m)), "")
+
+
+def _kept_from_last_report() -> tuple[dict[str, str], dict[str, list[str]]]:
+    """The last report's table rows and survivor lines (by section), per group: a group with
+    no mutation state here (another checkout ran it) keeps what was written of it."""
+    rows: dict[str, str] = {}
+    lines: dict[str, list[str]] = {}
+    if not RESULTS.exists():
+        return rows, lines
+    section = ""
+    for line in RESULTS.read_text().splitlines():
+        if line.startswith("## "):
+            section = line
+        elif line.startswith("| ") and line.split(" | ")[0][2:] in BY_NAME:
+            rows[line.split(" | ")[0][2:]] = line
+        elif line.startswith("- ") and section:
+            group = _owner(line[2:].split(":", 1)[0])
+            lines.setdefault(group, []).append(f"{section}\n{line}")
+    return rows, lines
+
+
 def report() -> None:
     known = _equivalents()
-    rows, survivors = [], []
+    kept_rows, kept_lines = _kept_from_last_report()
+    rows, survivors, kept = [], [], []
     for group in GROUPS:
         workdir = SCRATCH / group.name
         codes = _exit_codes(workdir) if (workdir / "mutants").exists() else {}
+        if not codes and group.name in kept_rows:
+            rows.append(kept_rows[group.name])
+            kept += kept_lines.get(group.name, [])
+            continue
         counts: dict[str, int] = {}
         for name, code in sorted(codes.items()):
             status = _status(code)
@@ -255,7 +285,7 @@ def report() -> None:
                 survivors.append(s)
             counts[status] = counts.get(status, 0) + 1
         rows.append((group, counts, _timing(workdir)))
-    RESULTS.write_text(_markdown(rows, survivors))
+    RESULTS.write_text(_markdown(rows, survivors, kept))
     print(f"wrote {RESULTS.relative_to(ROOT)}")
 
 
@@ -264,14 +294,19 @@ def _timing(workdir: Path) -> int:
     return sum(json.loads(l)["seconds"] for l in f.read_text().splitlines()) if f.exists() else 0
 
 
-def _markdown(rows, survivors: list[Survivor]) -> str:
+def _markdown(rows, survivors: list[Survivor], kept: list[str]) -> str:
+    """The results file; ``rows`` holds a group's counts, or its row kept as written."""
     out = ["# Mutation testing: results", "",
            "Written by `python benchmarks/mutation.py` (mutmut 3). Score = (killed + timeout) /",
            "(mutants - equivalent); a mutant no selected test reaches counts as a survivor.", "",
            "| group | modules | mutants | killed | timeout | survived | no tests | equivalent "
            "| not checked | score | run time |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for group, c, seconds in rows:
+    for row in rows:
+        if isinstance(row, str):
+            out.append(row)
+            continue
+        group, c, seconds = row
         total = sum(c.values())
         if not total:
             out.append(f"| {group.name} | {', '.join(group.modules)} | not run | | | | | | | | |")
@@ -290,6 +325,7 @@ def _markdown(rows, survivors: list[Survivor]) -> str:
             change = f"`{_one_line(s.removed)}` -> `{_one_line(s.added)}`"
             why = f": {s.reason}" if s.reason else f" ({s.status})"
             out.append(f"- {s.file}:{s.line} {change}{why}")
+        out += [k.split("\n", 1)[1] for k in kept if k.startswith(f"## {title}\n")]
     return "\n".join(out) + "\n"
 
 
