@@ -12,6 +12,7 @@ the function that runs it); a subcommand's modules are imported only when it run
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import traceback
@@ -133,7 +134,9 @@ class _Version(argparse.Action):
         parser.exit(0)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command's parser; with ``only`` (a subcommand's name) that subcommand alone, which
+    parses its command lines as the whole parser does, for a third of the cost."""
     parser = _Parser(
         prog="testbench",
         description="FMU co-simulation testbench for vehicle controllers, recorded to Rerun.",
@@ -142,15 +145,28 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true",
                         help="show Python tracebacks on errors (the exit code stays the same)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    register_all(sub, SUBCOMMANDS)
+    register_all(sub, tuple(s for s in SUBCOMMANDS if only in (None, s.name)))
     return parser
 
 
+def _named(argv: Sequence[str]) -> str | None:
+    """The subcommand a command line starts with, or None (options first, or no such name:
+    then the whole parser reads it, for its help and its list of choices)."""
+    first = argv[0] if argv else None
+    return first if any(s.name == first for s in SUBCOMMANDS) else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """The ``testbench`` command; ``argv`` None: this process's own command line (``python
+    -m testbench`` and the installed script), whose start is kept out of the garbage
+    collector (``_pause_collector``)."""
+    line = sys.argv[1:] if argv is None else list(argv)
+    paused = _pause_collector(whole_process=argv is None)
+    args = build_parser(_named(line)).parse_args(line)
     try:
-        code = args.func(args)
+        subcommand = args.func.load()
+        _keep_start(paused)
+        code = subcommand(args)
         sys.stdout.flush()  # a closed pipe shows here, not as an error at interpreter exit
         return code
     except BrokenPipeError:
@@ -174,6 +190,26 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"in testbench: run again with --debug for the traceback and report it)",
               file=sys.stderr)
         return 1
+
+
+def _pause_collector(whole_process: bool) -> bool:
+    """No collection while a whole process's start imports: it makes ~10^5 objects that live
+    until exit, and collecting them finds nothing. True if paused (``_keep_start`` resumes);
+    a call from Python (tests, scripts) keeps its collector as it is. Should the start fail,
+    the collector stays off for the few lines left before the process ends."""
+    if not whole_process or not gc.isenabled():
+        return False
+    gc.disable()
+    return True
+
+
+def _keep_start(paused: bool) -> None:
+    """After the start: what it imported is frozen out of the collector (``gc.freeze``), so
+    neither the run's collections nor the interpreter's last one at exit walk it again
+    (40-60 ms of CPU of a plain run, most of it at exit), and the collector resumes."""
+    if paused:
+        gc.freeze()
+        gc.enable()
 
 
 def _traceback_if(debug: bool) -> None:

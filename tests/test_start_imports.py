@@ -114,3 +114,46 @@ def test_a_run_judged_by_requirements_keeps_the_compiled_tick_loop(monkeypatch):
     result = testbench.run(controller="pid", scenario="overtake", record=False)
     assert len(result.verdicts) == 5
     assert loops and loops[0] is not None
+
+
+def _collector_after(code: str) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env=env, check=True).stdout
+    return json.loads(out.splitlines()[-1])
+
+
+def test_the_command_keeps_its_start_out_of_the_collector_and_collects_during_the_run():
+    """A whole process (argv from sys.argv, as ``python -m testbench`` and the script): what
+    the start imported is frozen out of the collector (the plain run's CPU at exit), the
+    collector is on while the run runs (a long run's cycles are still collected)."""
+    code = ("import gc, json, sys\n"
+            "import testbench.master.algorithm as algorithm\n"
+            "seen = {}\n"
+            "simulate = algorithm.simulate\n"
+            "def watched(*args, **kwargs):\n"
+            "    seen.update(enabled=gc.isenabled(), frozen=gc.get_freeze_count())\n"
+            "    return simulate(*args, **kwargs)\n"
+            "import testbench.assembly.runner as runner\n"
+            "runner.simulate = watched\n"
+            "sys.argv = ['testbench', 'run', '--no-record', '--duration', '0.5']\n"
+            "from testbench.cli import main\n"
+            "code = main()\n"
+            "print(json.dumps({**seen, 'code': code, 'after': gc.isenabled()}))\n")
+    seen = _collector_after(code)
+    assert seen["code"] in (0, 3) and seen["enabled"] and seen["after"]
+    assert seen["frozen"] > 10_000  # the start's objects: modules, functions, classes
+
+
+def test_a_call_from_python_leaves_the_collector_as_it_is():
+    code = ("import contextlib, gc, io, json\n"
+            "from testbench.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    code = main(['run', '--no-record', '--duration', '0.5'])\n"
+            "gc.disable()\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    main(['list'])\n"
+            "print(json.dumps({'code': code, 'frozen': gc.get_freeze_count(),\n"
+            "                  'disabled_stays': not gc.isenabled()}))\n")
+    seen = _collector_after(code)
+    assert seen == {"code": 3, "frozen": 0, "disabled_stays": True}

@@ -45,10 +45,14 @@ class Subcommand:
             parser.set_defaults(func=self)
         return parser
 
+    def load(self) -> Callable[[argparse.Namespace], int]:
+        """The function that runs the subcommand, its module imported now."""
+        module, _, function = self.runs.partition(":")
+        return getattr(importlib.import_module(module), function)
+
     def __call__(self, args: argparse.Namespace) -> int:
         """Import the function that runs the subcommand, now that it runs, and call it."""
-        module, _, function = self.runs.partition(":")
-        return getattr(importlib.import_module(module), function)(args)
+        return self.load()(args)
 
 
 def register_all(subparsers: Any, subcommands: tuple[Subcommand, ...]) -> None:
