@@ -259,3 +259,30 @@ def test_an_fmu_replaced_at_the_same_path_is_read_anew(fmus, tmp_path):
                              lambda xml: xml.replace('name="delta"', 'name="steer"')).read_bytes())
     names = {v.name for v in read_fmu(path).description.modelVariables}
     assert "steer" in names and "delta" not in names
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_fmu_classes_declare_every_function_as_fmpy_does(fmus, version, tmp_path):
+    """``testbench.fmi.fmpy_classes`` binds the library without ``inspect`` (a run's start):
+    each FMI function must get fmpy's own argument names, argtypes and restype, for
+    Co-Simulation and Model Exchange, or a call converts its arguments otherwise."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+    from testbench.fmi import fmpy_classes
+
+    extract(str(fmus[version]), unzipdir=str(tmp_path))
+    md = read_model_description(str(fmus[version]))
+    pairs = {2: ((FMU2Slave, fmpy_classes.Fmi2Slave), (FMU2Model, fmpy_classes.Fmi2Model)),
+             3: ((FMU3Slave, fmpy_classes.Fmi3Slave), (FMU3Model, fmpy_classes.Fmi3Model))}
+    for theirs, ours in pairs[version]:
+        part = md.coSimulation if "Slave" in theirs.__name__ else md.modelExchange
+        made = [cls(guid=md.guid, unzipDirectory=str(tmp_path),
+                    modelIdentifier=part.modelIdentifier) for cls in (theirs, ours)]
+        declared = [{name: (f.argnames, f.argtypes, f.restype) for name, f in m._functions.items()}
+                    for m in made]
+        assert len(declared[0]) > 30 and declared[1] == declared[0]
+        assert isinstance(made[1], theirs)
+        for m in made:
+            m.freeLibrary()

@@ -25,13 +25,13 @@ from pathlib import Path
 from typing import Any, ClassVar, NoReturn
 
 import numpy as np
-from fmpy.fmi2 import FMU2Slave, fmi2LastSuccessfulTime, fmi2Terminated
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
 
 from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import ModelError, RunError
 from testbench.fmi.binding import FmiBinding, status_name
 from testbench.fmi.description import FmuFile, check_binary
+from testbench.fmi.fmpy_classes import Fmi2Slave, Fmi3Slave
 from testbench.fmi.instance import FmuInstance
 from testbench.fmi.options import FmuOptions, plant_options
 
@@ -110,7 +110,7 @@ class FmuPlant(FmuInstance):
     # -- life cycle --
 
     def _fmu_class(self) -> type:
-        return FMU3Slave if self._v3 else FMU2Slave
+        return Fmi3Slave if self._v3 else Fmi2Slave
 
     def _build_buffers(self) -> None:
         self._build_io_buffers()

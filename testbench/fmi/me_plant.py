@@ -39,13 +39,12 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-from fmpy.fmi2 import FMU2Model
-from fmpy.fmi3 import FMU3Model
 
 from testbench.core.blocks import SimulationEnded
 from testbench.core.errors import ModelError, RunError
 from testbench.fmi.binding import FmiBinding, discrete_update_arguments, status_name
 from testbench.fmi.description import FmuFile, check_binary
+from testbench.fmi.fmpy_classes import Fmi2Model, Fmi3Model
 from testbench.fmi.instance import FmuInstance, double_buffer
 from testbench.fmi.integrators import rk4_kernels
 from testbench.fmi.me_integration import SegmentIntegration
@@ -166,7 +165,7 @@ class FmuMePlant(SegmentIntegration, FmuInstance):
                                     self._p_k4, *self._kx[2:5])
 
     def _fmu_class(self) -> type:
-        return FMU3Model if self._v3 else FMU2Model
+        return Fmi3Model if self._v3 else Fmi2Model
 
     def _bind(self, fmi: FmiBinding) -> None:
         """What RK4's inner loop calls, one tuple away; FMI 3: the binary's sizes must be the
