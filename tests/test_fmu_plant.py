@@ -286,3 +286,45 @@ def test_the_fmu_classes_declare_every_function_as_fmpy_does(fmus, version, tmp_
         assert isinstance(made[1], theirs)
         for m in made:
             m.freeLibrary()
+
+
+def test_a_builtin_build_is_extracted_once_and_two_live_instances_keep_their_own_state(
+        monkeypatch):
+    """``testbench.fmi.unpacked``: a built-in build's files are kept beside it for the next
+    instance (no extraction then), but two instances alive at once in one process must not
+    share one loaded library (its static state): the second gets its own copy."""
+    from testbench.fmi import unpacked
+    from testbench.fmi.build import cached_fmu
+
+    path = cached_fmu("kinematic-bicycle", 3)
+    FmuPlant.open(path, _bicycle_options()).close()  # makes the kept folder if none yet
+    kept = [path.with_name(path.name + ".files")]
+    assert (kept[0] / "modelDescription.xml").is_file()
+
+    def no_extraction(*args, **kwargs):
+        raise AssertionError("extracted again")
+
+    monkeypatch.setattr(unpacked, "extract", no_extraction)
+    first = FmuPlant.open(path, _bicycle_options())
+    assert Path(first._tmpdir) == kept[0]
+    monkeypatch.undo()
+    second = FmuPlant.open(path, _bicycle_options())
+    assert Path(second._tmpdir) != kept[0] and Path(second._tmpdir).is_dir()
+    for plant in (first, second):
+        plant.reset()
+    start = second.get_outputs()
+    for k in range(50):
+        first.set_inputs(np.array([0.1]))
+        first.do_step(k * DT, DT)
+    assert first.get_outputs()[1] > start[1] + 1e-3  # it turned
+    np.testing.assert_array_equal(second.get_outputs(), start)  # the other did not move
+    second_files = Path(second._tmpdir)
+    first.close()
+    second.close()
+    assert kept[0].is_dir() and not second_files.exists()
+
+
+def _bicycle_options():
+    from testbench.fmi.options import FmuOptions
+
+    return FmuOptions(inputs=("delta",), outputs=("x", "y", "theta"))

@@ -32,6 +32,7 @@ def test_two_processes_building_one_fmu_at_once_both_load_it(tmp_path):
     (path,) = paths
     assert validate_fmu(str(path)) == []
     # No temp file left: only the FMU and what the cache keeps beside it (its parsed
-    # description, the sources' hash stamps).
-    kept = {path.name, path.name + ".description", f"{path.name.split('-fmi')[0]}-fmi3.stamps"}
+    # description, the sources' hash stamps, its extracted files).
+    kept = {path.name, path.name + ".description", f"{path.name.split('-fmi')[0]}-fmi3.stamps",
+            path.name + ".files"}
     assert {p.name for p in path.parent.iterdir()} <= kept

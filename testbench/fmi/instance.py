@@ -3,9 +3,9 @@ share: ``FmuInstance`` (it satisfies ``testbench.fmi.protocol.RunsFmu``).
 
 ``FmuInstance`` reads and checks the file, resolves the signals and parameters to variables,
 extracts to a temporary folder (deleted by a weakref finalizer, also when the plant is
-collected), instantiates with the log routed to ``messages``, binds the interface's
-functions (``testbench.fmi.binding``), sets parameters, runs initialization mode, resets and
-reads the outputs. A subclass names its interface (``interface``, ``_PART``,
+collected; a built-in build's folder is kept, ``testbench.fmi.unpacked``), instantiates with
+the log routed to ``messages``, binds the interface's functions (``testbench.fmi.binding``),
+sets parameters, runs initialization mode, resets and reads the outputs. A subclass names its interface (``interface``, ``_PART``,
 ``_FMI3_OPTIONS``, ``_INSTANTIATE_WHAT``) and adds its buffers and step path.
 """
 
@@ -14,15 +14,12 @@ from __future__ import annotations
 import collections
 import contextlib
 import ctypes
-import shutil
-import tempfile
 import weakref
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, ClassVar, NoReturn, Self
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
 from testbench.core.errors import ModelError, RunError, ScenarioError
@@ -37,6 +34,7 @@ from testbench.fmi.description import (
     read_fmu,
 )
 from testbench.fmi.options import FmuOptions
+from testbench.fmi.unpacked import release, unpack
 
 
 def double_buffer(n: int) -> tuple[Any, np.ndarray, ctypes.c_void_p]:
@@ -45,9 +43,10 @@ def double_buffer(n: int) -> tuple[Any, np.ndarray, ctypes.c_void_p]:
     return raw, np.frombuffer(raw, dtype=np.float64)[:n], ctypes.c_void_p(ctypes.addressof(raw))
 
 
-def _release(state: dict[str, Any], tmpdir: Path, fmi2_keys: list[int]) -> None:
+def _release(state: dict[str, Any], tmpdir: Path, kept: bool, fmi2_keys: list[int]) -> None:
     """Finalizer: free CVODE (a Model Exchange plant's), then terminate and free the FMU
-    instance, forget its log sink, delete the extracted files. Never raises, safe to run twice."""
+    instance, forget its log sink, give back the extracted files (``unpacked.release``).
+    Never raises, safe to run twice."""
     solver = state.pop("cvode", None)
     if solver is not None:
         with contextlib.suppress(Exception):  # tearing down; nothing to report to
@@ -61,7 +60,7 @@ def _release(state: dict[str, Any], tmpdir: Path, fmi2_keys: list[int]) -> None:
         with contextlib.suppress(Exception):  # tearing down a possibly broken FMU
             slave.freeInstance()
     log.forget_fmi2(fmi2_keys)
-    shutil.rmtree(tmpdir, ignore_errors=True)
+    release(tmpdir, kept)
 
 
 class FmuInstance:
@@ -125,19 +124,18 @@ class FmuInstance:
     def _start(self, extract_detail: Callable[[BaseException], str] = one_line) -> None:
         """Extract, build the buffers, instantiate and initialize; on any failure free what
         was made. ``extract_detail`` words an archive error in the message."""
-        self._tmpdir = Path(tempfile.mkdtemp(prefix="testbench-fmu-"))
+        try:
+            self._tmpdir, kept = unpack(self.path)
+        except ARCHIVE_ERRORS as error:
+            raise ModelError(f"{self.label}: damaged FMU: cannot extract the zip archive "
+                             f"({extract_detail(error)}); copy, download or export the FMU "
+                             f"again") from None
         self._state: dict[str, Any] = {"slave": None, "initialized": False}
         self._fmi2_keys: list[int] = []
         # Cleanup without a reference to self, so it also runs when the plant is collected.
-        self._finalizer = weakref.finalize(self, _release, self._state, self._tmpdir,
+        self._finalizer = weakref.finalize(self, _release, self._state, self._tmpdir, kept,
                                            self._fmi2_keys)
         try:
-            try:
-                extract(str(self.path), unzipdir=str(self._tmpdir))
-            except ARCHIVE_ERRORS as error:
-                raise ModelError(f"{self.label}: damaged FMU: cannot extract the zip archive "
-                                 f"({extract_detail(error)}); copy, download or export the FMU "
-                                 f"again") from None
             self._build_buffers()
             self._instantiate()
             self._initialize()
