@@ -327,7 +327,36 @@ def test_two_processes_build_the_library_at_once(tmp_path):
     outs = [p.communicate(timeout=300) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], [err for _, err in outs]
     assert outs[0][0] == outs[1][0]
-    assert [p.name for p in (tmp_path / "lib").iterdir()] == [Path(outs[0][0].strip()).name]
+    assert sorted(p.name for p in (tmp_path / "lib").iterdir()) == \
+        sorted([Path(outs[0][0].strip()).name, "fast_loop.stamps"])
+
+
+def test_a_stamped_source_is_not_hashed_again_and_an_edit_in_place_rebuilds(monkeypatch,
+                                                                            tmp_path):
+    """The library's hash is remembered by the source's stat (a run's start reads no source)
+    in this process and in the next; an edit of the same file (a new stat) hashes again."""
+    from testbench.core import native
+
+    monkeypatch.setenv("TESTBENCH_CACHE_DIR", str(tmp_path))
+    source = tmp_path / "loop.c"
+    source.write_text(fast_loop.SOURCE.read_text())
+    first = cached_library(source, fast_loop.FLAGS)
+    code = ("from pathlib import Path\n"
+            "from testbench.core import native\n"
+            "from testbench.master import fast_loop\n"
+            "def refused(*args):\n"
+            "    raise AssertionError('hashed again')\n"
+            "native.source_digest = refused\n"
+            f"print(native.cached_library(Path({str(source)!r}), fast_loop.FLAGS))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "TESTBENCH_CACHE_DIR": str(tmp_path)})
+    assert out.returncode == 0, out.stderr
+    assert Path(out.stdout.strip()) == first
+    source.write_text(fast_loop.SOURCE.read_text() + "\n/* an edit */\n")
+    os.utime(source, ns=(source.stat().st_atime_ns, source.stat().st_mtime_ns + 10**9))
+    edited = cached_library(source, fast_loop.FLAGS)
+    assert edited != first and edited.is_file()
+    assert native.source_digest(source, fast_loop.FLAGS) in edited.name
 
 
 def test_a_build_error_is_one_line(monkeypatch, tmp_path):

@@ -4,18 +4,19 @@
 ``cached_library`` compiles one C file into a shared library on first use, kept under the
 cache directory by the hash of the source, the flags and the platform: an edit rebuilds, an
 unchanged source never recompiles. Each build writes a temporary file beside the target and
-renames it into place, so two processes may build at once.
+renames it into place, so two processes may build at once. The hash is remembered by the
+source's stat (in ``<cache>/lib/<name>.stamps``, as the FMU builds do), so a run's start
+neither reads nor hashes the source.
 """
 
 from __future__ import annotations
 
 import contextlib
-import hashlib
+import json
 import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,13 +41,57 @@ def cache_dir() -> Path:
     return Path(env).expanduser() if env else Path.home() / ".cache" / "testbench"
 
 
+SHLIB_SUFFIX = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+"""A shared library's file name ending on this platform."""
+
+_STAMPS_KEPT = 16
+"""Stamps kept per source: the checkouts sharing the cache each keep theirs."""
+
+_DIGESTS: dict[str, str] = {}
+"""Digests by stamp, in this process."""
+
+
+def source_digest(source: Path, flags: Sequence[str]) -> str:
+    """16 hex digits of the hash of ``source``'s text, ``flags`` and the platform."""
+    import hashlib  # OpenSSL's 2-3 ms: only when the source's stat is not stamped
+
+    text = source.read_bytes()
+    digest = hashlib.sha256(text + repr((tuple(flags), sys.platform, SHLIB_SUFFIX)).encode())
+    return digest.hexdigest()[:16]
+
+
+def _known_digest(source: Path, flags: Sequence[str], stamps: Path) -> str:
+    """``source_digest``, remembered by the source's path and stat in this process and in
+    ``stamps`` for the next (written to a temporary file renamed into place)."""
+    stat = source.stat()
+    stamp = repr((str(source.resolve()), stat.st_mtime_ns, stat.st_size, tuple(flags),
+                  sys.platform, SHLIB_SUFFIX))
+    digest = _DIGESTS.get(stamp)
+    if digest is not None:
+        return digest
+    known = None
+    with contextlib.suppress(OSError, ValueError):
+        known = json.loads(stamps.read_text())
+    known = known if isinstance(known, dict) else {}
+    digest = known.get(stamp)
+    if not isinstance(digest, str):
+        digest = source_digest(source, flags)
+        kept = dict(list(known.items())[-(_STAMPS_KEPT - 1):])
+        with contextlib.suppress(OSError):
+            stamps.parent.mkdir(parents=True, exist_ok=True)
+            temporary = stamps.with_name(f".{stamps.name}.{os.getpid()}")
+            temporary.write_text(json.dumps({**kept, stamp: digest}))
+            os.replace(temporary, stamps)  # atomic: sweep workers may write it at once
+    _DIGESTS[stamp] = digest
+    return digest
+
+
 def cached_library(source: Path, flags: Sequence[str], timeout_s: float = 120.0) -> Path:
     """The shared library built from the C file ``source`` with ``flags`` (compiled on first
     use into ``<cache>/lib/``). Raises ModelError without a compiler or when it fails."""
-    text = source.read_bytes()
-    suffix = sysconfig.get_config_var("SHLIB_SUFFIX") or ".so"
-    digest = hashlib.sha256(text + repr((tuple(flags), sys.platform, suffix)).encode())
-    target = cache_dir() / "lib" / f"{source.stem}-{digest.hexdigest()[:16]}{suffix}"
+    folder = cache_dir() / "lib"
+    digest = _known_digest(source, flags, folder / f"{source.stem}.stamps")
+    target = folder / f"{source.stem}-{digest}{SHLIB_SUFFIX}"
     if target.is_file():
         return target
     cc = find_c_compiler()
