@@ -5,8 +5,10 @@ the run (or a viewer that cannot start), 3 a requirement violated (``testbench r
 130 interrupted, 141 output pipe closed (as a Unix tool killed by SIGPIPE:
 ``testbench list | head -1``).
 
-Every subcommand is one entry of ``SUBCOMMANDS`` (name, help, how to add its arguments,
-the function that runs it); a subcommand's modules are imported only when it runs.
+Every subcommand is one entry of a table (name, help, how to add its arguments, the function
+that runs it; ``subcommands()``): the command's own in ``COMMANDS``, the studies' in their
+``cli`` modules, imported only when their parsers are built; a subcommand's modules are
+imported only when it runs.
 """
 
 from __future__ import annotations
@@ -20,11 +22,7 @@ import typing
 from collections.abc import Sequence
 
 from testbench.core.errors import TestbenchError
-from testbench.studies.falsify.cli import FALSIFY
-from testbench.studies.reproduce.cli import SUBCOMMANDS as REPRODUCE
 from testbench.studies.subcommand import Subcommand, one_line, register_all
-from testbench.studies.sweep.cli import SUBCOMMANDS as SWEEP
-from testbench.studies.tuning.cli import SUBCOMMANDS as TUNING
 
 
 def add_run_arguments(run: argparse.ArgumentParser) -> None:
@@ -88,7 +86,7 @@ def add_view_arguments(view: argparse.ArgumentParser) -> None:
                       help="--web: port the page loads the recording from (default: a free one)")
 
 
-SUBCOMMANDS: tuple[Subcommand, ...] = (
+COMMANDS: tuple[Subcommand, ...] = (
     Subcommand("run", "one closed-loop run -> .rrd recording + summary", add_run_arguments,
                "testbench.commands.run:run_command"),
     Subcommand("list", "built-in models, controllers and scenarios",
@@ -101,12 +99,19 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
     )),
     Subcommand("view", "open a recording in the Rerun viewer", add_view_arguments,
                "testbench.commands.view:view_command"),
-    *TUNING,
-    *REPRODUCE,
-    *SWEEP,
-    FALSIFY,
 )
-"""Every subcommand, in the order ``testbench --help`` lists them."""
+"""The command's own subcommands, in the order ``testbench --help`` lists them."""
+
+
+def subcommands() -> tuple[Subcommand, ...]:
+    """Every subcommand, in the order ``testbench --help`` lists them: ``COMMANDS``, then
+    the studies' (their parsers' modules imported now)."""
+    from testbench.studies.falsify.cli import FALSIFY
+    from testbench.studies.reproduce.cli import SUBCOMMANDS as REPRODUCE
+    from testbench.studies.sweep.cli import SUBCOMMANDS as SWEEP
+    from testbench.studies.tuning.cli import SUBCOMMANDS as TUNING
+
+    return (*COMMANDS, *TUNING, *REPRODUCE, *SWEEP, FALSIFY)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -135,8 +140,8 @@ class _Version(argparse.Action):
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
-    """The command's parser; with ``only`` (a subcommand's name) that subcommand alone, which
-    parses its command lines as the whole parser does, for a third of the cost."""
+    """The command's parser; with ``only`` (one of ``COMMANDS``) that subcommand alone, which
+    parses its command lines as the whole parser does, for a fraction of the cost."""
     parser = _Parser(
         prog="testbench",
         description="FMU co-simulation testbench for vehicle controllers, recorded to Rerun.",
@@ -145,15 +150,16 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true",
                         help="show Python tracebacks on errors (the exit code stays the same)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    register_all(sub, tuple(s for s in SUBCOMMANDS if only in (None, s.name)))
+    chosen = [s for s in COMMANDS if s.name == only]
+    register_all(sub, tuple(chosen) if chosen else subcommands())
     return parser
 
 
 def _named(argv: Sequence[str]) -> str | None:
-    """The subcommand a command line starts with, or None (options first, or no such name:
-    then the whole parser reads it, for its help and its list of choices)."""
+    """The subcommand of ``COMMANDS`` a command line starts with, or None (options first, a
+    study, or no such name: then the whole parser reads it, for its help and its choices)."""
     first = argv[0] if argv else None
-    return first if any(s.name == first for s in SUBCOMMANDS) else None
+    return first if any(s.name == first for s in COMMANDS) else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -26,11 +26,17 @@ NOT_FOR_A_PLAIN_RUN = (
 lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its build;
 rtamt and its ANTLR runtime once every requirement's parse is in the parse cache)."""
 
-STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand",
-                 "testbench.studies.reproduce.targets"} | {
-    f"testbench.studies.{study}{part}" for study in ("tuning", "sweep", "reproduce", "falsify")
-    for part in ("", ".cli")}
-"""What of the studies the parser may load: their subcommands' arguments, nothing else."""
+STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand"}
+"""What of the studies a plain run may load: the shape of a subcommand. The parser of
+``run`` is built alone, without the studies' subcommands and their arguments."""
+
+NOT_FOR_A_CO_SIMULATION_RUN_OF_THE_BICYCLE = (
+    "models.commonroad", "models.dynamic_single_track", "models.steering_actuator",
+    "models.lead_vehicle_fmu", "testbench.fmi.me_plant", "testbench.fmi.integrators",
+    "testbench.fmi.me_integration", "sysconfig",
+)
+"""The registry's other twins (the registry names them, issue 15), Model Exchange's
+integrators, and sysconfig (the compiled loop's library name is found without it)."""
 
 
 VERDICT_EXIT = {"pid": 3, "mpc-sloped": 0}
@@ -60,7 +66,8 @@ def run_in_a_fresh_interpreter(*argv: str) -> tuple[int, set[str], str]:
 
 def unwanted(modules: set[str]) -> list[str]:
     return sorted(m for m in modules
-                  if any(m == name or m.startswith(name + ".") for name in NOT_FOR_A_PLAIN_RUN)
+                  if any(m == name or m.startswith(name + ".") for name in
+                         NOT_FOR_A_PLAIN_RUN + NOT_FOR_A_CO_SIMULATION_RUN_OF_THE_BICYCLE)
                   or (m.startswith("testbench.studies") and m not in STUDY_PARSERS))
 
 
@@ -70,8 +77,33 @@ def test_a_plain_run_loads_neither_studies_nor_recording_nor_other_solvers(contr
     exit_code, modules = modules_after("run", "--no-record", "--ctrl", controller)
     assert exit_code == VERDICT_EXIT[controller]
     assert "testbench.master.algorithm" in modules  # it did run
+    assert {"models.kinematic_bicycle.twin", "testbench.fmi.cs_plant"} <= modules  # its plant
     assert ("daqp" in modules) == (controller == "mpc-sloped")  # the QP solver: MPC only
     assert unwanted(modules) == []
+
+
+def test_the_other_plants_and_the_studies_load_when_they_are_used(tmp_path):
+    """The other side of the lists above: a Model Exchange run loads the integrators, a run
+    of the dynamic single-track's twin its module, and the studies' parsers load for help."""
+    exit_code, modules = modules_after("run", "--interface", "me", "--no-record",
+                                       "--duration", "0.2")
+    assert exit_code in (0, 3)
+    assert {"testbench.fmi.me_plant", "testbench.fmi.integrators"} <= modules
+    exit_code, modules = modules_after("run", "dynamic-single-track", "--set",
+                                       'plant.implementation="python"', "--no-record",
+                                       "--duration", "0.2")
+    assert exit_code in (0, 3) and "models.dynamic_single_track.twin" in modules
+    exit_code, modules = modules_after("list")
+    assert exit_code == 0 and "testbench.studies.sweep.cli" not in modules
+    code = ("import contextlib, io, json, sys\n"
+            "from testbench.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
+            "    main(['--help'])\n"
+            "print(json.dumps(sorted(sys.modules)))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)}, check=True).stdout
+    assert {"testbench.studies.sweep.cli", "testbench.studies.falsify.cli"} <= set(
+        json.loads(out.splitlines()[-1]))
 
 
 def test_a_recorded_run_does_load_rerun(tmp_path):

@@ -16,7 +16,6 @@ from testbench.core.errors import ModelError, ScenarioError
 from testbench.core.suggest import did_you_mean
 from testbench.fmi.cs_plant import FmuPlant
 from testbench.fmi.description import FmuFile, read_fmu
-from testbench.fmi.me_plant import FmuMePlant
 from testbench.fmi.options import FILE_INPUTS, FILE_OUTPUTS, INTERFACES, FmuOptions
 
 _OFFERED = {"cs": "Co-Simulation", "me": "Model Exchange"}
@@ -57,6 +56,8 @@ def open_fmu_plant(path: str | Path, options: FmuOptions | None = None,
                             f"{did_you_mean(str(interface), INTERFACES)}; use 'auto', 'cs' "
                             f"(Co-Simulation) or 'me' (Model Exchange)")
     if _chosen_interface(read_fmu(path), interface) == "me":
+        from testbench.fmi.me_plant import FmuMePlant  # its integrators: Model Exchange only
+
         return FmuMePlant.open(path, options)
     given = options.given_solver_options()
     if given:
