@@ -58,18 +58,22 @@ def make_mpc(name: str, settings: MpcSettings | None = None) -> DiscreteBlock:
     if settings.solver != "daqp":
         return _make_casadi_mpc(name, settings)
     own = settings.for_class(SETTINGS[name])
-    # The formulations import DAQP: deferred so that reading the settings does not load it.
-    from controllers.mpc.dynamic import DynamicMpc
-    from controllers.mpc.elliptical import EllipticalMpc
-    from controllers.mpc.lane_change import LaneChangeMpc
-    from controllers.mpc.mixed_integer import MixedIntegerMpc
-
+    # The formulations import DAQP: deferred so that reading the settings does not load it,
+    # and only the one built is imported.
     if name == "mpc":
+        from controllers.mpc.lane_change import LaneChangeMpc
+
         return LaneChangeMpc(name, own)
     if name == "mpc-elliptical":
+        from controllers.mpc.elliptical import EllipticalMpc
+
         return EllipticalMpc(name, own)
     if name == "mpc-mixed-integer":
+        from controllers.mpc.mixed_integer import MixedIntegerMpc
+
         return MixedIntegerMpc(name, own)
+    from controllers.mpc.dynamic import DynamicMpc
+
     return DynamicMpc(name, own, slope_deg=90.0 if name == "mpc-straight" else own.slope_deg)
 
 
