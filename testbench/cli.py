@@ -17,7 +17,6 @@ import argparse
 import gc
 import os
 import sys
-import traceback
 import typing
 from collections.abc import Sequence
 
@@ -221,6 +220,8 @@ def _keep_start(paused: bool) -> None:
 def _traceback_if(debug: bool) -> None:
     """``--debug``: the traceback on stderr, above the one-line error and the same exit code."""
     if debug:
+        import traceback  # only for --debug
+
         traceback.print_exc()
 
 
