@@ -13,7 +13,6 @@ import importlib
 import importlib.util
 import re
 import sys
-import traceback
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -133,6 +132,8 @@ def _described(error: BaseException, path: Path | None = None) -> str:
     if isinstance(error, SyntaxError) and error.lineno:
         return f"SyntaxError: {error.msg} (line {error.lineno})"
     if path is not None:
+        import traceback  # only when your own code failed to load
+
         lines = [f.lineno for f in traceback.extract_tb(error.__traceback__)
                  if Path(f.filename) == path]
         if lines:
