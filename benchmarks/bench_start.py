@@ -5,13 +5,14 @@ controller; ``--ctrl`` to choose another), B = ``python -c "import numpy, fmpy, 
 the imports any run needs. They run in turn, A B A B ..., and the ratio A/B is taken pair
 by pair, so a busy spell of the shared machine hits both alike. ``--baseline DIR`` adds C,
 the same command from another checkout (e.g. main, exported with ``git archive``), in the
-same rotation. Figures: CPU seconds (user + system, the children's own accounting, the
-steadiest on a shared machine) and wall seconds, median / p95 / max, and the pair ratios.
+same rotation; a second ``--baseline`` adds D. Figures: CPU seconds (user + system, the
+children's own accounting, the steadiest on a shared machine) and wall seconds, median /
+p95 / max, and the pair ratios.
 
 Bytecode is written and used (``PYTHONDONTWRITEBYTECODE`` is dropped), as in an
 installed tool; one warm-up round fills the caches.
 
-    python benchmarks/bench_start.py [-n 20] [--ctrl mpc-sloped] [--baseline /tmp/main]
+    python benchmarks/bench_start.py [-n 20] [--ctrl mpc-sloped] [--baseline /tmp/main ...]
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-n", type=int, default=20, help="rounds (default 20)")
     parser.add_argument("--ctrl", help="controller (default: the scenario's)")
-    parser.add_argument("--baseline", type=Path, help="another checkout to time as C")
+    parser.add_argument("--baseline", type=Path, action="append", default=[],
+                        help="another checkout to time as C (repeat: D)")
     options = parser.parse_args()
     run = [sys.executable, "-m", "testbench", "run", "--no-record"]
     if options.ctrl:
@@ -61,8 +63,8 @@ def main() -> None:
     commands = {"A testbench run --no-record": (run, ROOT),
                 "B python -c 'import numpy, fmpy, daqp'":
                     ([sys.executable, "-c", "import numpy, fmpy, daqp"], None)}
-    if options.baseline:
-        commands["C the same, baseline checkout"] = (run, options.baseline.resolve())
+    for letter, tree in zip("CD", options.baseline):
+        commands[f"{letter} the same, {tree.name}"] = (run, tree.resolve())
     figures: dict[str, list[tuple[float, float]]] = {name: [] for name in commands}
     for round_ in range(options.n + 1):
         for name, (command, tree) in commands.items():
@@ -82,11 +84,12 @@ def main() -> None:
         ratio = np.array(values).T / b
         print(f"{name[0]}/B pair by pair {'':<23} {'%7.2f %7.2f %7.2f' % stats(ratio[0]):>30} "
               f"{'%7.2f %7.2f %7.2f' % stats(ratio[1]):>30}")
-    if options.baseline:
-        ratio = np.array(figures["A testbench run --no-record"]).T / \
-            np.array(figures["C the same, baseline checkout"]).T
-        print(f"A/C pair by pair {'':<23} {'%7.2f %7.2f %7.2f' % stats(ratio[0]):>30} "
-              f"{'%7.2f %7.2f %7.2f' % stats(ratio[1]):>30}")
+    a = np.array(figures["A testbench run --no-record"]).T
+    for name, values in figures.items():
+        if name[0] in "CD":
+            ratio = a / np.array(values).T
+            print(f"A/{name[0]} pair by pair {'':<23} {'%7.2f %7.2f %7.2f' % stats(ratio[0]):>30} "
+                  f"{'%7.2f %7.2f %7.2f' % stats(ratio[1]):>30}")
 
 
 if __name__ == "__main__":
