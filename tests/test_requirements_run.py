@@ -17,7 +17,7 @@ import pytest
 import testbench
 from testbench.config.scenario import load_scenario
 from testbench.assembly.metrics import rectangle_clearance, rectangle_corners
-from testbench.assembly.requirement_signals import rate_over, requirement_signals, signed_clearance
+from testbench.assembly.requirement_signals import rate_over, requirement_signals
 from testbench.core.observers import Geometry
 from testbench.recording.reader import read_recording, read_texts
 from testbench.requirements import from_command_line
@@ -125,27 +125,7 @@ def test_requirements_replace_the_scenarios_in_the_api():
 
 # -- derived signals by hand ---------------------------------------------------------------
 
-def _box(x: float, y: float, theta: float = 0.0) -> np.ndarray:
-    return rectangle_corners(np.array([x]), np.array([y]), np.array([theta]), 4.0, 2.0)
-
-
-def test_clearance_is_the_gap_apart_and_minus_the_overlap_depth_inside():
-    assert signed_clearance(_box(0, 0), _box(5.0, 0))[0] == pytest.approx(1.0)
-    assert signed_clearance(_box(0, 0), _box(3.7, 0))[0] == pytest.approx(-0.3)
-    assert signed_clearance(_box(0, 0), _box(0.5, 1.5))[0] == pytest.approx(-0.5)  # y shallower
-    # turned across, y from 0 to 4: 1 m into the other's y from -1 to 1 (2 m in x)
-    assert signed_clearance(_box(0, 0), _box(0, 2.0, np.pi / 2))[0] == pytest.approx(-1.0)
-
-
-def test_clearance_apart_is_the_summarys_and_negative_exactly_where_they_overlap():
-    rng = np.random.default_rng(1)
-    n = 5000
-    a = rectangle_corners(rng.uniform(-6, 6, n), rng.uniform(-3, 3, n), rng.uniform(-3, 3, n),
-                          4.7, 1.8)
-    b = rectangle_corners(np.zeros(n), np.zeros(n), rng.uniform(-3, 3, n), 4.7, 1.8)
-    signed, summary = signed_clearance(a, b), rectangle_clearance(a, b)
-    np.testing.assert_allclose(np.maximum(signed, 0.0), summary, atol=1e-12)
-    assert np.array_equal(signed < 0, summary == 0.0) and 0 < (signed < 0).sum() < n
+# The signed clearance by hand and against the corner formula: test_signed_clearance.py
 
 
 def test_steering_rate_of_a_held_input_is_its_step_over_the_period():

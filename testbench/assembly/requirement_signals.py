@@ -23,7 +23,7 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from testbench.assembly.metrics import lateral_acceleration, rectangle_corners
+from testbench.assembly.metrics import lateral_acceleration
 from testbench.assembly.off_road import lateral_reach
 from testbench.core.observers import Geometry, RunInfo
 from testbench.requirements import Requirement, Verdict, check, evaluate, signals_of
@@ -63,13 +63,10 @@ def requirement_signals(signals: Mapping[str, np.ndarray], geometry: Geometry,
         x, y, theta = signals["x"], signals["y"], signals["theta"]
         others = cars(signals) if "clearance" in wanted else [
             car for car in cars(signals) if f"clearance_{car}" in wanted]
-        if others:
-            ego = rectangle_corners(x, y, theta, geometry.car_length, geometry.car_width)
         for car in others:
-            heading = signals.get(f"{car}_theta", np.zeros_like(t))
-            other = rectangle_corners(signals[f"{car}_x"], signals[f"{car}_y"], heading,
-                                      geometry.car_length, geometry.car_width)
-            out[f"clearance_{car}"] = signed_clearance(ego, other)
+            out[f"clearance_{car}"] = signed_clearance(
+                x, y, theta, signals[f"{car}_x"], signals[f"{car}_y"],
+                signals.get(f"{car}_theta"), geometry.car_length, geometry.car_width)
         if others and "clearance" in wanted:
             out["clearance"] = np.min([out[f"clearance_{car}"] for car in others], axis=0)
         if "ay" not in signals and "ay" in wanted:
@@ -85,44 +82,51 @@ def requirement_signals(signals: Mapping[str, np.ndarray], geometry: Geometry,
     return out
 
 
-@np.errstate(invalid="ignore", divide="ignore", over="ignore")
-def signed_clearance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance between rectangles a[i] and b[i] ((n, 4, 2) corners each) where they are
-    apart, as ``metrics.rectangle_clearance``; where they overlap, minus the depth of the
-    overlap: the least overlap of their projections on the four edge normals (the
-    separating axes of two rectangles). Computed on x and y apart (numpy is slow on a last
-    axis of 2)."""
-    ax, ay, bx, by = (np.ascontiguousarray(c) for c in (a[..., 0], a[..., 1], b[..., 0], b[..., 1]))
-    clearance = np.minimum(_corner_to_edges(ax, ay, bx, by), _corner_to_edges(bx, by, ax, ay))
-    # They can overlap only where their centres are closer than their half-diagonals
-    ca, cb = (ax.mean(1), ay.mean(1)), (bx.mean(1), by.mean(1))
-    reach = (np.hypot(ax[:, 0] - ca[0], ay[:, 0] - ca[1])
-             + np.hypot(bx[:, 0] - cb[0], by[:, 0] - cb[1]))
-    inside = np.flatnonzero(~(np.hypot(ca[0] - cb[0], ca[1] - cb[1]) > reach))
-    if len(inside):
-        ax, ay, bx, by = ax[inside], ay[inside], bx[inside], by[inside]
-        depth = np.full(len(inside), np.inf)
-        for px, py in ((ax, ay), (bx, by)):
-            for i in range(2):  # a rectangle has two edge directions
-                nx, ny = py[:, i] - py[:, i + 1], px[:, i + 1] - px[:, i]
-                norm = np.hypot(nx, ny)
-                nx, ny = (nx / norm)[:, None], (ny / norm)[:, None]
-                pa, pb = ax * nx + ay * ny, bx * nx + by * ny
-                overlap = np.minimum(pa.max(1), pb.max(1)) - np.maximum(pa.min(1), pb.min(1))
-                depth = np.fmin(depth, overlap)  # a degenerate edge (a car at 1e300 m): none
-        clearance[inside] = np.where(depth > 0.0, -depth, clearance[inside])
-    return clearance
+@np.errstate(all="ignore")  # cars at the float limit: NaN or inf, as their corners would give
+def signed_clearance(x: np.ndarray, y: np.ndarray, theta: np.ndarray, other_x: np.ndarray,
+                     other_y: np.ndarray, other_theta: np.ndarray | None, length: float,
+                     width: float) -> np.ndarray:
+    """Row by row, the distance between two cars' rectangles (length x width, centred on
+    (x, y), turned by theta; the other's heading None: 0) where they are apart; where they
+    overlap, minus the depth of the overlap. Elementwise numpy on whole columns, no corners
+    in (n, 4, 2) arrays: ~30x cheaper than corner-to-edge distances.
 
-
-def _corner_to_edges(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
-                     qy: np.ndarray) -> np.ndarray:
-    """The shortest distance from a corner of p[i] to an edge of q[i] (corners (n, 4))."""
-    sx, sy = qx[:, None, :], qy[:, None, :]
-    ex, ey = np.roll(qx, -1, axis=1)[:, None, :] - sx, np.roll(qy, -1, axis=1)[:, None, :] - sy
-    dx, dy = px[:, :, None] - sx, py[:, :, None] - sy
-    length2 = np.maximum(ex * ex + ey * ey, np.finfo(float).tiny)  # an edge lost to rounding
-    along = np.clip((dx * ex + dy * ey) / length2, 0.0, 1.0)
-    return np.hypot(dx - along * ex, dy - along * ey).min(axis=(1, 2))
+    Apart, the closest points of two convex polygons include a corner of one of them, and a
+    corner outside a rectangle is at ``hypot(max(|u| - l/2, 0), max(|v| - w/2, 0))`` from it,
+    (u, v) the corner in the rectangle's own frame: the least of that over the 8 corners (4
+    of each car in the other's frame). The depth: the least overlap of their projections on
+    the four edge normals (the separating axes of two rectangles), each ``min(r1 + r2 -
+    |distance of the centres along it|, 2 r1, 2 r2)`` with the half extents r; positive on
+    all four axes exactly where they overlap."""
+    half_l, half_w = 0.5 * length, 0.5 * width
+    dx, dy = x - other_x, y - other_y
+    cos_a, sin_a = np.cos(theta), np.sin(theta)
+    if other_theta is None:  # the lead car drives straight: its frame is the road's
+        cos, sin, u_b, v_b = cos_a, sin_a, dx, dy
+    else:
+        cos_b, sin_b = np.cos(other_theta), np.sin(other_theta)
+        cos, sin = cos_a * cos_b + sin_a * sin_b, sin_a * cos_b - cos_a * sin_b  # of theta - other
+        u_b, v_b = cos_b * dx + sin_b * dy, cos_b * dy - sin_b * dx  # this car in the other's frame
+    u_a, v_a = -(cos_a * dx + sin_a * dy), sin_a * dx - cos_a * dy  # the other in this car's frame
+    # a corner (+-l/2, +-w/2) of one car in the other's frame: centre +- (l/2 cos, l/2 sin)
+    # +- (-w/2 sin, w/2 cos), the other's relative heading being -(theta - other)
+    lc, ls, wc, ws = half_l * cos, half_l * sin, half_w * cos, half_w * sin
+    distance = np.full(len(dx), np.inf)
+    for u, v, turn in ((u_b, v_b, 1.0), (u_a, v_a, -1.0)):
+        for su, sv in ((lc - turn * ws, turn * ls + wc), (lc + turn * ws, turn * ls - wc)):
+            for sign in (1.0, -1.0):
+                corner = np.hypot(np.maximum(np.abs(u + sign * su) - half_l, 0.0),
+                                  np.maximum(np.abs(v + sign * sv) - half_w, 0.0))
+                distance = np.minimum(distance, corner)
+    abs_cos, abs_sin = np.abs(cos), np.abs(sin)
+    reach_l = half_l * abs_cos + half_w * abs_sin  # a car's half extent along the other's length
+    reach_w = half_l * abs_sin + half_w * abs_cos  # ... and along its width
+    depth = np.minimum(
+        np.minimum(half_l + reach_l - np.maximum(np.abs(u_b), np.abs(u_a)),
+                   2.0 * np.minimum(half_l, reach_l)),
+        np.minimum(half_w + reach_w - np.maximum(np.abs(v_b), np.abs(v_a)),
+                   2.0 * np.minimum(half_w, reach_w)))
+    return np.where(depth > 0.0, -depth, distance)
 
 
 def rate_over(t: np.ndarray, delta: np.ndarray, period: float | None) -> np.ndarray:
