@@ -191,3 +191,23 @@ def test_the_scenario_file_keeps_its_requirements_in_order() -> None:
     names = [r.name for r in load_scenario("overtake").requirements]
     assert names == ["no-collision", "eq25a-steering", "eq25b-lateral-position",
                      "eq25c-steering-rate", "eq25d-heading"]
+
+
+def test_a_trace_judged_must_be_sampled_uniformly_up_to_rounding() -> None:
+    # times summed step by step drift by rounding (1e-13 s here): still one period
+    summed = np.cumsum(np.full(1201, 0.01)) - 0.01
+    assert not np.array_equal(np.diff(summed), np.full(1200, 0.01))
+    assert verdict("always (x > 0)", x=np.ones(1201)).holds
+    (v,) = evaluate([Requirement("r", "always (x > 0)", "test")], {"t": summed, "x": np.ones(1201)})
+    assert v.holds
+    # one step of 0.011 s among 0.01 s (10 % off: far beyond 1e-6 of the period)
+    uneven = T.copy()
+    uneven[600:] += 0.001
+    with pytest.raises(ScenarioError, match=r"^requirements: the trace is not sampled uniformly "
+                                            r"\(steps from 0\.01 to 0\.011 s\)$"):
+        evaluate([Requirement("r", "always (x > 0)", "test")], {"t": uneven, "x": np.ones(1201)})
+    # 2e-6 of the period off, beyond the tolerance of 1e-6 of it
+    slightly = T.copy()
+    slightly[600:] += 2e-8
+    with pytest.raises(ScenarioError, match="not sampled uniformly"):
+        evaluate([Requirement("r", "always (x > 0)", "test")], {"t": slightly, "x": np.ones(1201)})

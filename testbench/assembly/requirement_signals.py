@@ -202,9 +202,14 @@ class RequirementMonitor:
     def finish(self, last_tick: int, failure: str | None) -> None:
         info = self._info
         n = last_tick + 1
-        signals = {"time": info.times[:n]}
-        signals.update({name: info.trace[:n, i] for i, name in enumerate(info.signal_names)})
         wanted = {name for r in self.requirements for name in signals_of(r)}
+        # the columns the formulas and the derived signals may read, as contiguous copies
+        # (a column of the row-major trace is a strided view: slower to compute on)
+        needed = {*wanted, *VEHICLE, "delta", "ay", *(f"{car}_{axis}" for car in cars(
+            info.signal_names) for axis in ("x", "y", "theta"))}
+        signals = {"time": info.times[:n]}
+        signals.update({name: info.trace[:n, i].copy()
+                        for i, name in enumerate(info.signal_names) if name in needed})
         self.verdicts = evaluate(self.requirements, requirement_signals(
             signals, self.geometry, self.control_period, wanted))
 

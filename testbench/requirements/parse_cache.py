@@ -38,6 +38,12 @@ class Parsed:
     time_bounds: tuple[tuple[float, str, Fraction], ...]
     spec: object = None
 
+    @functools.cached_property
+    def needs_rtamt(self) -> bool:
+        """Whether an operator of the tree is left to rtamt's interpreter (walked once: a
+        sweep judges the same parse at every run)."""
+        return any(node.source is not None for node in self.tree.walk())
+
 
 def load(formula: str) -> Parsed | None:
     """The kept parse of ``formula``, or None (never kept, unreadable, or not as written)."""
@@ -55,7 +61,7 @@ def load(formula: str) -> Parsed | None:
 def store(formula: str, parsed: Parsed) -> None:
     """Keep ``parsed`` for the next process; best effort (a read-only cache only costs the
     parse again), and not at all for a tree that needs rtamt to evaluate."""
-    if any(node.source is not None for node in parsed.tree.walk()):
+    if parsed.needs_rtamt:
         return
     import tempfile
 

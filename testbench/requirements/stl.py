@@ -70,7 +70,8 @@ def sampling_period(t: np.ndarray) -> float:
         return 1.0
     steps = np.diff(t)
     period = quantile(np.sort(steps), 0.5)
-    if not np.allclose(steps, period, rtol=1e-6, atol=1e-12):
+    # np.allclose(steps, period, rtol=1e-6, atol=1e-12) written out: a third of its cost
+    if not np.all(np.abs(steps - period) <= 1e-12 + 1e-6 * abs(period)):
         raise ScenarioError("requirements: the trace is not sampled uniformly "
                             f"(steps from {steps.min():g} to {steps.max():g} s)")
     return period
@@ -201,8 +202,7 @@ def _judge(requirement: Requirement, compiled: Parsed, period: float, t: np.ndar
               for name, alias in compiled.aliases.items()}
     root = compiled.tree
     kind = root.kind
-    quiet = _quiet() if any(node.source is not None for node in root.walk()) else \
-        contextlib.nullcontext()
+    quiet = _quiet() if compiled.needs_rtamt else contextlib.nullcontext()
     with quiet:  # rtamt's interpreter: only for the operators left to it
         if kind in ("Always", "TimedAlways"):  # its body's margin over time, min in the window
             rho = visitor.evaluate(root.children[0], values)
