@@ -21,9 +21,16 @@ trace outside the run. With ``--summary-of REV`` these are also timed with the s
 git revision REV (its ``metrics.summarize`` and its runner's ``_signals``, e.g. ``main``),
 interleaved: the baseline of the same run; the bench checks that both summaries of the
 120 s run are equal.
+The run with the scenario's 5 requirements is also timed inside the requirements' monitor
+alone (its ``finish``: the derived signals, the signed clearance at every row, and the
+formulas); with ``--requirements-of REV`` also with REV's monitor
+(``testbench/assembly/requirement_signals.py`` at REV), interleaved, after a check that
+both give the same verdicts on the 120 s run (holds, time of violation; robustness within
+the rounding of the coordinates).
 Prints median, p95 and max per tick (us) and the ratios of the medians.
 
     python benchmarks/bench_tick.py [--repeats N] [--all-cores] [--summary-of REV]
+                                    [--requirements-of REV]
 """
 
 from __future__ import annotations
@@ -80,12 +87,44 @@ SIGNALS = Clock("_signals")
 """The runner's ``_signals``: the trace's columns, the summary's input."""
 
 
-def pid_run(python_loop: bool, clock: tuple[Clock, ...] = (), summary: Clock | None = None,
-            summarize: Callable | None = None,
-            overrides: tuple[str, ...] = NO_REQUIREMENTS) -> Callable[[float], object]:
+class MonitorClock:
+    """Time spent in the requirements monitor's ``finish`` (the derived signals and the
+    formulas) during the last run, of whichever monitor class the runner uses."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.own = runner.RequirementMonitor
+        self.timed = {}
+
+    def use(self, monitor_class: type | None) -> None:
+        """Make the runner's monitor ``monitor_class`` (None: this tree's), timed."""
+        monitor_class = monitor_class or self.own
+        if monitor_class not in self.timed:
+            clock = self
+
+            class Timed(monitor_class):
+                def finish(self, *args: object) -> None:
+                    start = time.perf_counter()
+                    try:
+                        super().finish(*args)
+                    finally:
+                        clock.seconds = time.perf_counter() - start
+            self.timed[monitor_class] = Timed
+        runner.RequirementMonitor = self.timed[monitor_class]
+
+
+MONITOR = MonitorClock()
+
+
+def pid_run(python_loop: bool, clock: tuple[Clock | MonitorClock, ...] = (),
+            summary: Clock | None = None, summarize: Callable | None = None,
+            overrides: tuple[str, ...] = NO_REQUIREMENTS,
+            monitor: type | None = None) -> Callable[[float], object]:
     """The PID overtake for ``duration`` s, summarised by ``summarize`` (default: this
-    tree's) through the clock ``summary``; the time to report is the sum of ``clock``'s
-    if given (the master's, or the summary's with its signals'), else the whole run's."""
+    tree's) through the clock ``summary``, its requirements judged by ``monitor`` (default:
+    this tree's ``RequirementMonitor``); the time to report is the sum of ``clock``'s if
+    given (the master's, the summary's with its signals', the monitor's), else the whole
+    run's."""
     def run(duration: float) -> float | None:
         if python_loop:
             os.environ[OFF_VARIABLE] = "1"
@@ -93,18 +132,49 @@ def pid_run(python_loop: bool, clock: tuple[Clock, ...] = (), summary: Clock | N
             summary.inner = summarize or summary.own
         if summarize is not None:
             SIGNALS.inner = getattr(summarize, "signals", SIGNALS.own)
+        MONITOR.use(monitor)
         try:
             result = testbench.run(None, "pid", "overtake", duration=duration,
                                    overrides=overrides, record=False)
         finally:
             os.environ.pop(OFF_VARIABLE, None)
             SIGNALS.inner = SIGNALS.own
+            MONITOR.use(None)
             if summary is not None:
                 summary.inner = summary.own
         if not result.ok:
             raise SystemExit(f"the run failed: {result.failure}")
         return sum(c.seconds for c in clock) if clock else None
     return run
+
+
+def monitor_of(revision: str) -> type:
+    """``RequirementMonitor`` of ``testbench/assembly/requirement_signals.py`` at a git
+    revision, loaded beside this tree's (its imports are this tree's modules)."""
+    source = source_at(revision, "testbench/assembly/requirement_signals.py")
+    module = types.ModuleType(f"requirement_signals_at_{revision}")
+    sys.modules[module.__name__] = module
+    exec(compile(source, f"{revision}:testbench/assembly/requirement_signals.py", "exec"),
+         module.__dict__)
+    return module.RequirementMonitor
+
+
+def same_verdicts(monitor: type) -> bool:
+    """Whether this tree's monitor and ``monitor`` judge the 120 s PID run alike: the same
+    verdicts and times of violation, robustness equal to 1e-9 (the clearance's rounding
+    differs: tests/test_signed_clearance.py)."""
+    verdicts = []
+    for kind in (None, monitor):
+        MONITOR.use(kind)
+        try:
+            verdicts.append(testbench.run(None, "pid", "overtake", duration=LONG,
+                                          record=False).verdicts)
+        finally:
+            MONITOR.use(None)
+    own, base = verdicts
+    return len(own) == len(base) > 0 and all(
+        (a.name, a.holds, a.violated_at) == (b.name, b.holds, b.violated_at)
+        and abs(a.robustness - b.robustness) <= 1e-9 for a, b in zip(own, base))
 
 
 def source_at(revision: str, path: str) -> str:
@@ -239,8 +309,11 @@ def main() -> None:
     parser.add_argument("--all-cores", action="store_true", help="do not pin to one core")
     parser.add_argument("--summary-of", metavar="REV",
                         help="also time the run with the summary of git revision REV")
+    parser.add_argument("--requirements-of", metavar="REV",
+                        help="also time the run with the requirements monitor of revision REV")
     args = parser.parse_args()
     baseline = summarize_of(args.summary_of) if args.summary_of else None
+    old_monitor = monitor_of(args.requirements_of) if args.requirements_of else None
     print(f"machine: {machine()}" + ("" if args.all_cores else "; pinned to one core"))
     if not args.all_cores:
         pin_to_one_core()
@@ -258,6 +331,8 @@ def main() -> None:
             "floor: bare ctypes set+doStep+get loop": ctypes_loop(plant),
             "floor: bare C loop (one block call)": c_loop(plant),
             "compiled loop, with the 5 requirements": pid_run(False, overrides=()),
+            "  of which the requirements (monitor's finish)": pid_run(False, (MONITOR,),
+                                                                       overrides=()),
         }
         if baseline is not None:
             rev = args.summary_of
@@ -271,6 +346,16 @@ def main() -> None:
             })
             print(f"summaries of the 120 s run equal to {rev}'s: "
                   f"{'yes' if same_summaries(summary, baseline) else 'NO'}")
+        if old_monitor is not None:
+            rev = args.requirements_of
+            cases.update({
+                f"compiled loop, with the 5 requirements, monitor of {rev}": pid_run(
+                    False, overrides=(), monitor=old_monitor),
+                f"  of which the requirements, monitor of {rev}": pid_run(
+                    False, (MONITOR,), overrides=(), monitor=old_monitor),
+            })
+            print(f"verdicts of the 120 s run as {rev}'s: "
+                  f"{'yes' if same_verdicts(old_monitor) else 'NO'}")
         for fn in cases.values():  # warm up: builds, caches, first-call costs
             marginal(fn)
         times: dict[str, list[float]] = {name: [] for name in cases}
@@ -290,9 +375,21 @@ def main() -> None:
     print(f"the summary's share of the whole run's tick: compiled loop "
           f"{summary_c / compiled:.1%}, Python path {summary_py / python:.1%}; the "
           f"scenario's requirements add {(medians[9] - compiled) * 1e6:.3g} us per tick "
-          f"({medians[9] / compiled:.2f}x the compiled run)")
+          f"({medians[9] / compiled:.2f}x the compiled run), the monitor's finish "
+          f"{medians[10] * 1e6:.3g} us of it")
+    extra = dict(zip(times, medians))
+    if old_monitor is not None:
+        rev = args.requirements_of
+        old_run = extra[f"compiled loop, with the 5 requirements, monitor of {rev}"]
+        old_finish = extra[f"  of which the requirements, monitor of {rev}"]
+        print(f"against the monitor of {rev}: with the requirements, whole run "
+              f"{medians[9] / old_run:.2f}x; the monitor's finish {medians[10] / old_finish:.3f}x "
+              f"({old_finish * 1e6:.3g} -> {medians[10] * 1e6:.3g} us per tick)")
     if baseline is not None:
-        old_c, old_py, old_summary, old_alone = medians[10:]
+        rev = args.summary_of
+        old_c, old_py, old_summary, old_alone = (extra[name] for name in (
+            f"compiled loop, summary of {rev}", f"Python path, summary of {rev}",
+            f"  of which the summary of {rev}", f"summary of {rev} alone, on the run's trace"))
         print(f"against the summary of {args.summary_of}: whole run, compiled loop "
               f"{compiled / old_c:.2f}x, Python path {python / old_py:.2f}x; the summary "
               f"in the run {summary_c / old_summary:.3f}x (its share then: compiled loop "
