@@ -1,7 +1,7 @@
 """Sweep figures: runs per second on 1 and 2 workers, local process pool and Dask.
 
 Run: python benchmarks/bench_sweep.py [--repeats N] [--lead-speeds N] [--controllers A,B]
-     [--executors inline,local,dask] [--keep-rrd] [--vs OTHER_CHECKOUT]
+     [--executors inline,local,dask] [--keep-rrd] [--vs OTHER_CHECKOUT [--cpu]]
 
 The fixed set: the 12 s overtake under PID and mpc-sloped, lead speed x gap grid (64 runs
 by default), through ``testbench.studies.sweep.run_study`` into a fresh table each time, exactly
@@ -17,6 +17,10 @@ rewrite, and a free-core check (how many cores two busy processes got) before ea
 ``--controllers mpc-sloped --executors local,dask --vs /tmp/main`` compares this checkout
 with another (issue 15: runs/s at least 2 x main's), one child process per checkout and
 round, in turn; ``--keep-rrd`` records every run, for the cost of a recording in a sweep.
+With ``--cpu`` each child instead runs the points in its own process (``run_point``, as a
+worker does, after 4 to warm up) and reports the CPU time per point (process time, median):
+the figure a loaded machine still measures, where runs/s of a pool also count the waits
+for a core.
 
 Goal (issue 5): 2 workers at least 1.8 x the runs/s of 1 worker. The machine has 2 cores
 and is shared: the parent process (and Dask's scheduler in it) competes with 2 workers.
@@ -25,6 +29,7 @@ and is shared: the parent process (and Dask's scheduler in it) competes with 2 w
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shutil
@@ -195,6 +200,25 @@ def report(results: dict, args, directory: Path, study: Path, check_ms: float) -
     print(f"table rewrite, 1000 rows: {table_rewrite_ms(study, directory, template):.1f} ms")
 
 
+def cpu_per_point(study: Path, keep_rrd: bool, directory: Path) -> float:
+    """Median CPU time (s) of ``run_point`` over the study's points, in this process."""
+    from testbench.studies.sweep.worker import run_point, warm_up
+
+    points = load_study(study).points()
+    if keep_rrd:
+        points = [dataclasses.replace(p, out=str(directory / f"{p.point_id}.rrd"))
+                  for p in points]
+    warm_up()
+    for point in points[:4]:
+        run_point(point)
+    spans = []
+    for point in points:
+        start = time.process_time()
+        run_point(point)
+        spans.append(time.process_time() - start)
+    return float(np.median(spans))
+
+
 def versus(args) -> None:
     """This checkout against ``args.vs``, round by round: each round one ``--one-round``
     child per checkout (in turn, its own executors warmed up), runs/s of each executor."""
@@ -206,7 +230,7 @@ def versus(args) -> None:
             command = [sys.executable, __file__, "--one-round", "--lead-speeds",
                        str(args.lead_speeds), "--controllers", ",".join(args.controllers),
                        "--executors", ",".join(args.executors)] + (
-                ["--keep-rrd"] if args.keep_rrd else [])
+                ["--keep-rrd"] if args.keep_rrd else []) + (["--cpu"] if args.cpu else [])
             out = subprocess.run(command, env=env, cwd=tree, capture_output=True, text=True)
             if out.returncode != 0:
                 raise SystemExit(f"{tree}: {out.stderr}")
@@ -218,6 +242,13 @@ def versus(args) -> None:
           f"{args.repeats} rounds in turn; {machine()}")
     for key, by_tree in rates.items():
         this, vs = np.array(by_tree["this"]), np.array(by_tree["vs"])
+        if args.cpu:  # CPU ms per point: the ratio is vs / this (runs per CPU second)
+            print(f"CPU per point, in one process: this {np.median(this):.2f} ms (min "
+                  f"{this.min():.2f}, max {this.max():.2f}), vs {np.median(vs):.2f} (min "
+                  f"{vs.min():.2f}, max {vs.max():.2f}); vs / this, of the medians "
+                  f"{np.median(vs) / np.median(this):.2f}, round by round "
+                  f"{', '.join(f'{x:.2f}' for x in vs / this)}")
+            continue
         print(f"{key:<14} this {np.median(this):6.1f} runs/s (min {this.min():.1f}, max "
               f"{this.max():.1f}), vs {np.median(vs):6.1f} (min {vs.min():.1f}, max "
               f"{vs.max():.1f}); ratio of medians {np.median(this) / np.median(vs):.2f}, "
@@ -235,6 +266,8 @@ def main() -> None:
                         type=lambda text: text.split(","), help="of inline,local,dask (all)")
     parser.add_argument("--keep-rrd", action="store_true", help="record every run (--keep-rrd)")
     parser.add_argument("--vs", type=Path, help="another checkout to compare, round by round")
+    parser.add_argument("--cpu", action="store_true",
+                        help="with --vs: CPU time per point in one process, not runs/s")
     parser.add_argument("--one-round", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.vs is not None:
@@ -243,6 +276,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         directory = Path(tmp)
         study = study_file(directory, args.lead_speeds, args.controllers)
+        if args.one_round and args.cpu:  # a child of --vs --cpu: ms of CPU per point
+            print(json.dumps({"cpu": 1e3 * cpu_per_point(study, args.keep_rrd, directory)}))
+            return
         if args.one_round:  # a child of --vs: one warmed-up round, runs/s as JSON
             args.repeats = 1
             results = measure(args, directory, study, report=False)
