@@ -3,9 +3,10 @@
 Derived, where the bus has what they need (names in ``DERIVED``):
 
 - ``clearance_<car>``: distance (m) between the ego car's rectangle and a car whose
-  position is on the bus as ``<car>_x``, ``<car>_y`` (the lead car: ``clearance_lead``),
-  as the summary's clearance; where they overlap, minus the depth of the overlap, so that
-  a collision has a negative robustness. ``clearance``: the smallest over the cars.
+  position is on the bus as ``<car>_x``, ``<car>_y`` (its heading ``<car>_theta`` if the
+  bus has one, else 0; the lead car: ``clearance_lead``), as the summary's clearance; where
+  they overlap, minus the depth of the overlap, so that a collision has a negative
+  robustness. ``clearance``: the smallest over the cars.
 - ``ay``: lateral acceleration (m/s^2), the plant's own if it has one, else from the path
   as the summary's ``max lateral accel``.
 - ``lane``: the lane index the car's centre is in (0 the right lane; below 0 or from
@@ -89,7 +90,7 @@ def signed_clearance(x: np.ndarray, y: np.ndarray, theta: np.ndarray, other_x: n
     """Row by row, the distance between two cars' rectangles (length x width, centred on
     (x, y), turned by theta; the other's heading None: 0) where they are apart; where they
     overlap, minus the depth of the overlap. Elementwise numpy on whole columns, no corners
-    in (n, 4, 2) arrays: ~30x cheaper than corner-to-edge distances.
+    in (n, 4, 2) arrays: ~50x cheaper than 32 corner-to-edge distances a row (benchmarks/README.md).
 
     Apart, the closest points of two convex polygons include a corner of one of them, and a
     corner outside a rectangle is at ``hypot(max(|u| - l/2, 0), max(|v| - w/2, 0))`` from it,
