@@ -3,15 +3,21 @@ collision, eq. 25a-d) adds to a 12 s run, measured interleaved with the same run
 them; and the parts: the derived signals, and rtamt's evaluation through our numpy kernels
 against rtamt's own interpreter on the same parsed formulas.
 
-    python benchmarks/bench_requirements.py [--repeats N] [--all-cores]
+With ``--derived-of REV`` the derived signals are also computed by
+``testbench/assembly/requirement_signals.py`` of git revision REV, interleaved, after a
+check that both give the same signals (the clearance to 1e-9 m, its sign at every row).
+
+    python benchmarks/bench_requirements.py [--repeats N] [--all-cores] [--derived-of REV]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import subprocess
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -34,11 +40,27 @@ def timed(fn) -> float:
     return time.perf_counter() - start
 
 
+def derived_of(revision: str):
+    """``requirement_signals`` of ``testbench/assembly/requirement_signals.py`` at a git
+    revision, loaded beside this tree's (its imports are this tree's modules)."""
+    root = Path(__file__).resolve().parents[1]
+    source = subprocess.run(["git", "-C", str(root), "show",
+                             f"{revision}:testbench/assembly/requirement_signals.py"],
+                            capture_output=True, text=True, check=True).stdout
+    module = types.ModuleType(f"requirement_signals_at_{revision}")
+    sys.modules[module.__name__] = module
+    exec(compile(source, f"{revision}:requirement_signals.py", "exec"), module.__dict__)
+    return module.requirement_signals
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--all-cores", action="store_true", help="do not pin to one core")
+    parser.add_argument("--derived-of", metavar="REV",
+                        help="also time the derived signals of git revision REV")
     args = parser.parse_args()
+    old_derived = derived_of(args.derived_of) if args.derived_of else None
     print(f"machine: {machine()}" + ("" if args.all_cores else "; pinned to one core"))
     if not args.all_cores:
         pin_to_one_core()
@@ -62,9 +84,19 @@ def main() -> None:
     result = testbench.run(controller="pid", scenario=bare, record=False)
     wanted = {n for r in spec.requirements for n in signals_of(r)}
     geometry = scene_geometry(spec)
-    derive = [timed(lambda: requirement_signals(result.signals, geometry, 0.1, wanted))
-              for _ in range(args.repeats)]
+    derive, derive_old = [], []
+    for _ in range(args.repeats):
+        derive.append(timed(lambda: requirement_signals(result.signals, geometry, 0.1, wanted)))
+        if old_derived is not None:
+            derive_old.append(timed(lambda: old_derived(result.signals, geometry, 0.1, wanted)))
     signals = requirement_signals(result.signals, geometry, 0.1, wanted)
+    if old_derived is not None:
+        old = old_derived(result.signals, geometry, 0.1, wanted)
+        same = (sorted(old) == sorted(signals) and np.array_equal(old["clearance"] < 0,
+                                                                   signals["clearance"] < 0)
+                and all(np.allclose(old[k], signals[k], rtol=0, atol=1e-9, equal_nan=True)
+                        for k in signals if k != "time"))
+        print(f"derived signals as {args.derived_of}'s: {'yes' if same else 'NO'}")
     ours = [timed(lambda: evaluate(spec.requirements, signals)) for _ in range(args.repeats)]
     period = sampling_period(signals["t"])
 
@@ -80,6 +112,10 @@ def main() -> None:
     theirs = [timed(stock) for _ in range(max(3, args.repeats // 5))]
     print("\nparts, on the PID run's trace (ms)")
     print(row("derived signals (clearance, delta_rate)", np.array(derive), 1e3, "ms"))
+    if old_derived is not None:
+        print(row(f"the same, {args.derived_of}'s", np.array(derive_old), 1e3, "ms"))
+        print(f"derived signals vs {args.derived_of}'s: "
+              f"{np.median(derive) / np.median(derive_old):.3f}x (medians)")
     print(row("5 requirements, numpy kernels", np.array(ours), 1e3, "ms"))
     print(row("5 requirements, rtamt's interpreter", np.array(theirs), 1e3, "ms"))
     print(f"kernels vs rtamt's interpreter: {np.median(theirs) / np.median(ours):.0f} x faster")
