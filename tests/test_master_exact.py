@@ -20,6 +20,7 @@ from testbench.core.latency import Latency
 from testbench.core.observers import Geometry
 from testbench.master.algorithm import FixedStepAlgorithm, simulate
 from testbench.master.connections import PlantConnection, Wiring
+from testbench.master.feedthrough import feedthrough_order
 
 DT = 0.01
 
@@ -562,3 +563,125 @@ def test_observers_get_the_run_as_the_master_sees_it():
     algorithm.setup(0.01)
     algorithm.initialize()
     assert (plain.info.scenario, plain.info.controller, plain.info.geometry) == ("", "", Geometry())
+
+
+
+class Keeper(Observer):
+    """An observer that keeps the RunInfo it was started with."""
+
+    def start(self, info):
+        super().start(info)
+        self.info = info
+
+
+def test_simulate_hands_the_observers_the_scenario_controller_and_geometry():
+    # the recorder titles the recording with them and draws the road and cars from geometry
+    kept = Keeper()
+    geometry = Geometry(lane_width=4.0, car_length=5.0, car_width=2.2)
+    simulate([Integrator()], [Block("ctrl", _u_is_the_tick)], 0.02, DT, observers=[kept],
+             scenario="my-scenario", controller="my-controller", geometry=geometry)
+    assert (kept.info.scenario, kept.info.controller) == ("my-scenario", "my-controller")
+    assert kept.info.geometry is geometry
+    plain = Keeper()
+    simulate([Integrator()], [Block("ctrl", _u_is_the_tick)], 0.02, DT, observers=[plain])
+    assert (plain.info.scenario, plain.info.controller, plain.info.geometry) == \
+        ("", "", Geometry())
+
+
+def test_no_row_is_complete_before_the_run():
+    algorithm = FixedStepAlgorithm([Integrator()], [Block("ctrl", _u_is_the_tick)], DT)
+    assert algorithm.last_tick == -1  # documented: the last tick whose row is complete
+    algorithm.setup(0.02)
+    assert algorithm.last_tick == -1
+
+
+def test_a_duration_or_plant_period_off_the_base_step_is_refused_naming_it():
+    with pytest.raises(ScenarioError) as caught:
+        simulate([Integrator()], [Block("ctrl", _u_is_the_tick)], 0.025, DT)
+    assert str(caught.value) == ("duration = 0.025 s is not a whole multiple of the base step "
+                                 "0.01 s: use a multiple such as 0.02 s")
+    with pytest.raises(ScenarioError) as caught:
+        simulate([Integrator("car", period=0.015)], [Block("ctrl", _u_is_the_tick)], 0.03, DT)
+    assert str(caught.value) == ("car.period = 0.015 s is not a whole multiple of the base step "
+                                 "0.01 s: use a multiple such as 0.01 s")
+
+
+def test_zero_latency_is_at_once_whatever_seconds_it_holds():
+    # the mode decides; a stray seconds value (Latency("zero", 0.05) in Python) delays nothing
+    trace = simulate([Integrator()], [Block("ctrl", _u_is_the_tick)], 0.03, DT,
+                     latency=Latency("zero", 0.05))
+    assert trace.signal("u").tolist() == [0.0, 1.0, 2.0, 2.0]
+    assert trace.calls["ctrl"].delay_ticks == [0, 0, 0]
+
+
+class CountingLimiter(Limiter):
+    def reset(self):
+        super().reset()
+        self.handed = []
+
+    def set_inputs(self, values):
+        super().set_inputs(values)
+        self.handed.append(float(values[0]))
+
+
+def test_a_feedthrough_plant_is_handed_its_inputs_once_a_tick():
+    # in the feedthrough pass (step 4), not again before its step: an FMU input is set once
+    limiter = CountingLimiter(0.5)
+    ctrl = Block("ctrl", lambda t, i: np.array([0.1 * (1 + round(t / DT))]))
+    simulate([limiter, Integrator(input_name="u_lim")], [ctrl], 0.03, DT)
+    assert limiter.handed == pytest.approx([0.1, 0.2, 0.3, 0.3])  # ticks 0 to 3, the last too
+
+
+class Node(Limiter):
+    """A feedthrough plant of any inputs and outputs (each declared on some inputs); 0 out."""
+
+    def __init__(self, name, inputs, feedthrough):
+        super().__init__()
+        self.name, self.inputs, self.feedthrough = name, tuple(inputs), feedthrough
+        self.outputs = tuple(feedthrough)
+
+    def get_outputs(self):
+        return np.zeros(len(self.outputs))
+
+    def set_inputs(self, values):
+        pass
+
+
+def test_feedthrough_order_lists_each_plant_once_after_what_it_reads():
+    a = Node("a", ["u"], {"a": ("u",)})
+    b = Node("b", ["a"], {"b": ("a",)})
+    c = Node("c", ["a", "b"], {"c": ("a", "b")})
+    order = feedthrough_order([c, b, a])
+    assert [p.name for p in order] == ["a", "b", "c"]
+    assert [p.name for p in feedthrough_order([b, c, a])] == ["a", "b", "c"]
+
+
+def test_a_loop_behind_many_dead_ends_and_joins_is_named_at_once():
+    # 24 stages that split a signal in two and join it again (2^24 paths, no loop), then
+    # the loop: its message must name it without walking every path
+    plants, last = [], "t0"
+    for i in range(1, 25):
+        plants.append(Node(f"split{i}", [last], {f"p{i}": (last,), f"q{i}": (last,)}))
+        plants.append(Node(f"join{i}", [f"p{i}", f"q{i}"], {f"t{i}": (f"p{i}", f"q{i}")}))
+        last = f"t{i}"
+    plants += [Node("a", ["in_a"], {"out_a": ("in_a",)}), Node("b", ["in_b"], {"out_b": ("in_b",)})]
+    wiring = Wiring([PlantConnection("out_b", "a", "in_a"), PlantConnection("out_a", "b", "in_b")])
+    source = Block("source", lambda t, i: np.array([0.0]), outputs=("t0",))
+    with pytest.raises(ScenarioError) as caught:
+        simulate(plants, [source], 0.02, DT, wiring=wiring)
+    assert str(caught.value).startswith("algebraic loop: out_b -> [a] -> out_a -> [b] -> out_b; "
+                                        "break it with a block with no direct feedthrough")
+
+
+def test_plants_that_need_each_others_outputs_without_a_signal_loop_are_named():
+    # a's output depends on u only, but a also reads b's feedthrough output (input w), and b
+    # reads a's: no signal depends on itself, yet neither can be evaluated first
+    a = Node("a", ["u", "w"], {"a": ("u",)})
+    b = Node("b", ["a"], {"b": ("a",)})
+    ctrl = Block("ctrl", lambda t, i: np.array([0.0]))
+    with pytest.raises(ScenarioError) as caught:
+        simulate([a, b], [ctrl], 0.02, DT, wiring=Wiring([PlantConnection("b", "a", "w")]))
+    assert str(caught.value) == (
+        "algebraic loop: plants a, b each need another's feedthrough output first; break it "
+        "with a block with no direct feedthrough (a delay or a lag, e.g. steering-actuator "
+        "with tau > 0) or remove a connection")
