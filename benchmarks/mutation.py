@@ -54,7 +54,8 @@ class Group:
 GROUPS: tuple[Group, ...] = (
     Group("master", ("testbench/master/algorithm.py", "testbench/master/connections.py",
                      "testbench/master/feedthrough.py", "testbench/master/trace.py"),
-          ("tests/test_master_exact.py", "tests/test_scheduler.py", "tests/test_golden.py")),
+          ("tests/test_master_exact.py", "tests/test_scheduler.py", "tests/test_golden.py",
+           "tests/test_fast_loop.py")),
     Group("metrics", ("testbench/assembly/metrics.py", "testbench/assembly/clearance.py"),
           ("tests/test_metrics_exact.py", "tests/test_clearance_exact.py", "tests/test_metrics.py",
            "tests/test_summary_speed_equivalence.py", "tests/test_reproduce_measures.py")),
