@@ -664,7 +664,8 @@ def test_a_loop_behind_many_dead_ends_and_joins_is_named_at_once():
         plants.append(Node(f"split{i}", [last], {f"p{i}": (last,), f"q{i}": (last,)}))
         plants.append(Node(f"join{i}", [f"p{i}", f"q{i}"], {f"t{i}": (f"p{i}", f"q{i}")}))
         last = f"t{i}"
-    plants += [Node("a", ["in_a"], {"out_a": ("in_a",)}), Node("b", ["in_b"], {"out_b": ("in_b",)})]
+    plants += [Node("a", ["in_a"], {"out_a": ("in_a",)}),
+               Node("b", ["in_b"], {"out_b": ("in_b",)})]
     wiring = Wiring([PlantConnection("out_b", "a", "in_a"), PlantConnection("out_a", "b", "in_b")])
     source = Block("source", lambda t, i: np.array([0.0]), outputs=("t0",))
     with pytest.raises(ScenarioError) as caught:

@@ -13,7 +13,7 @@ import pytest
 
 from testbench.assembly.metrics import (
     ControllerTiming, DiagnosticsLog, Summary, failed_solves, lateral_acceleration,
-    max_lateral_acceleration, max_slack, role_row, summarize, time_beyond,
+    max_lateral_acceleration, max_slack, requirement_row, role_row, summarize, time_beyond,
 )
 from testbench.core.blocks import Diagnostics, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
@@ -326,3 +326,64 @@ def test_the_shortest_traces_that_have_a_figure():
         (None, "trace")
     spun = _summarize(_signals(theta=np.array([0.0, -0.5, 0.3, 0.0, 0.0, 0.0])))
     assert spun.max_abs_theta == 0.5
+
+
+def test_the_table_says_no_where_the_car_kept_the_road_and_control():
+    rows = _summary(left_road=False, lost_control=False).table().splitlines()
+    assert "left the road      no" in rows and "lost control       no" in rows
+
+
+VERDICTS = [
+    {"name": "keep-clear", "formula": "always (clearance > 0.5)", "robustness": 0.5234,
+     "holds": True, "violated_at": None},
+    {"name": "eq25c-steering-rate", "formula": "always (|ddelta| <= 0.3)", "robustness": -0.0712,
+     "holds": False, "violated_at": 3.14159},
+    {"name": "r", "formula": "eventually (y > 5)", "robustness": -2.5, "holds": False,
+     "violated_at": None},
+    {"name": "lane", "formula": "always (lane_error < 1)", "robustness": None, "holds": None,
+     "violated_at": None, "not_evaluated": "this run has no 'lane_error'"},
+]
+
+
+def test_each_requirements_verdict_as_a_user_reads_it():
+    assert [requirement_row(v) for v in VERDICTS] == [
+        "holds, robustness 0.5234  (always (clearance > 0.5))",
+        "VIOLATED at t = 3.142 s, robustness -0.0712  (always (|ddelta| <= 0.3))",
+        "VIOLATED, robustness -2.5  (eventually (y > 5))",  # violated, no first time known
+        "not evaluated (this run has no 'lane_error')  (always (lane_error < 1))",
+    ]
+
+
+def test_the_requirements_have_their_own_block_under_the_table():
+    # names padded to the longest name; the table above keeps its own width
+    lines = _summary(requirements=VERDICTS[:3]).table().splitlines()
+    assert lines[:2] == ["scenario           overtake", "controller         mpc-sloped"]
+    assert lines[-4:] == [
+        "requirements",
+        "  keep-clear           holds, robustness 0.5234  (always (clearance > 0.5))",
+        "  eq25c-steering-rate  VIOLATED at t = 3.142 s, robustness -0.0712  "
+        "(always (|ddelta| <= 0.3))",
+        "  r                    VIOLATED, robustness -2.5  (eventually (y > 5))",
+    ]
+    assert len(lines) == 16 + 4  # the plain table's 16 rows, then the block
+
+
+def test_the_largest_slack_says_what_it_means():
+    def text(**changes):
+        return _summary(**changes).slack_text()
+
+    # what the MPC itself reports as status 'ok' (max_slack <= SLACK_REPORT = 1e-3)
+    assert text(max_slack=1e-3) == "0.001 m (no soft limit broken)"
+    assert text(max_slack=0.0) == "0 m (no soft limit broken)"
+    assert text(max_slack=0.25) == ("0.25 m (the most a plan went beyond a soft limit: "
+                                    "keep-out, y or theta)")
+    assert text(max_slack=4.5, max_slack_at_start=True, min_clearance=40.0) == (
+        "4.5 m at t = 0: the start gap lies inside the keep-out (the first plan starts that "
+        "far inside it)")
+    assert text(max_slack=4.5, max_slack_at_start=True) == (  # no lead car: no keep-out
+        "4.5 m at t = 0: the car starts beyond a soft limit (the first plan starts that far "
+        "inside it)")
+    # the ellipse's slack is a level, no length
+    assert text(controller="mpc-elliptical", max_slack=0.25) == (
+        "0.25 (the most a plan went beyond a soft limit: keep-out, y or theta)")
+    assert text(controller="mpc-elliptical", max_slack=1e-4) == "0.0001 (no soft limit broken)"
