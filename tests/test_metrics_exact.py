@@ -13,7 +13,8 @@ import pytest
 
 from testbench.assembly.metrics import (
     ControllerTiming, DiagnosticsLog, Summary, failed_solves, lateral_acceleration,
-    max_lateral_acceleration, max_slack, requirement_row, role_row, summarize, time_beyond,
+    max_lateral_acceleration, max_slack, requirement_row, role_row, slack_at_start, summarize,
+    time_beyond,
 )
 from testbench.core.blocks import Diagnostics, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
@@ -387,3 +388,30 @@ def test_the_largest_slack_says_what_it_means():
     assert text(controller="mpc-elliptical", max_slack=0.25) == (
         "0.25 (the most a plan went beyond a soft limit: keep-out, y or theta)")
     assert text(controller="mpc-elliptical", max_slack=1e-4) == "0.0001 (no soft limit broken)"
+
+
+def test_the_largest_slack_is_the_first_calls_when_no_later_call_exceeds_it():
+    def at_start(*values):
+        return slack_at_start({"max_slack": np.array(values, dtype=float)})
+
+    assert at_start(4.5, 2.0, 0.1) is True
+    assert at_start(4.5, 4.5) is True  # a later call as large: still the start's
+    assert at_start(0.5, 4.5) is False
+    assert at_start(np.nan, 4.5) is False  # the first call reported none
+    assert at_start(1e-3, 0.0) is False  # the MPC's 'ok': no soft limit broken at all
+    assert at_start(np.nan, np.nan) is None and at_start() is None
+    assert slack_at_start({"cost": np.array([1.0])}) is None
+
+
+def test_a_scalar_a_block_leaves_out_for_some_calls_is_nan_there():
+    a = _Block("a")
+    log = DiagnosticsLog()
+    log.start(RunInfo("s", "c", 0.1, 4, (), np.array([0.0, 0.1, 0.2, 0.3, 0.4]),
+                      np.zeros((5, 0)), [a]))
+    for tick, scalars in enumerate([{"cost": 1.0, "slack": 0.5}, {"slack": 0.25}, {},
+                                    {"cost": 4.0}]):
+        a.diagnostics = Diagnostics("ok", scalars)
+        log.block_stepped(tick, a, 0.0)
+    cost, slack = log.scalars["a"]["cost"], log.scalars["a"]["slack"]
+    assert cost[0] == 1.0 and math.isnan(cost[1]) and math.isnan(cost[2]) and cost[3] == 4.0
+    assert slack[:2] == [0.5, 0.25]  # (the runner pads the calls after the last report)
