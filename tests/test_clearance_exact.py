@@ -6,6 +6,7 @@ pruning on rows built so that a wrong bound drops the row that holds it.
 """
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -188,3 +189,24 @@ def test_the_summary_minimum_of_cars_wider_than_long():
 def test_no_rows_no_minimum():
     empty = np.empty(0)
     assert math.isnan(min_car_clearance(empty, empty, empty, empty, empty, L, W))
+
+
+@pytest.mark.parametrize("column", ["x", "theta", "lead_y"])
+def test_nan_rows_count_as_a_collision_and_print_no_warnings(column):
+    # a failed plant's NaN rows: as rectangle_clearance counts them (no separating axis
+    # holds), and no numpy RuntimeWarning on the user's terminal; lead_y NaN on every row
+    rows = {"x": np.array([0.0, 1.0]), "y": np.array([5.0, 5.0]), "theta": np.zeros(2),
+            "lead_x": np.zeros(2), "lead_y": np.zeros(2)}
+    rows[column][1 if column != "lead_y" else slice(None)] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert min_car_clearance(*rows.values(), L, W) == 0.0
+
+
+def test_the_last_rows_of_a_diverging_plant_print_no_warnings():
+    # a plant that blows up records huge finite positions before the master stops it at the
+    # first non-finite one: no numpy overflow warning on the user's terminal
+    x, lead_x = np.array([0.0, 1e200, 1e308]), np.array([0.0, -1e200, -1e308])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        min_car_clearance(x, np.full(3, 5.0), np.zeros(3), lead_x, np.zeros(3), L, W)
