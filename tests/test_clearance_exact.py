@@ -210,3 +210,19 @@ def test_the_last_rows_of_a_diverging_plant_print_no_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         min_car_clearance(x, np.full(3, 5.0), np.zeros(3), lead_x, np.zeros(3), L, W)
+
+
+def test_a_near_tie_of_cars_wider_than_long_keeps_the_closer_row():
+    # 1.5 x 2.5 m cars within 1 m of the origin (the margin's scale is the cars' size plus
+    # the largest coordinate): row B straight, 0.02 m from the lead; row A turned by 0.5
+    # rad, its box overlapping the lead's, the car itself 2e-11 m farther than B. The
+    # minimum of the two rows is the smaller of each row's own
+    def minimum(rows):
+        return min_car_clearance(x[rows], y[rows], theta[rows], lead_x[rows], lead_y[rows],
+                                 1.5, 2.5)
+
+    x, y, theta = np.array([0.8686161955080193, 0.57]), np.array([0.9, 0.0]), np.array([0.5, 0])
+    lead_x, lead_y = np.full(2, -0.95), np.zeros(2)
+    a, b = minimum([0]), minimum([1])
+    assert 0 < a - b < 5e-11 and b == pytest.approx(0.02, abs=1e-15)
+    assert minimum([0, 1]) == b and minimum([1, 0]) == b
