@@ -62,6 +62,19 @@ def test_clearance_of_cars_of_unequal_size_by_hand(other, expected):
     assert rectangle_clearance(b, a)[0] == pytest.approx(expected, abs=1e-12)
 
 
+@pytest.mark.parametrize("degrees", [30.0, -30.0, 60.0, 120.0])
+def test_clearance_of_two_cars_turned_alike_side_by_side(degrees):
+    # both turned by the same angle, 0.6 m apart along their common normal: the separating
+    # axis is that normal, not the x or y axis (nor its mirror image, except at 45 degrees)
+    heading = math.radians(degrees)
+    normal = np.array([-math.sin(heading), math.cos(heading)])
+    centre = (2.0 + 0.6) * normal  # half width 1 + half width 1 + 0.6 between them
+    a = _rect(0, 0, heading, 4.0, 2.0)
+    b = _rect(centre[0], centre[1], heading, 4.0, 2.0)
+    assert rectangle_clearance(a, b)[0] == pytest.approx(0.6, abs=1e-12)
+    assert rectangle_clearance(b, a)[0] == pytest.approx(0.6, abs=1e-12)
+
+
 def test_clearance_far_down_the_road_is_the_gap_itself():
     # 1e6 m out every coordinate is a multiple of 2^-33: the gaps below are exact
     a = _rects([(1e6, 0, 0), (1e6, 0, 0), (-1e6, 3, 0)], 4.0, 2.0)

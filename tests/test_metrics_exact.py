@@ -92,9 +92,13 @@ def test_controller_timing_statuses_and_failed_solves():
     assert s.statuses == {"ok": 2, "fallback-infeasible": 1, "error": 1}
     assert s.failed_solves == 2 and s.fallbacks == 1
     assert s.controller_errors == 1 and s.last_controller_error == "t = 0.2 s: ValueError: bad"
-    assert s.max_slack == 0.3
+    assert s.max_slack == 0.3 and s.max_slack_at_start is False
     assert _summarize(_signals()).controller_timing is None
     assert _summarize(_signals()).max_slack is None
+    assert _summarize(_signals()).max_slack_at_start is None
+    # the overtake's start inside the keep-out: the first call's slack is the largest
+    start = _summarize(_signals(), scalars={"max_slack": np.array([4.5, 1.0, 0.0])})
+    assert start.max_slack == 4.5 and start.max_slack_at_start is True
 
 
 def test_a_failed_and_an_ended_run_say_so():
