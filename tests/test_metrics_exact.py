@@ -13,7 +13,8 @@ import pytest
 
 from testbench.assembly.metrics import (
     ControllerTiming, DiagnosticsLog, Summary, failed_solves, lateral_acceleration,
-    max_lateral_acceleration, max_slack, role_row, summarize, time_beyond,
+    max_lateral_acceleration, max_slack, requirement_row, role_row, slack_at_start, summarize,
+    time_beyond,
 )
 from testbench.core.blocks import Diagnostics, SimulationEnded
 from testbench.core.observers import Geometry, RunInfo
@@ -91,9 +92,13 @@ def test_controller_timing_statuses_and_failed_solves():
     assert s.statuses == {"ok": 2, "fallback-infeasible": 1, "error": 1}
     assert s.failed_solves == 2 and s.fallbacks == 1
     assert s.controller_errors == 1 and s.last_controller_error == "t = 0.2 s: ValueError: bad"
-    assert s.max_slack == 0.3
+    assert s.max_slack == 0.3 and s.max_slack_at_start is False
     assert _summarize(_signals()).controller_timing is None
     assert _summarize(_signals()).max_slack is None
+    assert _summarize(_signals()).max_slack_at_start is None
+    # the overtake's start inside the keep-out: the first call's slack is the largest
+    start = _summarize(_signals(), scalars={"max_slack": np.array([4.5, 1.0, 0.0])})
+    assert start.max_slack == 4.5 and start.max_slack_at_start is True
 
 
 def test_a_failed_and_an_ended_run_say_so():
@@ -326,3 +331,91 @@ def test_the_shortest_traces_that_have_a_figure():
         (None, "trace")
     spun = _summarize(_signals(theta=np.array([0.0, -0.5, 0.3, 0.0, 0.0, 0.0])))
     assert spun.max_abs_theta == 0.5
+
+
+def test_the_table_says_no_where_the_car_kept_the_road_and_control():
+    rows = _summary(left_road=False, lost_control=False).table().splitlines()
+    assert "left the road      no" in rows and "lost control       no" in rows
+
+
+VERDICTS = [
+    {"name": "keep-clear", "formula": "always (clearance > 0.5)", "robustness": 0.5234,
+     "holds": True, "violated_at": None},
+    {"name": "eq25c-steering-rate", "formula": "always (|ddelta| <= 0.3)", "robustness": -0.0712,
+     "holds": False, "violated_at": 3.14159},
+    {"name": "r", "formula": "eventually (y > 5)", "robustness": -2.5, "holds": False,
+     "violated_at": None},
+    {"name": "lane", "formula": "always (lane_error < 1)", "robustness": None, "holds": None,
+     "violated_at": None, "not_evaluated": "this run has no 'lane_error'"},
+]
+
+
+def test_each_requirements_verdict_as_a_user_reads_it():
+    assert [requirement_row(v) for v in VERDICTS] == [
+        "holds, robustness 0.5234  (always (clearance > 0.5))",
+        "VIOLATED at t = 3.142 s, robustness -0.0712  (always (|ddelta| <= 0.3))",
+        "VIOLATED, robustness -2.5  (eventually (y > 5))",  # violated, no first time known
+        "not evaluated (this run has no 'lane_error')  (always (lane_error < 1))",
+    ]
+
+
+def test_the_requirements_have_their_own_block_under_the_table():
+    # names padded to the longest name; the table above keeps its own width
+    lines = _summary(requirements=VERDICTS[:3]).table().splitlines()
+    assert lines[:2] == ["scenario           overtake", "controller         mpc-sloped"]
+    assert lines[-4:] == [
+        "requirements",
+        "  keep-clear           holds, robustness 0.5234  (always (clearance > 0.5))",
+        "  eq25c-steering-rate  VIOLATED at t = 3.142 s, robustness -0.0712  "
+        "(always (|ddelta| <= 0.3))",
+        "  r                    VIOLATED, robustness -2.5  (eventually (y > 5))",
+    ]
+    assert len(lines) == 16 + 4  # the plain table's 16 rows, then the block
+
+
+def test_the_largest_slack_says_what_it_means():
+    def text(**changes):
+        return _summary(**changes).slack_text()
+
+    # what the MPC itself reports as status 'ok' (max_slack <= SLACK_REPORT = 1e-3)
+    assert text(max_slack=1e-3) == "0.001 m (no soft limit broken)"
+    assert text(max_slack=0.0) == "0 m (no soft limit broken)"
+    assert text(max_slack=0.25) == ("0.25 m (the most a plan went beyond a soft limit: "
+                                    "keep-out, y or theta)")
+    assert text(max_slack=4.5, max_slack_at_start=True, min_clearance=40.0) == (
+        "4.5 m at t = 0: the start gap lies inside the keep-out (the first plan starts that "
+        "far inside it)")
+    assert text(max_slack=4.5, max_slack_at_start=True) == (  # no lead car: no keep-out
+        "4.5 m at t = 0: the car starts beyond a soft limit (the first plan starts that far "
+        "inside it)")
+    # the ellipse's slack is a level, no length
+    assert text(controller="mpc-elliptical", max_slack=0.25) == (
+        "0.25 (the most a plan went beyond a soft limit: keep-out, y or theta)")
+    assert text(controller="mpc-elliptical", max_slack=1e-4) == "0.0001 (no soft limit broken)"
+
+
+def test_the_largest_slack_is_the_first_calls_when_no_later_call_exceeds_it():
+    def at_start(*values):
+        return slack_at_start({"max_slack": np.array(values, dtype=float)})
+
+    assert at_start(4.5, 2.0, 0.1) is True
+    assert at_start(4.5, 4.5) is True  # a later call as large: still the start's
+    assert at_start(0.5, 4.5) is False
+    assert at_start(np.nan, 4.5) is False  # the first call reported none
+    assert at_start(1e-3, 0.0) is False  # the MPC's 'ok': no soft limit broken at all
+    assert at_start(np.nan, np.nan) is None and at_start() is None
+    assert slack_at_start({"cost": np.array([1.0])}) is None
+
+
+def test_a_scalar_a_block_leaves_out_for_some_calls_is_nan_there():
+    a = _Block("a")
+    log = DiagnosticsLog()
+    log.start(RunInfo("s", "c", 0.1, 4, (), np.array([0.0, 0.1, 0.2, 0.3, 0.4]),
+                      np.zeros((5, 0)), [a]))
+    for tick, scalars in enumerate([{"cost": 1.0, "slack": 0.5}, {"slack": 0.25}, {},
+                                    {"cost": 4.0}]):
+        a.diagnostics = Diagnostics("ok", scalars)
+        log.block_stepped(tick, a, 0.0)
+    cost, slack = log.scalars["a"]["cost"], log.scalars["a"]["slack"]
+    assert cost[0] == 1.0 and math.isnan(cost[1]) and math.isnan(cost[2]) and cost[3] == 4.0
+    assert slack[:2] == [0.5, 0.25]  # (the runner pads the calls after the last report)
