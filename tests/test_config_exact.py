@@ -238,3 +238,43 @@ def test_a_scenario_file_is_named_by_its_path(tmp_path):
     assert s.source == str(path) and s.duration == 1.5 and s.ego_speed == 20.0
     with pytest.raises(ScenarioError, match=rf"^{path}: road.friction = 0.0: must be > 0$"):
         load_scenario(path, ["road.friction=0"])
+
+
+def test_an_override_value_may_hold_an_equals_sign_and_errors_quote_it_as_typed():
+    data: dict = {"duration": 1.0}
+    apply_override(data, 'description="v=25 at x=0"')
+    assert data["description"] == "v=25 at x=0"
+    with pytest.raises(ScenarioError) as caught:
+        apply_override(data, "duration.x = 2.50")
+    assert str(caught.value) == "--set 'duration.x = 2.50': 'duration' is a value, not a table"
+
+
+def test_a_list_of_tables_is_entered_by_index():
+    """``faults.1.delay``: the second [[faults]] entry; the list itself or a wrong index is
+    an error that says which indices there are."""
+    data = {"faults": [{"kind": "delay"}, {"kind": "noise"}]}
+    set_value(data, "faults.1.delay", 0.2)
+    apply_override(data, "faults.0.signal=y")
+    assert data == {"faults": [{"kind": "delay", "signal": "y"},
+                               {"kind": "noise", "delay": 0.2}]}
+    for item in ("faults.delay=0.1", "faults.2.delay=0.1", "faults.x.delay=0.1",
+                 "faults.-1.delay=0.1"):
+        with pytest.raises(ScenarioError) as caught:
+            apply_override(data, item)
+        assert str(caught.value) == (f"--set {item!r}: 'faults' is a list of 2 table(s): pick "
+                                     f"one by its index, faults.0 to faults.1")
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"faults": [{"kind": "delay"}]}, "faults.1.x", 1)
+    assert str(caught.value) == ("--set 'faults.1.x=1': 'faults' is a list of 1 table(s): "
+                                 "pick one by its index, faults.0 to faults.0")
+
+
+def test_a_user_controller_period_on_its_limits():
+    top = 1e9
+    s = scenario_from_dict({"mine": {"period": top}}, "s", controller="mine-ctrl", own_tables=_own)
+    assert s.controller_settings["mine"].period == top
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict({"mine": {"period": top + 0.5}}, "s", controller="mine-ctrl",
+                           own_tables=_own)
+    assert str(caught.value) == ("s: mine.period = 1000000000.5 s: must be a positive number "
+                                 "of seconds, at most 1e9 s")
