@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 import pytest
 
 from testbench.config.scenario import (
-    MAX_LANES, MAX_TICKS, RoadSettings, Scenario, load_scenario, resolve_defaults,
-    scenario_from_dict,
+    MAX_LANES, MAX_TICKS, RoadSettings, Scenario, check_mpc_inherited, load_scenario,
+    resolve_defaults, scenario_from_dict,
 )
 from testbench.core.errors import ScenarioError
 from testbench.core.tables import (
@@ -267,6 +267,10 @@ def test_a_list_of_tables_is_entered_by_index():
         set_value({"faults": [{"kind": "delay"}]}, "faults.1.x", 1)
     assert str(caught.value) == ("--set 'faults.1.x=1': 'faults' is a list of 1 table(s): "
                                  "pick one by its index, faults.0 to faults.0")
+    # a list of values is no list of tables
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"mpc": {"w": [1.0, 2.0]}}, "mpc.w.0", 3.0)
+    assert str(caught.value) == "--set 'mpc.w.0=3.0': 'mpc.w' is a value, not a table"
 
 
 def test_a_user_controller_period_on_its_limits():
@@ -278,3 +282,48 @@ def test_a_user_controller_period_on_its_limits():
                            own_tables=_own)
     assert str(caught.value) == ("s: mine.period = 1000000000.5 s: must be a positive number "
                                  "of seconds, at most 1e9 s")
+
+
+@pytest.mark.parametrize("key, words", [
+    ("gap", "did you mean 'lead.gap'?"),
+    ("kc", "did you mean 'pid.kc'?"),
+    ("v", "did you mean 'plant.v' or 'lead.v' or 'mpc.v'?"),  # the car's, the lead's, the MPC's
+    ("x0", "did you mean 'plant.x0'?"),  # a vehicle role, a key of [plant]
+])
+def test_a_tables_key_written_at_the_top_names_its_tables(key, words):
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict({key: 1.0}, "s")
+    assert str(caught.value) == f"s: unknown key '{key}': {words}"
+
+
+def test_what_the_mpc_inherits_is_checked_as_its_own_keys():
+    with pytest.raises(ScenarioError) as caught:
+        check_mpc_inherited(load_scenario("overtake", ["plant.v=nan"]))
+    assert str(caught.value) == "overtake: mpc.v = nan: expected a finite number"
+    check_mpc_inherited(load_scenario("overtake", ["plant.v=nan", "mpc.v=30"]))  # its own wins
+    for key in ("T", "period"):
+        with pytest.raises(ScenarioError) as caught:
+            check_mpc_inherited(load_scenario("overtake", [f"mpc.{key}=0.015"]))
+        assert str(caught.value) == (f"overtake: mpc.{key} = 0.015 s is not a whole multiple of "
+                                     f"the base step 0.01 s: use a multiple such as 0.01 s")
+    check_mpc_inherited(load_scenario("overtake", ["mpc.period=0.2"]))
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict({"mpc": {"period": 2e9}}, "s")
+    assert str(caught.value) == "s: mpc.period = 2000000000.0 s: too long, at most 1e9 s"
+
+
+def test_overrides_do_not_stay_in_the_parsed_file(tmp_path):
+    """A sweep loads one file for every point: one point's --set must not reach the next."""
+    path = tmp_path / "mine.toml"
+    path.write_text('[plant]\nv = 20.0\n[mpc]\nN = 12\n')
+    assert load_scenario(path, ["plant.v=25", "mpc.N=20"]).ego_speed == 25.0
+    again = load_scenario(path)
+    assert again.ego_speed == 20.0 and again.mpc == {"N": 12}
+
+
+def test_an_unreadable_scenario_file_is_one_line(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes(b'description = "caf\xe9"\n')
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    assert str(caught.value).startswith(f"{path}: cannot be read: 'utf-8' codec can't decode")
