@@ -158,8 +158,34 @@ def test_a_parameter_of_the_roles_own_name_takes_it_without_a_map(cars, tmp_path
 
 
 @needs_cc
-def test_roles_the_fmu_cannot_take_are_refused_with_the_map_to_write(cars):
+def test_an_output_named_as_the_signal_takes_the_initial_state_as_its_start(cars, tmp_path):
+    """pos_y called y: y0 goes to the start of y with no map for either."""
+    car = renamed(cars[2], tmp_path / "y.fmu", "pos_y", "y")
+    b = bound({"model": str(car), "y0": 3.0,
+               "map": {"x": "pos_x", "theta": "yaw", "delta": "steer"}})
+    assert b.parameters == {"y": 3.0}
+    assert b.roles["y0"] == RoleValue(3.0, "y", "start value")
+    assert b.roles["x0"] == RoleValue(0.0, "pos_x", "start value, default")
+
+
+@needs_cc
+def test_a_signal_mapped_to_a_parameter_holds_no_initial_state(cars):
     car = cars[2]
+    assert refusal({"model": str(car), "x0": 1.0,
+                    "map": {"x": "integration_step", "delta": "steer"}}).startswith(
+        f"{SRC}: {car}: the scenario sets plant role x0 (initial x), but the FMU has no "
+        f"parameter of that name (nor a start value of the variable of signal x that may be "
+        f"set); ")
+
+
+@needs_cc
+@pytest.mark.parametrize("version", [2, 3])
+def test_roles_the_fmu_cannot_take_are_refused_with_the_map_to_write(cars, version):
+    car = cars[version]
+    # no map at all: an FMU with an input is a vehicle to bind, not a free-running model
+    assert refusal({"model": str(car), "v": 30.0}).startswith(
+        f"{SRC}: {car}: the scenario sets plant role v (speed), but the FMU has no parameter "
+        f"of that name; ")
     assert refusal({"model": str(car), "v": 30.0, "l": 4.7, "map": SIGNALS}) == (
         f"{SRC}: {car}: the scenario sets plant roles v (speed), l (wheelbase), but the FMU has "
         f"no parameter of that name; its parameters: speed, wheelbase, integration_step; start "
@@ -247,6 +273,11 @@ def test_a_free_running_fmu_takes_roles_only_as_parameters_of_their_name(vanderp
     assert b.parameters == {"mu": 2.0} and b.signal_map == {} and b.roles == {}
     with_v = renamed(vanderpol, tmp_path / "vdp_v.fmu", "mu", "v")
     assert bound({"model": str(with_v), "v": 3.0, "x0": 1.0}).parameters == {"v": 3.0}
+    # a map makes it a vehicle: the roles are bound (and reported) as for any FMU
+    b = bound({"model": str(vanderpol), "v": 2.0, "map": {"v": "mu", "x0": "none"}})
+    assert b.parameters == {"mu": 2.0}
+    assert b.roles["v"] == RoleValue(2.0, "mu", "parameter")
+    assert b.roles["x0"] == RoleValue(None, None, "not applicable")
 
 
 def test_a_model_that_is_no_fmu_keeps_its_parameters_for_load_plant_to_judge(tmp_path):

@@ -267,6 +267,20 @@ def test_a_list_of_tables_is_entered_by_index():
         set_value({"faults": [{"kind": "delay"}]}, "faults.1.x", 1)
     assert str(caught.value) == ("--set 'faults.1.x=1': 'faults' is a list of 1 table(s): "
                                  "pick one by its index, faults.0 to faults.0")
+    # a list deeper down: [[system.components]]
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"system": {"components": [{"name": "a"}]}}, "system.components.period", 0.1)
+    assert str(caught.value) == ("--set 'system.components.period=0.1': 'system.components' is "
+                                 "a list of 1 table(s): pick one by its index, "
+                                 "system.components.0 to system.components.0")
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"system": {"components": [{"name": "a"}]}}, "system.components.1.x", 0.1)
+    assert str(caught.value) == ("--set 'system.components.1.x=0.1': 'system.components' is "
+                                 "a list of 1 table(s): pick one by its index, "
+                                 "system.components.0 to system.components.0")
+    with pytest.raises(ScenarioError) as caught:
+        set_value({"plant": {"v": 30.0}}, "plant.v.a.b", 1)
+    assert str(caught.value) == "--set 'plant.v.a.b=1': 'plant.v' is a value, not a table"
     # a list of values is no list of tables
     with pytest.raises(ScenarioError) as caught:
         set_value({"mpc": {"w": [1.0, 2.0]}}, "mpc.w.0", 3.0)
