@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import pytest
 
+from testbench.assembly.registry import make_blocks
 from testbench.config.scenario import (
     MAX_LANES, MAX_TICKS, RoadSettings, Scenario, check_mpc_inherited, load_scenario,
     resolve_defaults, scenario_from_dict,
@@ -321,6 +322,13 @@ def test_what_the_mpc_inherits_is_checked_as_its_own_keys():
         assert str(caught.value) == (f"overtake: mpc.{key} = 0.015 s is not a whole multiple of "
                                      f"the base step 0.01 s: use a multiple such as 0.01 s")
     check_mpc_inherited(load_scenario("overtake", ["mpc.period=0.2"]))
+    # a period of 1e9 s is checked against the clock too (here a base step of 0.3 s)
+    slow = {"base_step": 0.3, "duration": 3.0, "plant": {"period": 0.3},
+            "pid": {"period": 0.3}, "open_loop": {"period": 0.3}, "mpc": {"T": 1e9}}
+    with pytest.raises(ScenarioError) as caught:
+        check_mpc_inherited(scenario_from_dict(slow, "s"))
+    assert str(caught.value) == ("s: mpc.T = 1000000000.0 s is not a whole multiple of the "
+                                 "base step 0.3 s: use a multiple such as 1e+09 s")
     with pytest.raises(ScenarioError) as caught:
         scenario_from_dict({"mpc": {"period": 2e9}}, "s")
     assert str(caught.value) == "s: mpc.period = 2000000000.0 s: too long, at most 1e9 s"
@@ -341,3 +349,15 @@ def test_an_unreadable_scenario_file_is_one_line(tmp_path):
     with pytest.raises(ScenarioError) as caught:
         load_scenario(path)
     assert str(caught.value).startswith(f"{path}: cannot be read: 'utf-8' codec can't decode")
+
+
+@pytest.mark.parametrize("key, words", [
+    ("T", "mpc setting T = 0.0: must be a finite number > 0"),
+    ("period", "mpc setting period = 0.0: must be a finite number > 0, or None for absent"),
+])
+def test_a_zero_mpc_period_is_named_by_the_mpcs_own_check(key, words):
+    """Not the clock's "positive number of seconds": the MPC's check says what it takes."""
+    s = load_scenario("overtake", [f"mpc.{key}=0"])
+    with pytest.raises(ScenarioError) as caught:
+        make_blocks("mpc-sloped", s)
+    assert str(caught.value) == f"overtake: {words}"
