@@ -361,3 +361,19 @@ def test_a_zero_mpc_period_is_named_by_the_mpcs_own_check(key, words):
     with pytest.raises(ScenarioError) as caught:
         make_blocks("mpc-sloped", s)
     assert str(caught.value) == f"overtake: {words}"
+
+
+@pytest.mark.parametrize("data, words", [
+    ({"base_step": 1e9 + 0.5}, "base_step = 1000000000.5 s: must be between 1 ns (1e-9 s) and "
+                               "1e9 s, e.g. 0.01"),
+    ({"mpc": {"T": 1e9 + 0.5}}, "mpc.T = 1000000000.5 s: too long, at most 1e9 s"),
+    ({"mpc": {"period": 1e9 + 0.5}}, "mpc.period = 1000000000.5 s: too long, at most 1e9 s"),
+    ({"duration": 1e9 + 0.5}, "duration = 1000000000.5 s: too long, at most 1e9 s"),
+    ({"pid": {"period": 1e9 + 0.5}}, "pid.period = 1000000000.5 s: too long, at most 1e9 s"),
+    ({"mpc": {"N": 1.5}}, "mpc.N = 1.5: expected a whole number"),
+])
+def test_just_past_a_limit_is_refused_with_the_limits_words(data, words):
+    """Half a second past 1e9 s: each value's own refusal, not a later check's."""
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict(data, "s")
+    assert str(caught.value) == f"s: {words}"
