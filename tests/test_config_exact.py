@@ -76,6 +76,9 @@ def test_fill_dataclass_types_every_field():
     assert fill_dataclass(Knobs, {"limit": 3}, "s", "").limit == 3.0
 
 
+BIG = 10 ** 400
+
+
 @pytest.mark.parametrize("raw, words", [
     ({"gian": 1.0}, "s.toml: unknown key 't.gian': did you mean 't.gain'?"),
     ({"zzz": 1.0}, "s.toml: unknown key 't.zzz': valid: gain, count, on, label, points, weights, "
@@ -96,6 +99,10 @@ def test_fill_dataclass_types_every_field():
     # a number that is no finite number: the number's error, not "expected a text"
     ({"latency": math.nan}, "s.toml: t.latency = nan: expected a finite number"),
     ({"latency": [1]}, "s.toml: t.latency = [1]: expected a text in quotes"),
+    ({"latency": True}, "s.toml: t.latency = True: expected a number"),
+    # TOML reads integers of any length: one beyond the float range is no crash
+    ({"gain": BIG}, f"s.toml: t.gain = {BIG}: expected a finite number"),
+    ({"latency": -BIG}, f"s.toml: t.latency = -{BIG}: expected a finite number"),
 ])
 def test_each_wrong_value_names_the_file_the_field_and_the_type(raw, words):
     with pytest.raises(ScenarioError) as caught:
@@ -156,6 +163,7 @@ def test_lane_centres():
     ({"plant": {"fmi_version": 1}}, "s: plant.fmi_version = 1: use 2 or 3"),
     ({"plant": {"mode": "x"}}, "s: plant.mode = 'x': a model parameter must be a number"),
     ({"plant": {"v": True}}, "s: plant.v = True: a model parameter must be a number"),
+    ({"plant": {"v": BIG}}, f"s: plant.v = {BIG}: too large for a float (at most 1.8e+308)"),
     ({"road": {"lanes": 0}}, "s: road: need at least one lane of positive width"),
     ({"road": {"lane_width": 0.0}}, "s: road: need at least one lane of positive width"),
     ({"road": {"lanes": MAX_LANES + 1}}, f"s: road.lanes = {MAX_LANES + 1}: at most {MAX_LANES} lanes"),

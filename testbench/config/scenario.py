@@ -17,6 +17,7 @@ import copy
 import dataclasses
 import difflib
 import math
+import sys
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -267,6 +268,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
             raise ScenarioError(
                 f"{source}: plant.{key} = {value!r}: a model parameter must be a number"
             )
+        try:
+            float(value)
+        except OverflowError:  # an integer of hundreds of digits (TOML reads any)
+            raise ScenarioError(f"{source}: plant.{key} = {value!r}: too large for a float "
+                                f"(at most {sys.float_info.max:.3g})") from None
 
     raw_faults = data.pop("faults", [])
     raw_system = data.pop("system", None)

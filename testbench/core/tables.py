@@ -118,9 +118,13 @@ def _coerce(value: Any, hint: Any, source: str, key: str) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{source}: {key} = {value!r}: expected a number")
-        if not math.isfinite(value):  # nan/inf would only fail later, mid-run, as exit 1
+        try:
+            number = float(value)
+        except OverflowError:  # an integer of hundreds of digits (TOML reads any)
+            number = math.inf
+        if not math.isfinite(number):  # nan/inf would only fail later, mid-run, as exit 1
             raise ScenarioError(f"{source}: {key} = {value!r}: expected a finite number")
-        return float(value)
+        return number
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ScenarioError(f"{source}: {key} = {value!r}: expected a whole number")
