@@ -164,6 +164,9 @@ def test_lane_centres():
     ({"plant": {"mode": "x"}}, "s: plant.mode = 'x': a model parameter must be a number"),
     ({"plant": {"v": True}}, "s: plant.v = True: a model parameter must be a number"),
     ({"plant": {"v": BIG}}, f"s: plant.v = {BIG}: too large for a float (at most 1.8e+308)"),
+    ({"plant": {"map": {"x": "pos", "y": "pos"}}},
+     "s: plant.map: signals 'x' and 'y' are both mapped to FMU variable 'pos'; map each to a "
+     "variable of its own (--map x=<variable> --map y=<variable>)"),
     ({"road": {"lanes": 0}}, "s: road: need at least one lane of positive width"),
     ({"road": {"lane_width": 0.0}}, "s: road: need at least one lane of positive width"),
     ({"road": {"lanes": MAX_LANES + 1}}, f"s: road.lanes = {MAX_LANES + 1}: at most {MAX_LANES} lanes"),
