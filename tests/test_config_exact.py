@@ -317,9 +317,10 @@ def test_a_user_controller_period_on_its_limits():
     ("x0", "did you mean 'plant.x0'?"),  # a vehicle role, a key of [plant]
 ])
 def test_a_tables_key_written_at_the_top_names_its_tables(key, words):
-    with pytest.raises(ScenarioError) as caught:
-        scenario_from_dict({key: 1.0}, "s")
-    assert str(caught.value) == f"s: unknown key '{key}': {words}"
+    for data in ({key: 1.0}, {"duration": 2.0, key: 1.0}):  # after a top-level key too
+        with pytest.raises(ScenarioError) as caught:
+            scenario_from_dict(data, "s")
+        assert str(caught.value) == f"s: unknown key '{key}': {words}"
 
 
 def test_what_the_mpc_inherits_is_checked_as_its_own_keys():
@@ -388,3 +389,13 @@ def test_just_past_a_limit_is_refused_with_the_limits_words(data, words):
     with pytest.raises(ScenarioError) as caught:
         scenario_from_dict(data, "s")
     assert str(caught.value) == f"s: {words}"
+
+
+def test_a_scenario_file_without_suffix_and_a_path_written_loosely(tmp_path):
+    """A file named like no built-in scenario loads from its path, with or without .toml;
+    errors name the path as the file system spells it."""
+    plain = tmp_path / "mine"
+    plain.write_text("duration = 1.5\n")
+    assert load_scenario(str(plain)).duration == 1.5
+    loose = f"{tmp_path}/./mine"
+    assert load_scenario(loose).source == str(plain)
