@@ -1,6 +1,7 @@
 """The table engine and the scenario's checks: each value reaches its field typed, and each
 bad value is one line naming the file, the field and what to do."""
 
+import locale
 import math
 from dataclasses import dataclass, field
 
@@ -399,3 +400,16 @@ def test_a_scenario_file_without_suffix_and_a_path_written_loosely(tmp_path):
     assert load_scenario(str(plain)).duration == 1.5
     loose = f"{tmp_path}/./mine"
     assert load_scenario(loose).source == str(plain)
+
+
+def test_a_utf8_scenario_file_loads_under_an_ascii_locale(tmp_path):
+    """Scenario files are UTF-8 whatever the locale (a C-locale container, Windows)."""
+    path = tmp_path / "café.toml"
+    path.write_text('description = "Überholen à 30 m/s"\n', encoding="utf-8")
+    saved = locale.setlocale(locale.LC_CTYPE)
+    locale.setlocale(locale.LC_CTYPE, "C")
+    try:
+        assert load_scenario(path).description == "Überholen à 30 m/s"
+        assert read_toml(path, "s") == {"description": "Überholen à 30 m/s"}
+    finally:
+        locale.setlocale(locale.LC_CTYPE, saved)
