@@ -4,6 +4,7 @@ bad value is one line naming the file, the field and what to do."""
 import locale
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import pytest
 
@@ -173,6 +174,13 @@ def test_lane_centres():
     ({"road": {"lanes": MAX_LANES + 1}}, f"s: road.lanes = {MAX_LANES + 1}: at most {MAX_LANES} lanes"),
     ({"road": {"friction": 0.0}}, "s: road.friction = 0.0: must be > 0"),
     ({"road": 3}, "s: 'road' must be a table ([road]), not a value"),
+    ({"lead": {"manoeuvres": []}}, "s: unknown key 'lead.manoeuvres': valid: enabled, gap, y, v"),
+    ({"plant": {"period": "x"}}, "s: plant.period = 'x': expected a number"),
+    ({"faults": [{"kind": "nope"}]}, "s: faults[0].kind = 'nope': use one of noise, bias, "
+                                     "dropout, delay, saturation, stuck, lead-brake, "
+                                     "lead-lane-change"),
+    ({"system": {"components": 3}}, "s: system.components must be a list "
+                                    "([[system.components]])"),
     ({"duration": 2e9}, "s: duration = 2000000000.0 s: too long, at most 1e9 s"),
     ({"duration": 1e5 + 0.01}, f"s: duration = 100000.01 s is 10000001 base steps of 0.01 s, "
                                f"more than the {MAX_TICKS} a run can hold"),
@@ -413,3 +421,13 @@ def test_a_utf8_scenario_file_loads_under_an_ascii_locale(tmp_path):
         assert read_toml(path, "s") == {"description": "Überholen à 30 m/s"}
     finally:
         locale.setlocale(locale.LC_CTYPE, saved)
+
+
+def test_the_system_table_reaches_the_scenario():
+    path = Path(__file__).resolve().parent.parent / "examples" / "multi.toml"
+    s = load_scenario(path)
+    assert [c.name for c in s.system.components] == ["lead", "actuator"]
+    assert s.system.components[1].parameters == {"tau": 0.1, "rate_max": 0.5}
+    assert [(c.source, c.target) for c in s.system.connections] == [
+        ("controller.delta", "actuator.u"), ("actuator.y", "plant.delta")]
+    assert s.system.source == str(path) and scenario_from_dict({}).system is None
