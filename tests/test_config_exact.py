@@ -181,6 +181,10 @@ def test_lane_centres():
                                      "lead-lane-change"),
     ({"system": {"components": 3}}, "s: system.components must be a list "
                                     "([[system.components]])"),
+    ({"reference": {"y": "x"}}, "s: reference.y = 'x': expected a number"),
+    ({"open_loop": {"period": "x"}}, "s: open_loop.period = 'x': expected a number"),
+    ({"requirements": [{"nme": "x"}]}, "s: requirements[0]: unknown key 'nme': a requirement "
+                                       "has name and formula"),
     ({"duration": 2e9}, "s: duration = 2000000000.0 s: too long, at most 1e9 s"),
     ({"duration": 1e5 + 0.01}, f"s: duration = 100000.01 s is 10000001 base steps of 0.01 s, "
                                f"more than the {MAX_TICKS} a run can hold"),
@@ -431,3 +435,20 @@ def test_the_system_table_reaches_the_scenario():
     assert [(c.source, c.target) for c in s.system.connections] == [
         ("controller.delta", "actuator.u"), ("actuator.y", "plant.delta")]
     assert s.system.source == str(path) and scenario_from_dict({}).system is None
+
+
+def test_the_requirements_reach_the_scenario_named_by_their_file():
+    s = load_scenario("overtake")
+    assert [r.name for r in s.requirements] == [
+        "no-collision", "eq25a-steering", "eq25b-lateral-position", "eq25c-steering-rate",
+        "eq25d-heading"]
+    assert s.requirements[0].formula == "always (clearance > 0)"
+    assert s.requirements[0].source == "overtake: requirements[0] 'no-collision'"
+
+
+def test_without_a_controller_key_the_tables_are_the_default_controllers():
+    """The scenario's controller is 'pid' unless it says otherwise: its tables are typed."""
+    pid_tables = {"mine": MineSettings}
+    s = scenario_from_dict({"mine": {"gain": 2.0}}, "s",
+                           own_tables=lambda name: pid_tables if name == "pid" else {})
+    assert s.controller_settings == {"mine": MineSettings(gain=2.0)}
