@@ -217,6 +217,18 @@ def test_an_fmu_with_no_settable_start_values_says_none(cars, tmp_path):
 
 
 @needs_cc
+def test_an_fmu_whose_tunables_are_no_parameters_says_none(cars, tmp_path):
+    """Speed and wheelbase as local variables with a start value: no parameters, and the
+    refusal points at the start values instead."""
+    car = rewrite(cars[2], tmp_path / "locals.fmu",
+                  edit_xml=lambda t: t.replace('causality="parameter"', 'causality="local"'))
+    line = refusal({"model": str(car), "v": 30.0, "map": SIGNALS})
+    assert ("the FMU has no parameter of that name; its parameters: none; start values it lets "
+            "be set: pos_x, pos_y, yaw, speed, wheelbase, integration_step; write --map v=speed "
+            "([plant.map]") in line, line
+
+
+@needs_cc
 @pytest.mark.parametrize("role, name", [(role, name) for role, names in GUESSES.items()
                                         for name in names] + [("v", "Velocity")])
 def test_the_refusal_guesses_what_another_tool_calls_the_role(cars, tmp_path, role, name):
