@@ -137,16 +137,41 @@ def test_an_fmu_gets_each_role_in_the_variable_the_map_or_its_signal_names(cars,
     # nothing set: the FMU's own start values (speed 10, wheelbase 2.5)
     b = bound({"model": car, "map": {**SIGNALS, "v": "speed", "l": "wheelbase"}})
     assert b.parameters == {}
-    assert b.roles["v"] == RoleValue(10.0, "speed", "parameter, default")
-    assert b.roles["l"] == RoleValue(2.5, "wheelbase", "parameter, default")
+    assert b.roles == {"v": RoleValue(10.0, "speed", "parameter, default"),
+                       "l": RoleValue(2.5, "wheelbase", "parameter, default"),
+                       "x0": RoleValue(0.0, "pos_x", "start value, default"),
+                       "y0": RoleValue(0.0, "pos_y", "start value, default"),
+                       "theta0": RoleValue(0.0, "yaw", "start value, default")}
     # other parameters go by their own name; a role the FMU lacks, declared so, is dropped
-    b = bound({"model": car, "v": 30.0, "l": 4.7, "integration_step": 0.002,
+    b = bound({"model": car, "v": 30.0, "l": 4.7, "y0": 2.5, "integration_step": 0.002,
                "map": {**SIGNALS, "v": "speed", "l": "none"}})
-    assert b.parameters == {"speed": 30.0, "integration_step": 0.002}
-    assert b.roles["l"] == RoleValue(None, None, "not applicable")
+    assert b.parameters == {"speed": 30.0, "integration_step": 0.002, "pos_y": 2.5}
+    assert b.roles == {"v": RoleValue(30.0, "speed", "parameter"),
+                       "l": RoleValue(None, None, "not applicable"),
+                       "x0": RoleValue(0.0, "pos_x", "start value, default"),
+                       "y0": RoleValue(2.5, "pos_y", "start value"),
+                       "theta0": RoleValue(0.0, "yaw", "start value, default")}
     # unset roles the FMU has nowhere: not set
-    b = bound({"model": car, "map": {"delta": "steer", "v": "speed"}})
-    assert b.roles["l"] == b.roles["x0"] == RoleValue(None, None, "not set")
+    b = bound({"model": car, "y0": 2.5, "map": {"delta": "steer", "v": "speed", "y": "pos_y"}})
+    assert b.roles == {"v": RoleValue(10.0, "speed", "parameter, default"),
+                       "l": RoleValue(None, None, "not set"),
+                       "x0": RoleValue(None, None, "not set"),
+                       "y0": RoleValue(2.5, "pos_y", "start value"),
+                       "theta0": RoleValue(None, None, "not set")}
+
+
+@needs_cc
+@pytest.mark.parametrize("start", ["inf", "-INF", "nan"])
+def test_a_start_value_that_is_no_finite_number_is_reported_unknown(cars, tmp_path, start):
+    car = rewrite(cars[2], tmp_path / "inf.fmu",
+                  edit_xml=lambda t: t.replace('name="wheelbase" valueReference="6" '
+                                               'causality="parameter" variability="fixed" '
+                                               'initial="exact"><Real start="2.5"/>',
+                                               'name="wheelbase" valueReference="6" '
+                                               'causality="parameter" variability="fixed" '
+                                               f'initial="exact"><Real start="{start}"/>'))
+    b = bound({"model": str(car), "map": {**SIGNALS, "l": "wheelbase"}})
+    assert b.roles["l"] == RoleValue(None, "wheelbase", "parameter, default")
 
 
 @needs_cc
