@@ -523,3 +523,52 @@ def test_a_run_kept_in_memory_writes_the_same_recording_as_one_streamed_to_the_f
     # The static road is lengthened chunk by chunk: the last (the one shown) is the same.
     assert rows(fast, "map/road", "LineStrips2D:strips")[1][-1] == \
         rows(slow, "map/road", "LineStrips2D:strips")[1][-1]
+
+
+class Stretches:
+    """An observer that takes rows in stretches, as the compiled tick loop gives them."""
+
+    def __init__(self) -> None:
+        self.batches: list[tuple[int, int]] = []
+
+    def start(self, info):
+        pass
+
+    def steps_complete(self, first, last):
+        self.batches.append((first, last))
+
+    def step_complete(self, tick):
+        pass
+
+    def block_stepped(self, tick, block, wall_time):
+        pass
+
+    def finish(self, last_tick, failure):
+        pass
+
+
+def test_a_recorded_run_keeps_the_compiled_loop_and_every_row(tmp_path, monkeypatch):
+    """Issue 15: a recorder without ``steps_complete`` sent a recorded run down the Python
+    tick loop (three times the run's CPU). The real 12 s PID overtake, recorded at the
+    default chunking and at a chunk per simulated second (sent at the ends of the C
+    loop's stretches): the loop runs in stretches, and both files hold every row of the run."""
+    import testbench
+    from testbench.master import fast_loop
+
+    monkeypatch.delenv(fast_loop.OFF_VARIABLE, raising=False)
+    stretches = Stretches()
+    streamed = tmp_path / "streamed.rrd"
+    result = testbench.run(None, "pid", "overtake", out=tmp_path / "default.rrd",
+                           observers=[stretches, RerunRecorder(streamed, min_flush_wall=0.0)])
+    assert result.ok
+    assert stretches.batches[:2] == [(0, 9), (10, 19)]
+    rows = [c.num_rows for c in RrdReader(streamed).stream() if c.entity_path == "/signals/y"]
+    assert rows == [100] * 12 + [1]  # a chunk per simulated second, the last row at finish
+    for path in (tmp_path / "default.rrd", streamed):
+        data = read_recording(path)
+        for name, values in result.signals.items():
+            if name == "time":
+                continue
+            times, recorded = data[f"signals/{name}"]
+            np.testing.assert_array_equal(times, result.signals["time"])
+            np.testing.assert_array_equal(recorded, values)

@@ -91,24 +91,34 @@ class _Series:
 
 @dataclass
 class _BlockCalls:
-    """What one block reported at its calls since the last flush."""
+    """What one block reported at its calls since the last flush.
+
+    A call only appends its tick, wall time, status and a copy of its scalars (~1 us); the
+    scalars are sorted into one series per key at the flush, in bulk. A diagnostics scalar
+    named ``wall_time`` is shadowed by the measured one.
+    """
 
     path: str
-    scalars: dict[str, _Series] = field(default_factory=dict)
-    status: _Series = field(default_factory=_Series)
+    ticks: list[int] = field(default_factory=list)
+    walls: list[float] = field(default_factory=list)
+    statuses: list[str | None] = field(default_factory=list)
+    reports: list[dict[str, float] | None] = field(default_factory=list)
     shapes: dict[str, _Series] = field(default_factory=dict)
 
     def add(self, tick: int, wall_time: float, diagnostics: Diagnostics | None) -> None:
-        self.scalars.setdefault("wall_time", _Series()).add(tick, wall_time)
+        self.ticks.append(tick)
+        self.walls.append(wall_time)
         if diagnostics is None:
+            self.statuses.append(None)
+            self.reports.append(None)
             return
-        for key, value in diagnostics.scalars.items():
-            series = self.scalars.get(key)
-            if series is None:
-                series = self.scalars[key] = _Series()
-            series.add(tick, value)
-        self.status.add(tick, diagnostics.status)
+        self.statuses.append(diagnostics.status)
+        self.reports.append(dict(diagnostics.scalars))
         arrays = diagnostics.arrays
+        if arrays or self.shapes:
+            self._add_shapes(tick, arrays)
+
+    def _add_shapes(self, tick: int, arrays: dict[str, np.ndarray]) -> None:
         for key, cols in _SHAPE_COLUMNS.items():
             arr = arrays.get(key)
             series = self.shapes.get(key)
@@ -126,6 +136,27 @@ class _BlockCalls:
                 series = self.shapes[key] = _Series()
             # Copy the (x, y) columns now: a controller may reuse its arrays at the next call.
             series.add(tick, np.array(arr[:, cols], dtype=np.float64))
+
+    def take(self) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, list[str]]]:
+        """The calls since the last take: their ticks, {key: (ticks, values)} of the
+        scalars (``wall_time`` first, then in the order the keys first came), and
+        (ticks, statuses) of the calls that had diagnostics."""
+        ticks = np.asarray(self.ticks, dtype=np.intp)
+        series = {"wall_time": (ticks, np.asarray(self.walls, dtype=np.float64))}
+        reports, statuses = self.reports, self.statuses
+        keys = dict.fromkeys(k for r in reports if r is not None for k in r)
+        keys.pop("wall_time", None)
+        for key in keys:
+            values = [r.get(key) if r is not None else None for r in reports]
+            have = np.fromiter((v is not None for v in values), dtype=bool, count=len(values))
+            if have.all():
+                series[key] = (ticks, np.asarray(values, dtype=np.float64))
+            else:
+                series[key] = (ticks[have], np.asarray([v for v in values if v is not None], dtype=np.float64))
+        reported = np.fromiter((s is not None for s in statuses), dtype=bool, count=len(statuses))
+        status = (ticks[reported], [s for s in statuses if s is not None])
+        self.ticks, self.walls, self.statuses, self.reports = [], [], [], []
+        return ticks, series, status
 
 
 _NO_POINTS = np.zeros((0, 2))
@@ -239,6 +270,11 @@ class RerunRecorder:
         block_names = [rr.escape_entity_path_part(b.name) for b in info.blocks]
         send_blueprint(rec, names, block_names, info.geometry)
         self._log_static_scene()
+
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows first..last are final (the compiled tick loop): as ``step_complete(last)``.
+        Without it a recorded run would keep to the Python loop, ~3x the run's CPU."""
+        self.step_complete(last)
 
     def step_complete(self, tick: int) -> None:
         """Send the rows gathered so far once ``flush_interval`` of them are final."""
@@ -403,6 +439,8 @@ class RerunRecorder:
     def _log_calls(self) -> None:
         times_of = self._info.times
         for calls in self._calls.values():
+            if not calls.ticks and not any(s.ticks for s in calls.shapes.values()):
+                continue
             # Scalars of one block are mostly reported at the same calls: share their times.
             time_cols: dict[bytes, col.TimeCol] = {}
 
@@ -412,23 +450,22 @@ class RerunRecorder:
                     time_cols[key] = col.TimeCol(times_of[ticks])
                 return time_cols[key]
 
-            for key, series in calls.scalars.items():
-                if series.ticks:
-                    ticks, values = series.take()
+            _, series, (status_ticks, texts) = calls.take()
+            for key, (ticks, values) in series.items():
+                if len(ticks):
                     path = f"controllers/{calls.path}/{rr.escape_entity_path_part(key)}"
-                    self._send(path, times_for(ticks), col.scalars(np.asarray(values, dtype=np.float64)))
-            if calls.status.ticks:
-                ticks, texts = calls.status.take()
+                    self._send(path, times_for(ticks), col.scalars(values))
+            if texts:
                 levels = ["INFO" if s == "ok" else "WARN" for s in texts]
                 self._send(
                     f"controllers/{calls.path}/status",
-                    times_for(ticks),
+                    times_for(status_ticks),
                     col.texts(col.TEXT, texts),
                     col.texts(col.LEVEL, levels),
                 )
-            for key, series in calls.shapes.items():
-                if series.ticks:
-                    ticks, shapes = series.take()
+            for key, shape_series in calls.shapes.items():
+                if shape_series.ticks:
+                    ticks, shapes = shape_series.take()
                     points, lengths = _shape_rows(key, shapes)
                     self._log_strips(f"map/{calls.path}/{key}", times_for(ticks), points, lengths, _STYLES[key])
 
@@ -473,13 +510,18 @@ class RerunRecorder:
         )
 
     def _log_verdicts(self) -> None:
-        """Each requirement's robustness over time, and its verdict on the run log."""
+        """Each requirement's robustness over time, and its verdict on the run log (one
+        chunk for all verdicts: a chunk costs rerun ~0.1 ms whatever its size)."""
+        texts, levels, whens = [], [], []
         for v in self.verdicts():
             path = f"requirements/{rr.escape_entity_path_part(v.name)}"
             if len(v.t):
                 self._send(path, col.TimeCol(np.asarray(v.t, dtype=float)), col.scalars(v.rho))
             verdict = "holds" if v.violated_at is None else f"violated at t = {v.violated_at:.4g} s"
-            text = f"{v.name} {verdict}: {v.formula} (robustness {v.robustness:.4g})"
+            texts.append(f"{v.name} {verdict}: {v.formula} (robustness {v.robustness:.4g})")
             when, level = (0.0, "INFO") if v.violated_at is None else (v.violated_at, "ERROR")
-            self._send("requirements/log", col.TimeCol(np.array([when])),
-                       col.texts(col.TEXT, [text]), col.texts(col.LEVEL, [level]))
+            whens.append(when)
+            levels.append(level)
+        if texts:
+            self._send("requirements/log", col.TimeCol(np.array(whens)),
+                       col.texts(col.TEXT, texts), col.texts(col.LEVEL, levels))
