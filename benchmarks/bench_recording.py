@@ -22,8 +22,15 @@ without and with recording, interleaved, beside Rerun's own floor: an empty reco
 the same sink and blueprint (a memory sink written at the end, as a fast run is now; and the
 file sink every run used before). ``--vs OTHER_CHECKOUT`` adds that checkout's recorder as
 an observer of the same runs (its module loaded from the file), for a same-run baseline.
+The CPU figures (all threads, pair by pair) are the ones to read on a shared machine.
+
+``--sweep`` (issue 15, goal 3) times what a sweep worker runs per point (``run_point``) for
+12 s overtake points under mpc-sloped, alternating without and with a kept recording
+(``--keep-rrd``), in one process: the cost of a recording in a sweep. It runs the
+``testbench`` that is imported, so ``PYTHONPATH=OTHER_CHECKOUT`` gives another checkout's.
 
     python benchmarks/bench_recording.py [-n 50] [--per-second] [--real [--vs /tmp/main]]
+    python benchmarks/bench_recording.py --sweep [-n 60]
 """
 
 from __future__ import annotations
@@ -156,15 +163,47 @@ def real_runs(n: int, vs: Path | None) -> None:
     print(f"real 12 s PID overtake, testbench.run in-process, {n} rounds interleaved")
     for name, ms in times.items():
         print(f"  {name:<40} {_stats(ms)}; CPU (all threads) median {np.median(cpu[name]):.2f}")
-    plain_ms, loud_ms = (float(np.median(times[k])) for k in ("without recording", "with recording"))
-    added = [r - p for r, p in zip(times["with recording"], times["without recording"])]
-    print(f"  recording adds {_stats(added)} (pair by pair)")
-    print(f"  ratio with / without: {loud_ms / plain_ms:.2f} (goal 1.30)")
-    floor = float(np.median(times["floor: empty recording, memory sink"]))
-    print(f"  floor + 2 ms = {floor + 2:.2f} ms against {loud_ms - plain_ms:.2f} ms added")
-    if vs is not None:
-        old = float(np.median(times[f"with {vs}'s recorder"]))
-        print(f"  {vs}'s recorder adds {old - plain_ms:.2f} ms (ratio {old / plain_ms:.2f})")
+    for label, table in (("wall", times), ("CPU", cpu)):
+        plain_ms = table["without recording"]
+        added = [r - p for r, p in zip(table["with recording"], plain_ms)]
+        ratios = [r / p for r, p in zip(table["with recording"], plain_ms)]
+        floor = float(np.median(table["floor: empty recording, memory sink"]))
+        print(f"  {label}: recording adds {_stats(added)} (pair by pair); ratio with / without "
+              f"median {np.median(ratios):.2f} (goal 1.30); floor + 2 ms = {floor + 2:.2f} ms "
+              f"against {np.median(added):.2f} ms added")
+        if vs is not None:
+            old = [r - p for r, p in zip(table[f"with {vs}'s recorder"], plain_ms)]
+            print(f"  {label}: {vs}'s recorder adds median {np.median(old):.2f} ms; this one / "
+                  f"that one, pair by pair: {np.median([a / b for a, b in zip(added, old)]):.2f}")
+
+
+def sweep_points(n: int) -> None:
+    """CPU per sweep point (``run_point``) without and with a kept recording, alternating."""
+    from testbench.studies.sweep.study import Point
+    from testbench.studies.sweep.worker import run_point
+
+    folder = Path(tempfile.mkdtemp())
+    speeds = [14.0 + 10.0 * (i % 8) / 7 for i in range(n)]
+
+    def point(i: int, out: Path | None) -> Point:
+        sets = (f"lead.v={speeds[i]}",)
+        return Point(f"p{i}", i, "overtake", "mpc-sloped", sets, {}, "", None if out is None else str(out))
+
+    for i in range(3):  # warm-up: rerun's one-time start, the blueprint, the MPC build
+        run_point(point(i, None)), run_point(point(i, folder / f"w{i}.rrd"))
+    cpu: dict[str, list[float]] = {"without recording": [], "with recording": []}
+    for i in range(n):
+        for name, out in (("without recording", None), ("with recording", folder / f"p{i}.rrd")):
+            c0 = time.process_time()
+            row = run_point(point(i, out))
+            cpu[name].append((time.process_time() - c0) * 1e3)
+            if not row.get("completed", True) or "failure_kind" in row:
+                raise SystemExit(f"point {i} failed: {row.get('failure')}")
+    print(f"run_point, 12 s overtake under mpc-sloped, {n} points alternating, CPU (all threads)")
+    for name, ms in cpu.items():
+        print(f"  {name:<20} {_stats(ms)}")
+    added = [r - p for r, p in zip(cpu["with recording"], cpu["without recording"])]
+    print(f"  a recording costs   {_stats(added)} (pair by pair)")
 
 
 def main() -> None:
@@ -173,7 +212,10 @@ def main() -> None:
     parser.add_argument("--per-second", action="store_true", help="a chunk every simulated second")
     parser.add_argument("--real", action="store_true", help="the real 12 s PID run and the floor")
     parser.add_argument("--vs", type=Path, help="with --real: another checkout's recorder too")
+    parser.add_argument("--sweep", action="store_true", help="per sweep point, with --keep-rrd")
     args = parser.parse_args()
+    if args.sweep:
+        return sweep_points(args.n)
     if args.real:
         return real_runs(args.n, args.vs)
     global _RECORDER_OPTIONS

@@ -137,10 +137,10 @@ class _BlockCalls:
             # Copy the (x, y) columns now: a controller may reuse its arrays at the next call.
             series.add(tick, np.array(arr[:, cols], dtype=np.float64))
 
-    def take(self) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, list[str]]]:
-        """The calls since the last take: their ticks, {key: (ticks, values)} of the
-        scalars (``wall_time`` first, then in the order the keys first came), and
-        (ticks, statuses) of the calls that had diagnostics."""
+    def take(self) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, list[str]]]:
+        """The calls since the last take: {key: (ticks, values)} of the scalars
+        (``wall_time`` first, then in the order the keys first came), and (ticks, statuses)
+        of the calls that had diagnostics."""
         ticks = np.asarray(self.ticks, dtype=np.intp)
         series = {"wall_time": (ticks, np.asarray(self.walls, dtype=np.float64))}
         reports, statuses = self.reports, self.statuses
@@ -156,7 +156,7 @@ class _BlockCalls:
         reported = np.fromiter((s is not None for s in statuses), dtype=bool, count=len(statuses))
         status = (ticks[reported], [s for s in statuses if s is not None])
         self.ticks, self.walls, self.statuses, self.reports = [], [], [], []
-        return ticks, series, status
+        return series, status
 
 
 _NO_POINTS = np.zeros((0, 2))
@@ -450,7 +450,7 @@ class RerunRecorder:
                     time_cols[key] = col.TimeCol(times_of[ticks])
                 return time_cols[key]
 
-            _, series, (status_ticks, texts) = calls.take()
+            series, (status_ticks, texts) = calls.take()
             for key, (ticks, values) in series.items():
                 if len(ticks):
                     path = f"controllers/{calls.path}/{rr.escape_entity_path_part(key)}"
