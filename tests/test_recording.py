@@ -34,6 +34,7 @@ class Spy:
 
     def __init__(self) -> None:
         self.calls: dict[str, list[tuple[int, Diagnostics | None]]] = {}
+        self.walls: dict[str, list[float]] = {}
 
     def start(self, info):
         self.info = info
@@ -42,6 +43,7 @@ class Spy:
         pass
 
     def block_stepped(self, tick, block, wall_time):
+        self.walls.setdefault(block.name, []).append(wall_time)
         d = block.diagnostics
         copy = None
         if d is not None:
@@ -79,9 +81,12 @@ def rows(path: Path, entity: str, component: str) -> tuple[list[float | None], l
     return times, values
 
 
-@pytest.fixture(scope="module")
-def full_run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("rec") / "run.rrd"
+@pytest.fixture
+def full_run(tmp_path):
+    """A synthetic 12 s run recorded at a chunk per simulated second. Made for each test
+    (~0.2 s): what the recorder did then belongs to the test that checks it, so mutation
+    testing runs that test for the recorder's mutants."""
+    path = tmp_path / "run.rrd"
     info, spy, last = record(path, min_flush_wall=0.0)
     return path, info, spy, last
 
@@ -146,6 +151,7 @@ def test_controller_diagnostics_are_at_the_call_times(full_run):
     assert len(calls) == 120  # every 0.1 s, t = 0 ... 11.9
     times, wall = data["controllers/mpc/wall_time"]
     np.testing.assert_array_equal(times, call_times)
+    np.testing.assert_array_equal(wall, spy.walls["mpc"])  # as the scheduler measured them
     assert np.all(wall > 0)
     for key in ("solve_time", "iterations", "cost"):
         times, values = data[f"controllers/mpc/{key}"]
@@ -482,7 +488,7 @@ def test_malformed_diagnostics_arrays_are_skipped_not_fatal(tmp_path, caplog):
 
     path = tmp_path / "broken.rrd"
     drive(make_run(duration=0.3, blocks=[Broken()]), [RerunRecorder(path)])
-    assert "ignoring array of shape (7,)" in caplog.text
+    assert "prediction: ignoring array of shape (7,) (rows need >= 3 columns)" in caplog.text
     assert len(read_recording(path)["controllers/mpc/cost"][0]) == 3
 
 
@@ -572,3 +578,52 @@ def test_a_recorded_run_keeps_the_compiled_loop_and_every_row(tmp_path, monkeypa
             times, recorded = data[f"signals/{name}"]
             np.testing.assert_array_equal(times, result.signals["time"])
             np.testing.assert_array_equal(recorded, values)
+
+
+class Shapes:
+    """A block whose calls report given keep-out polygons (and, if given, predictions)."""
+
+    inputs: tuple[str, ...] = ()
+    outputs = ("delta",)
+
+    def __init__(self, keep_outs, predictions=None) -> None:
+        self.name, self.period = "shapes", 0.1
+        self.keep_outs, self.predictions = keep_outs, predictions
+        self.diagnostics: Diagnostics | None = None
+        self.calls = 0
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, inputs):
+        arrays = {"keep_out": np.array(self.keep_outs[self.calls], dtype=float)}
+        if self.predictions is not None:
+            arrays["prediction"] = np.array(self.predictions[self.calls], dtype=float)
+        self.diagnostics = Diagnostics("ok", {}, arrays)
+        self.calls += 1
+        return np.array([0.0])
+
+
+def test_keep_out_polygons_are_closed_and_predictions_left_open(tmp_path):
+    """Each keep-out polygon is drawn closed (its first point repeated at the end unless it
+    is there already; a segment becomes there and back), whatever the other calls of the
+    same chunk give; a prediction is a path, drawn as given. A block with a keep-out and no
+    prediction gets its keep-out drawn."""
+    triangle = [[0, 0], [4, 0], [0, 3]]
+    square = [[10, 10], [12, 10], [12, 12], [10, 12], [10, 10]]  # closed already
+    segment = [[5, 5], [6, 7]]
+    point = [[8, 9]]
+    keep_outs = [triangle, square, segment, point, triangle]
+    paths = [[[0.1 * k, 2.0 * k + j, k - j, 0.0] for j in range(3)] for k in range(5)]
+    for predictions in (paths, None):
+        path = tmp_path / f"shapes{predictions is None}.rrd"
+        drive(make_run(duration=0.5, blocks=[Shapes(keep_outs, predictions)]), [RerunRecorder(path)])
+        times, polygons = rows(path, "map/shapes/keep_out", "LineStrips2D:strips")
+        assert times == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4])
+        assert [row[0] for row in polygons] == [
+            triangle + [triangle[0]], square, segment + [segment[0]], point, triangle + [triangle[0]]]
+        _, drawn = rows(path, "map/shapes/prediction", "LineStrips2D:strips")
+        if predictions is None:
+            assert drawn == []
+        else:
+            assert [row[0] for row in drawn] == [[p[1:3] for p in call] for call in paths]
