@@ -627,3 +627,21 @@ def test_keep_out_polygons_are_closed_and_predictions_left_open(tmp_path):
             assert drawn == []
         else:
             assert [row[0] for row in drawn] == [[p[1:3] for p in call] for call in paths]
+
+
+def test_a_diagnostics_scalar_named_wall_time_is_shadowed_by_the_measured_one(tmp_path):
+    """The recorder writes the scheduler's measured wall time of each call; a block that
+    reports a scalar of that name does not add rows or replace it."""
+
+    class Claims(FakeMpc):
+        def step(self, t, inputs):
+            out = super().step(t, inputs)
+            self.diagnostics.scalars["wall_time"] = -1.0
+            return out
+
+    spy = Spy()
+    path = tmp_path / "claims.rrd"
+    drive(make_run(duration=0.5, blocks=[Claims()]), [spy, RerunRecorder(path)])
+    times, walls = read_recording(path)["controllers/mpc/wall_time"]
+    np.testing.assert_array_equal(times, [0.0, 0.1, 0.2, 0.3, 0.4])
+    np.testing.assert_array_equal(walls, spy.walls["mpc"])
