@@ -645,3 +645,97 @@ def test_a_diagnostics_scalar_named_wall_time_is_shadowed_by_the_measured_one(tm
     times, walls = read_recording(path)["controllers/mpc/wall_time"]
     np.testing.assert_array_equal(times, [0.0, 0.1, 0.2, 0.3, 0.4])
     np.testing.assert_array_equal(walls, spy.walls["mpc"])
+
+
+def test_settings_are_checked_and_the_wall_clock_gate_defaults_as_documented(tmp_path):
+    with pytest.raises(ValueError, match=r"flush_interval must be > 0 s, got 0"):
+        RerunRecorder(tmp_path / "r.rrd", flush_interval=0)
+    with pytest.raises(ValueError, match="needs a file path, live=True, or both"):
+        RerunRecorder(None, live=False)
+    # a file alone: held in memory for a wall-clock second; live: a chunk every 0.1 s at most
+    assert RerunRecorder(tmp_path / "r.rrd").min_flush_wall == 1.0
+    assert RerunRecorder(None, live=True).min_flush_wall == 0.1
+    assert RerunRecorder(tmp_path / "r.rrd", live=True, min_flush_wall=0.0).min_flush_wall == 0.0
+
+
+def test_start_twice_without_finish_is_refused(tmp_path):
+    recorder = RerunRecorder(tmp_path / "r.rrd")
+    recorder.start(make_run(duration=0.2))
+    with pytest.raises(RuntimeError, match="start called twice without finish"):
+        recorder.start(make_run(duration=0.2))
+    recorder.finish(-1, None)
+
+
+def test_chunks_not_on_the_map_grid_keep_the_map_on_it(tmp_path):
+    """Chunks of 33 rows (flush_interval 0.33 s) start between map steps: every chunk,
+    the map rows stay at the multiples of 5 ticks and the run's last row, the signals
+    whole; chunks of less than one tick are one row each."""
+    path = tmp_path / "odd.rrd"
+    info, _, _ = record(path, flush_interval=0.33, min_flush_wall=0.0)
+    sizes = [c.num_rows for c in RrdReader(path).stream() if c.entity_path == "/signals/x"]
+    assert sizes == [33] * 36 + [13]
+    times, _ = rows(path, "map/ego", "LineStrips2D:strips")
+    assert times == info.times[::5].tolist()
+    np.testing.assert_array_equal(read_recording(path)["signals/x"][1], info.trace[:, 0])
+    tiny = tmp_path / "tiny.rrd"
+    info, _, _ = record(tiny, flush_interval=0.001, min_flush_wall=0.0, fail_at=7)
+    sizes = [c.num_rows for c in RrdReader(tiny).stream() if c.entity_path == "/signals/x"]
+    assert sizes == [1] * 8
+
+
+def test_a_lead_car_without_a_lateral_signal_drives_in_the_right_lane(tmp_path):
+    """A plant without ``lead_y`` (a lead car that keeps its lane): drawn in the middle of
+    the right lane; no driven path of it, which needs both coordinates."""
+    from testbench.recording.demo import overtaking_trace
+
+    keep = [i for i, n in enumerate(SIGNALS) if n != "lead_y"]
+    info = make_run(duration=0.2)
+    info.signal_names = tuple(SIGNALS[i] for i in keep)
+    info.trace = overtaking_trace(info.times)[:, keep]
+    path = tmp_path / "nolane.rrd"
+    recorder = RerunRecorder(path)
+    recorder.start(info)
+    recorder.steps_complete(0, info.n_ticks)
+    recorder.finish(info.n_ticks, None)
+    _, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    first = np.array(lead[0][0])
+    np.testing.assert_allclose(first[:4].mean(axis=0), [50.0, 0.5 * Geometry().lane_width], atol=1e-4)
+    assert rows(path, "map/trajectory/lead", "LineStrips2D:strips") == ([], [])
+    assert len(rows(path, "map/trajectory/ego", "LineStrips2D:strips")[1]) == 1
+
+
+def test_recordings_go_into_new_folders_and_again_into_the_same(tmp_path):
+    for name in ("a.rrd", "b.rrd"):
+        path = tmp_path / "new" / "deeper" / name
+        drive(make_run(duration=0.2), [RerunRecorder(path)])
+        assert len(read_recording(path)["signals/x"][0]) == 21
+
+
+def test_the_requirements_robustness_and_verdicts_are_logged_exactly(tmp_path):
+    """Each verdict's robustness over time under ``requirements/<name>``; the log one row
+    per requirement: INFO at t = 0 if it holds, ERROR at its time of violation if not."""
+    from testbench.requirements.requirement import Verdict
+
+    t = np.array([0.0, 0.1, 0.2])
+    verdicts = [
+        Verdict("keep lane", "always (y < 10)", 2.5, True, None, t, np.array([2.5, 3.0, 4.0])),
+        Verdict("gap", "always (gap > 5)", -1.25, False, 0.1, t, np.array([1.0, -1.25, 0.5])),
+        Verdict("empty", "always (v > 0)", 1.0, True, None, np.zeros(0), np.zeros(0)),
+    ]
+    path = tmp_path / "req.rrd"
+    drive(make_run(duration=0.2), [RerunRecorder(path, verdicts=lambda: verdicts)])
+    data = read_recording(path)
+    np.testing.assert_array_equal(data["requirements/keep\\ lane"][0], t)
+    np.testing.assert_array_equal(data["requirements/keep\\ lane"][1], [2.5, 3.0, 4.0])
+    np.testing.assert_array_equal(data["requirements/gap"][1], [1.0, -1.25, 0.5])
+    assert "requirements/empty" not in data
+    times, texts = rows(path, "requirements/log", "TextLog:text")
+    _, levels = rows(path, "requirements/log", "TextLog:level")
+    assert sorted(zip(times, texts, levels)) == [
+        (0.0, ["empty holds: always (v > 0) (robustness 1)"], ["INFO"]),
+        (0.0, ["keep lane holds: always (y < 10) (robustness 2.5)"], ["INFO"]),
+        (0.1, ["gap violated at t = 0.1 s: always (gap > 5) (robustness -1.25)"], ["ERROR"]),
+    ]
+    plain = tmp_path / "none.rrd"
+    drive(make_run(duration=0.2), [RerunRecorder(plain)])
+    assert "requirements/log" not in read_texts(plain)
