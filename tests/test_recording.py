@@ -739,3 +739,57 @@ def test_the_requirements_robustness_and_verdicts_are_logged_exactly(tmp_path):
     plain = tmp_path / "none.rrd"
     drive(make_run(duration=0.2), [RerunRecorder(plain)])
     assert "requirements/log" not in read_texts(plain)
+
+
+def test_the_outcome_texts_word_for_word(tmp_path):
+    done, failed = tmp_path / "done.rrd", tmp_path / "failed.rrd"
+    record(done, min_flush_wall=0.0)
+    record(failed, fail_at=347)
+    summary = "completed: 1201 ticks, t = 0 .. 12.000 s"
+    assert read_texts(done)["run/status"] == [(None, f"# synthetic_overtake / fake_mpc\n\n**{summary}**\n")]
+    assert read_texts(done)["run/log"] == [(12.0, summary)]
+    assert rows(done, "run/status", "TextDocument:media_type")[1] == [["text/markdown"]]
+    assert rows(done, "run/log", "TextLog:level")[1] == [["INFO"]]
+    (t, text), = read_texts(failed)["run/log"]
+    assert t == pytest.approx(3.47)
+    assert text == "failed at t = 3.470 s (tick 347): signal y became NaN at t = 3.47 s"
+
+
+def test_the_map_is_flipped_and_each_shape_has_its_colour_and_width(full_run):
+    """The 2-D view draws y downwards: the map's static scale (1, -1, 1) puts the left lane
+    on top. Colours (0xRRGGBBAA) and half-widths (m) of every kind of line."""
+    path, *_ = full_run
+    assert rows(path, "map", "Transform3D:scale") == ([None], [[[1.0, -1.0, 1.0]]])
+    expected = {
+        "map/ego": ((60, 140, 255, 255), [0.08]), "map/lead": ((255, 90, 60, 255), [0.08]),
+        "map/mpc/prediction": ((80, 220, 120, 255), [0.06]), "map/mpc/keep_out": ((255, 170, 0, 255), [0.06]),
+        "map/trajectory/ego": ((60, 140, 255, 110), [0.04]), "map/trajectory/lead": ((255, 90, 60, 110), [0.04]),
+    }
+    for entity, (rgba, radius) in expected.items():
+        _, colors = rows(path, entity, "LineStrips2D:colors")
+        _, radii = rows(path, entity, "LineStrips2D:radii")
+        packed = (rgba[0] << 24) | (rgba[1] << 16) | (rgba[2] << 8) | rgba[3]
+        assert {tuple(c) for c in colors} == {(packed,)}, entity
+        assert {tuple(np.float32(r)) for r in radii} == {tuple(np.float32(radius))}, entity
+    _, strips = rows(path, "map/road", "LineStrips2D:strips")
+    _, widths = rows(path, "map/road", "LineStrips2D:radii")
+    _, colors = rows(path, "map/road", "LineStrips2D:colors")
+    assert colors[-1] == [(200 << 24) | (200 << 16) | (200 << 8) | 255]
+    # two edges, then the dashes: 0.08 m and 0.06 m
+    np.testing.assert_array_equal(widths[-1], np.float32([0.08, 0.08] + [0.06] * (len(strips[-1]) - 2)))
+
+
+def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(full_run):
+    """Chunk by chunk the static road grows to cover every car position seen so far (in
+    whole 100 m blocks, 20 m behind and 60 m ahead), and is not sent again unchanged."""
+    from testbench.recording import scene
+
+    path, info, _, _ = full_run
+    _, strips = rows(path, "map/road", "LineStrips2D:strips")
+    spans = [(road[0][0][0], road[0][1][0]) for road in strips]  # the first edge: start, end
+    assert len(spans) == len(set(spans)) > 1
+    assert all(a[0] >= b[0] and a[1] <= b[1] for a, b in zip(spans, spans[1:]))
+    xs = info.trace[:, [SIGNALS.index("x"), SIGNALS.index("lead_x")]]
+    lo, hi = scene.road_span(float(xs.min()), float(xs.max()))
+    assert spans[-1][0] == lo and spans[-1][1] == pytest.approx(hi)
+    assert spans[0] == scene.road_span(float(xs[:100].min()), float(xs[:100].max()))
