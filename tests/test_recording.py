@@ -390,12 +390,14 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_grpc_server(received: Path, deadline: float) -> tuple[subprocess.Popen, int]:
+def _start_grpc_server(received: Path, deadline: float, fixed: int | None = None
+                       ) -> tuple[subprocess.Popen, int]:
     """A headless Rerun gRPC server saving to ``received``, on a port free when asked for.
     Another process may take that port before the server binds it: the server then exits,
-    and it is started again on a new port (no fixed port, no race)."""
+    and it is started again on a new port (no fixed port, no race). With ``fixed``, on that
+    port, or the test is skipped if another process holds it."""
     while True:
-        port = _free_port()
+        port = _free_port() if fixed is None else fixed
         server = subprocess.Popen(
             [sys.executable, "-m", "rerun_cli", "--serve-grpc", "--bind", "127.0.0.1",
              "--port", str(port), "--save", str(received)],
@@ -407,6 +409,8 @@ def _start_grpc_server(received: Path, deadline: float) -> tuple[subprocess.Pope
                 time.sleep(0.3)
                 if server.poll() is None:
                     return server, port
+        if fixed is not None:
+            pytest.skip(f"port {fixed} is taken by another process")
             if time.monotonic() > deadline:
                 os.killpg(server.pid, signal.SIGTERM)
                 server.wait(timeout=10)
@@ -439,6 +443,35 @@ def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             assert [b.application_id for b in RrdReader(received).blueprints()] == [APP_ID]
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=10)
+
+
+def test_live_mode_without_a_url_streams_to_the_viewer_on_rerun_s_port(tmp_path):
+    """``live`` alone spawns a viewer on port 9876 unless one listens there already: a
+    headless server on that port stands in for it (nothing is spawned) and gets the run."""
+    from testbench.recording.recorder import VIEWER_PORT
+
+    with socket.socket() as s:
+        if s.connect_ex(("127.0.0.1", VIEWER_PORT)) == 0:
+            pytest.skip(f"port {VIEWER_PORT} is taken by another process")
+    received = tmp_path / "received.rrd"
+    deadline = time.monotonic() + 20
+    server, _ = _start_grpc_server(received, deadline, fixed=VIEWER_PORT)
+    try:
+        info, _, _ = record(None, live=True)
+        while True:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # no footer yet: the server is still writing
+                    got = read_recording(received).get("signals/y", ((),))[0]
+            except (OSError, ValueError, RuntimeError):  # mid-write; retry until the deadline
+                got = ()
+            if len(got) == info.n_ticks + 1:
+                break
+            assert time.monotonic() < deadline + 20, f"the viewer's port got {len(got)} rows"
+            time.sleep(0.2)
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
