@@ -826,3 +826,4 @@ def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(full_run):
     lo, hi = scene.road_span(float(xs.min()), float(xs.max()))
     assert spans[-1][0] == lo and spans[-1][1] == pytest.approx(hi)
     assert spans[0] == scene.road_span(float(xs[:100].min()), float(xs[:100].max()))
+
