@@ -827,3 +827,85 @@ def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(full_run):
     assert spans[-1][0] == lo and spans[-1][1] == pytest.approx(hi)
     assert spans[0] == scene.road_span(float(xs[:100].min()), float(xs[:100].max()))
 
+
+
+class Varying:
+    """A block whose calls report different things: scalars that come and go, calls
+    without diagnostics, an integer count."""
+
+    inputs: tuple[str, ...] = ()
+    outputs = ("delta",)
+
+    def __init__(self) -> None:
+        self.name, self.period = "varying", 0.1
+        self.diagnostics: Diagnostics | None = None
+        self.calls = 0
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, inputs):
+        k = self.calls
+        self.calls += 1
+        if k % 3 == 2:
+            self.diagnostics = None
+        else:
+            scalars = {"always": 0.5 * k, "count": k}
+            if k % 2 == 0:
+                scalars["sometimes"] = -float(k)
+            self.diagnostics = Diagnostics("ok" if k % 4 else "late", scalars, {})
+        return np.array([0.0])
+
+
+def test_scalars_that_come_and_go_are_at_the_calls_that_reported_them(tmp_path):
+    path = tmp_path / "varying.rrd"
+    spy = Spy()
+    drive(make_run(duration=1.0, blocks=[Varying()]), [spy, RerunRecorder(path)])
+    data = read_recording(path)
+    calls = range(10)  # t = 0 .. 0.9
+    reported = [k for k in calls if k % 3 != 2]
+    np.testing.assert_array_equal(data["controllers/varying/wall_time"][0], [k / 10 for k in calls])
+    np.testing.assert_array_equal(data["controllers/varying/wall_time"][1], spy.walls["varying"])
+    np.testing.assert_allclose(data["controllers/varying/always"][0], [0.1 * k for k in reported])
+    np.testing.assert_array_equal(data["controllers/varying/always"][1], [0.5 * k for k in reported])
+    np.testing.assert_array_equal(data["controllers/varying/count"][1], reported)
+    sometimes = [k for k in reported if k % 2 == 0]
+    np.testing.assert_allclose(data["controllers/varying/sometimes"][0], [0.1 * k for k in sometimes])
+    np.testing.assert_array_equal(data["controllers/varying/sometimes"][1], [-float(k) for k in sometimes])
+    times, statuses = rows(path, "controllers/varying/status", "TextLog:text")
+    _, levels = rows(path, "controllers/varying/status", "TextLog:level")
+    assert times == pytest.approx([0.1 * k for k in reported])
+    assert [s[0] for s in statuses] == ["ok" if k % 4 else "late" for k in reported]
+    assert [lv[0] for lv in levels] == ["INFO" if k % 4 else "WARN" for k in reported]
+
+
+class Slow:
+    """An observer that takes ``delay`` seconds of wall-clock time per row."""
+
+    def __init__(self, delay: float) -> None:
+        self.delay = delay
+
+    def start(self, info):
+        pass
+
+    def step_complete(self, tick):
+        time.sleep(self.delay)
+
+    def block_stepped(self, tick, block, wall_time):
+        pass
+
+    def finish(self, last_tick, failure):
+        pass
+
+
+def test_the_wall_clock_gate_keeps_chunks_on_the_flush_grid(tmp_path):
+    """A run slower than real time: chunks of 10 rows are due every 0.1 s of simulated time
+    but go out at most every 0.05 s of wall-clock time, so some are held and sent with the
+    next: every chunk but the last holds a whole number of 10-row steps, and every row."""
+    path = tmp_path / "gated.rrd"
+    info = make_run(duration=2.0)
+    drive(info, [Slow(0.0015), RerunRecorder(path, flush_interval=0.1, min_flush_wall=0.05)])
+    sizes = [c.num_rows for c in RrdReader(path).stream() if c.entity_path == "/signals/x"]
+    assert len(sizes) > 2 and sum(sizes) == info.n_ticks + 1
+    assert all(size % 10 == 0 for size in sizes[:-1]) and any(size > 10 for size in sizes[:-1])
+    np.testing.assert_array_equal(read_recording(path)["signals/x"][1], info.trace[:, 0])
