@@ -1,31 +1,16 @@
 """``RerunRecorder``: the observer that writes a run to a Rerun recording (.rrd).
 
-Everything time-varying is sent in columns (``send_columns``) on the ``sim_time`` duration
-timeline, in chunks of about one simulated second (but at most every 0.1 s of wall-clock
-time live, every second to a file alone): a live viewer sees the run progress, a crash loses
-little, and a 12 s run costs a few dozen sends instead of thousands of ``rr.log`` calls.
-Controller calls are buffered the same way and sent with the chunk they fall into.
-``finish`` sends the rest and closes the file, also after a failure; a run that finished
-before its first chunk was held in memory until then and is written in one go.
-
-Entity layout (paths as logged; the viewer shows them with a leading ``/``):
-
-- ``signals/<name>``: every bus signal, one Scalars row per tick.
-- ``controllers/<block>/<key>``: the block's scalar diagnostics and ``wall_time`` (s) at
-  each call; ``controllers/<block>/status``: a TextLog row per call (WARN unless "ok").
-- ``map/road`` (static): road edges and dashed lane dividers, lengthened as cars go.
-- ``map/ego``, ``map/lead``: the cars as closed outlines, every ``map_step`` (0.05 s).
-- ``map/<block>/prediction``, ``map/<block>/keep_out``: the controller's predicted path and
-  keep-out polygon at each call (held until the next call, cleared when a call has none).
-- ``map/trajectory/ego``, ``map/trajectory/lead`` (static, written at the end): the paths
-  driven, for an overview of the whole manoeuvre.
-- ``map_relative``: a frame that moves with the ego car (translation = ego x), so
-  a view with that origin follows the car while showing the same ``map`` entities.
-- ``run/status`` (static TextDocument) and ``run/log`` (TextLog at the last time): how the
-  run ended, with the failure text if it failed.
-- ``requirements/<name>``: a requirement's robustness over time (written at the end);
-  ``requirements/log``: a TextLog row per requirement, at its time of violation (ERROR) or
-  at the start (INFO, it holds).
+Everything time-varying goes out in columns (``send_columns``) on the ``sim_time`` duration
+timeline, in chunks of about one simulated second, controller calls with the chunk they
+fall into. ``finish`` sends the rest and closes the file, also after a failure. Entities
+(the viewer shows them with a leading ``/``): ``signals/<name>`` (a row per tick);
+``controllers/<block>/<key>`` (its scalars and ``wall_time`` in s at each call) and
+``.../status`` (TextLog, WARN unless "ok"); ``map/road`` (static, lengthened as cars go);
+``map/ego``, ``map/lead`` (outlines every ``map_step``); ``map/<block>/prediction`` and
+``keep_out`` (each call's, cleared by a call without); ``map/trajectory/ego``, ``lead``
+(static: the paths driven); ``map_relative`` (a frame at the ego car's x, for the follow
+view); ``run/status``, ``run/log`` (how the run ended); ``requirements/<name>`` (robustness
+over time) and ``requirements/log`` (a row per verdict, ERROR at its violation).
 """
 
 from __future__ import annotations
@@ -50,8 +35,7 @@ from testbench.recording.blueprint import send_blueprint
 APP_ID = "testbench"
 VIEWER_PORT = 9876
 # The arrays of Diagnostics that are drawn on the map; others are not recorded.
-PREDICTION = "prediction"
-KEEP_OUT = "keep_out"
+PREDICTION, KEEP_OUT = "prediction", "keep_out"
 # Which columns of those arrays are the (x, y) points: prediction rows are t, x, y, theta.
 _SHAPE_COLUMNS = {PREDICTION: slice(1, 3), KEEP_OUT: slice(0, 2)}
 # Seconds to wait for a live viewer to take the last data before closing anyway.
@@ -59,8 +43,7 @@ LIVE_FLUSH_TIMEOUT = 10.0
 
 _log = logging.getLogger(__name__)
 
-# (colour, line half-width in m) of the map entities.
-_STYLES: dict[str, tuple[tuple[int, ...], float]] = {
+_STYLES: dict[str, tuple[tuple[int, ...], float]] = {  # (colour, line half-width in m)
     "edges": ((200, 200, 200), 0.08),
     "lanes": ((200, 200, 200), 0.06),
     "ego": ((60, 140, 255), 0.08),
@@ -91,12 +74,9 @@ class _Series:
 
 @dataclass
 class _BlockCalls:
-    """What one block reported at its calls since the last flush.
-
-    A call only appends its tick, wall time, status and a copy of its scalars (~1 us); the
-    scalars are sorted into one series per key at the flush, in bulk. A diagnostics scalar
-    named ``wall_time`` is shadowed by the measured one.
-    """
+    """What one block reported since the last flush: a call appends its tick, wall time,
+    status and scalars (~1 us), sorted into series at the flush. A scalar named
+    ``wall_time`` is shadowed by the measured one."""
 
     path: str
     ticks: list[int] = field(default_factory=list)
@@ -188,22 +168,15 @@ class RerunRecorder:
     a Rerun viewer, spawned on port 9876 unless one already listens there, or the one at
     ``viewer_url`` (``rerun+http://host:port/proxy``).
 
-    Rows are sent in chunks of ``flush_interval`` simulated seconds, but no more often than
-    every ``min_flush_wall`` seconds of wall-clock time: each chunk costs ~30-40 us per
-    entity in rerun (about 1 ms for the ~20 entities of a run), so a run much faster than
-    real time (12 s in ~35 ms) goes out as one chunk per entity at ``finish``, while a run
-    slow enough to watch, or to crash on, is sent about every simulated second.
-    ``min_flush_wall=0`` always sends every ``flush_interval``. Its default is 0.1 s live
-    (the viewer sees the run progress) and 1 s for a file alone: until its first chunk a
-    recording is held in memory, and a run that ends within a second (any 12 s run, every
-    point of a sweep) is written in one go, without a file sink's thread.
-
-    Signals and controller calls are recorded at every tick and call. The car outlines and
-    the follow frame are drawn every ``map_step`` seconds (default 0.05 s: every 5th tick at
-    0.01 s, 1.5 m of travel at 30 m/s) and at the run's last row, each at its tick's exact
-    time: they are the heaviest rows of a run, and a map at 20 Hz is smooth to scrub.
-    ``map_step=0`` draws every tick. One recorder records one run at a time; ``start``
-    again after ``finish`` records the next.
+    Rows go out every ``flush_interval`` simulated seconds, but at most every
+    ``min_flush_wall`` s of wall-clock time (0: always): rerun costs ~0.1 ms a chunk, so a
+    run much faster than real time goes out as one chunk per entity at ``finish``, a run slow
+    enough to watch or to crash on about every simulated second. The default is 0.1 s live
+    and 1 s for a file alone, which until its first chunk is held in memory: a run that ends
+    within a second (every sweep point) is written in one go, without a file sink's thread.
+    The car outlines and the follow frame are drawn every ``map_step`` s (0.05 s: smooth to
+    scrub, a quarter of the rows) and at the last row; ``map_step=0`` draws every tick. One
+    recorder records one run at a time; ``start`` again after ``finish`` records the next.
     """
 
     def __init__(
