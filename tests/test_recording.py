@@ -909,3 +909,51 @@ def test_the_wall_clock_gate_keeps_chunks_on_the_flush_grid(tmp_path):
     assert len(sizes) > 2 and sum(sizes) == info.n_ticks + 1
     assert all(size % 10 == 0 for size in sizes[:-1]) and any(size > 10 for size in sizes[:-1])
     np.testing.assert_array_equal(read_recording(path)["signals/x"][1], info.trace[:, 0])
+
+
+def _record_rows(path: Path, names: tuple[str, ...], trace: np.ndarray, **kwargs) -> None:
+    """Record a trace of these signals as the compiled loop would hand it over: in one stretch."""
+    info = make_run(duration=(len(trace) - 1) * 0.01, blocks=[])
+    info.signal_names, info.trace = names, trace
+    recorder = RerunRecorder(path, **kwargs)
+    recorder.start(info)
+    recorder.steps_complete(0, info.n_ticks)
+    recorder.finish(info.n_ticks, None)
+
+
+def test_the_lead_car_is_drawn_where_its_signals_put_it_and_the_ego_car_needs_x_and_y(tmp_path):
+    from testbench.recording.demo import overtaking_trace
+
+    rows_ = overtaking_trace(np.arange(21) * 0.01)
+    rows_[:, SIGNALS.index("lead_y")] = 7.5  # the left lane, not the default right one
+    path = tmp_path / "left.rrd"
+    _record_rows(path, SIGNALS, rows_)
+    _, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    np.testing.assert_allclose(np.array(lead[0][0])[:4].mean(axis=0), [50.0, 7.5], atol=1e-4)
+    no_y = tuple(n for n in SIGNALS if n != "y")
+    path = tmp_path / "no_y.rrd"
+    _record_rows(path, no_y, rows_[:, [SIGNALS.index(n) for n in no_y]])
+    assert rows(path, "map/ego", "LineStrips2D:strips") == ([], [])
+    assert rows(path, "map_relative", "Transform3D:translation") == ([], [])
+    assert len(rows(path, "map/lead", "LineStrips2D:strips")[0]) == 5
+
+
+def test_the_road_waits_for_a_finite_car_position(tmp_path):
+    """Rows whose car positions are all NaN draw no road; the first finite ones do."""
+    from testbench.recording import scene
+    from testbench.recording.demo import overtaking_trace
+
+    rows_ = overtaking_trace(np.arange(41) * 0.01)
+    rows_[:20, [SIGNALS.index("x"), SIGNALS.index("lead_x")]] = np.nan
+    path = tmp_path / "nan.rrd"
+    info = make_run(duration=0.4, blocks=[])
+    recorder = RerunRecorder(path, flush_interval=0.2, min_flush_wall=0.0)
+    recorder.start(info)
+    info.trace[:] = rows_
+    recorder.steps_complete(0, 19)
+    recorder.steps_complete(20, 40)
+    recorder.finish(40, None)
+    _, strips = rows(path, "map/road", "LineStrips2D:strips")
+    xs = rows_[20:, [SIGNALS.index("x"), SIGNALS.index("lead_x")]]
+    (road,) = strips
+    assert (road[0][0][0], road[0][1][0]) == scene.road_span(float(xs.min()), float(xs.max()))
