@@ -521,7 +521,8 @@ def test_malformed_diagnostics_arrays_are_skipped_not_fatal(tmp_path, caplog):
 
     path = tmp_path / "broken.rrd"
     drive(make_run(duration=0.3, blocks=[Broken()]), [RerunRecorder(path)])
-    assert "prediction: ignoring array of shape (7,) (rows need >= 3 columns)" in caplog.text
+    words = "prediction: ignoring array of shape (7,) (rows need >= 3 columns)"
+    assert [r.getMessage() for r in caplog.records if "ignoring" in r.getMessage()] == [words] * 3
     assert len(read_recording(path)["controllers/mpc/cost"][0]) == 3
 
 
@@ -812,12 +813,15 @@ def test_the_map_is_flipped_and_each_shape_has_its_colour_and_width(full_run):
     np.testing.assert_array_equal(widths[-1], np.float32([0.08, 0.08] + [0.06] * (len(strips[-1]) - 2)))
 
 
-def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(full_run):
-    """Chunk by chunk the static road grows to cover every car position seen so far (in
-    whole 100 m blocks, 20 m behind and 60 m ahead), and is not sent again unchanged."""
+@pytest.mark.parametrize("seconds", [1.0, 0.1])
+def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(tmp_path, seconds):
+    """Chunk by chunk (a chunk per ``seconds`` of simulated time) the static road grows to
+    cover every car position seen so far (in whole 100 m blocks, 20 m behind and 60 m
+    ahead), and is not sent again unchanged."""
     from testbench.recording import scene
 
-    path, info, _, _ = full_run
+    path = tmp_path / "road.rrd"
+    info, _, _ = record(path, flush_interval=seconds, min_flush_wall=0.0)
     _, strips = rows(path, "map/road", "LineStrips2D:strips")
     spans = [(road[0][0][0], road[0][1][0]) for road in strips]  # the first edge: start, end
     assert len(spans) == len(set(spans)) > 1
@@ -825,7 +829,8 @@ def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(full_run):
     xs = info.trace[:, [SIGNALS.index("x"), SIGNALS.index("lead_x")]]
     lo, hi = scene.road_span(float(xs.min()), float(xs.max()))
     assert spans[-1][0] == lo and spans[-1][1] == pytest.approx(hi)
-    assert spans[0] == scene.road_span(float(xs[:100].min()), float(xs[:100].max()))
+    first = round(seconds / 0.01)
+    assert spans[0] == scene.road_span(float(xs[:first].min()), float(xs[:first].max()))
 
 
 
