@@ -34,6 +34,7 @@ class Spy:
 
     def __init__(self) -> None:
         self.calls: dict[str, list[tuple[int, Diagnostics | None]]] = {}
+        self.walls: dict[str, list[float]] = {}
 
     def start(self, info):
         self.info = info
@@ -42,6 +43,7 @@ class Spy:
         pass
 
     def block_stepped(self, tick, block, wall_time):
+        self.walls.setdefault(block.name, []).append(wall_time)
         d = block.diagnostics
         copy = None
         if d is not None:
@@ -79,9 +81,12 @@ def rows(path: Path, entity: str, component: str) -> tuple[list[float | None], l
     return times, values
 
 
-@pytest.fixture(scope="module")
-def full_run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("rec") / "run.rrd"
+@pytest.fixture
+def full_run(tmp_path):
+    """A synthetic 12 s run recorded at a chunk per simulated second. Made for each test
+    (~0.2 s): what the recorder did then belongs to the test that checks it, so mutation
+    testing runs that test for the recorder's mutants."""
+    path = tmp_path / "run.rrd"
     info, spy, last = record(path, min_flush_wall=0.0)
     return path, info, spy, last
 
@@ -146,6 +151,7 @@ def test_controller_diagnostics_are_at_the_call_times(full_run):
     assert len(calls) == 120  # every 0.1 s, t = 0 ... 11.9
     times, wall = data["controllers/mpc/wall_time"]
     np.testing.assert_array_equal(times, call_times)
+    np.testing.assert_array_equal(wall, spy.walls["mpc"])  # as the scheduler measured them
     assert np.all(wall > 0)
     for key in ("solve_time", "iterations", "cost"):
         times, values = data[f"controllers/mpc/{key}"]
@@ -384,12 +390,14 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_grpc_server(received: Path, deadline: float) -> tuple[subprocess.Popen, int]:
+def _start_grpc_server(received: Path, deadline: float, fixed: int | None = None
+                       ) -> tuple[subprocess.Popen, int]:
     """A headless Rerun gRPC server saving to ``received``, on a port free when asked for.
     Another process may take that port before the server binds it: the server then exits,
-    and it is started again on a new port (no fixed port, no race)."""
+    and it is started again on a new port (no fixed port, no race). With ``fixed``, on that
+    port, or the test is skipped if another process holds it."""
     while True:
-        port = _free_port()
+        port = _free_port() if fixed is None else fixed
         server = subprocess.Popen(
             [sys.executable, "-m", "rerun_cli", "--serve-grpc", "--bind", "127.0.0.1",
              "--port", str(port), "--save", str(received)],
@@ -401,6 +409,8 @@ def _start_grpc_server(received: Path, deadline: float) -> tuple[subprocess.Pope
                 time.sleep(0.3)
                 if server.poll() is None:
                     return server, port
+        if fixed is not None:
+            pytest.skip(f"port {fixed} is taken by another process")
             if time.monotonic() > deadline:
                 os.killpg(server.pid, signal.SIGTERM)
                 server.wait(timeout=10)
@@ -433,6 +443,35 @@ def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             assert [b.application_id for b in RrdReader(received).blueprints()] == [APP_ID]
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=10)
+
+
+def test_live_mode_without_a_url_streams_to_the_viewer_on_rerun_s_port(tmp_path):
+    """``live`` alone spawns a viewer on port 9876 unless one listens there already: a
+    headless server on that port stands in for it (nothing is spawned) and gets the run."""
+    from testbench.recording.recorder import VIEWER_PORT
+
+    with socket.socket() as s:
+        if s.connect_ex(("127.0.0.1", VIEWER_PORT)) == 0:
+            pytest.skip(f"port {VIEWER_PORT} is taken by another process")
+    received = tmp_path / "received.rrd"
+    deadline = time.monotonic() + 20
+    server, _ = _start_grpc_server(received, deadline, fixed=VIEWER_PORT)
+    try:
+        info, _, _ = record(None, live=True)
+        while True:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # no footer yet: the server is still writing
+                    got = read_recording(received).get("signals/y", ((),))[0]
+            except (OSError, ValueError, RuntimeError):  # mid-write; retry until the deadline
+                got = ()
+            if len(got) == info.n_ticks + 1:
+                break
+            assert time.monotonic() < deadline + 20, f"the viewer's port got {len(got)} rows"
+            time.sleep(0.2)
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
@@ -482,7 +521,8 @@ def test_malformed_diagnostics_arrays_are_skipped_not_fatal(tmp_path, caplog):
 
     path = tmp_path / "broken.rrd"
     drive(make_run(duration=0.3, blocks=[Broken()]), [RerunRecorder(path)])
-    assert "ignoring array of shape (7,)" in caplog.text
+    words = "prediction: ignoring array of shape (7,) (rows need >= 3 columns)"
+    assert [r.getMessage() for r in caplog.records if "ignoring" in r.getMessage()] == [words] * 3
     assert len(read_recording(path)["controllers/mpc/cost"][0]) == 3
 
 
@@ -523,3 +563,402 @@ def test_a_run_kept_in_memory_writes_the_same_recording_as_one_streamed_to_the_f
     # The static road is lengthened chunk by chunk: the last (the one shown) is the same.
     assert rows(fast, "map/road", "LineStrips2D:strips")[1][-1] == \
         rows(slow, "map/road", "LineStrips2D:strips")[1][-1]
+
+
+class Stretches:
+    """An observer that takes rows in stretches, as the compiled tick loop gives them."""
+
+    def __init__(self) -> None:
+        self.batches: list[tuple[int, int]] = []
+
+    def start(self, info):
+        pass
+
+    def steps_complete(self, first, last):
+        self.batches.append((first, last))
+
+    def step_complete(self, tick):
+        pass
+
+    def block_stepped(self, tick, block, wall_time):
+        pass
+
+    def finish(self, last_tick, failure):
+        pass
+
+
+def test_a_recorded_run_keeps_the_compiled_loop_and_every_row(tmp_path, monkeypatch):
+    """Issue 15: a recorder without ``steps_complete`` sent a recorded run down the Python
+    tick loop (three times the run's CPU). The real 12 s PID overtake, recorded at the
+    default chunking and at a chunk per simulated second (sent at the ends of the C
+    loop's stretches): the loop runs in stretches, and both files hold every row of the run."""
+    import testbench
+    from testbench.master import fast_loop
+
+    monkeypatch.delenv(fast_loop.OFF_VARIABLE, raising=False)
+    stretches = Stretches()
+    streamed = tmp_path / "streamed.rrd"
+    result = testbench.run(None, "pid", "overtake", out=tmp_path / "default.rrd",
+                           observers=[stretches, RerunRecorder(streamed, min_flush_wall=0.0)])
+    assert result.ok
+    assert stretches.batches[:2] == [(0, 9), (10, 19)]
+    rows = [c.num_rows for c in RrdReader(streamed).stream() if c.entity_path == "/signals/y"]
+    assert rows == [100] * 12 + [1]  # a chunk per simulated second, the last row at finish
+    for path in (tmp_path / "default.rrd", streamed):
+        data = read_recording(path)
+        for name, values in result.signals.items():
+            if name == "time":
+                continue
+            times, recorded = data[f"signals/{name}"]
+            np.testing.assert_array_equal(times, result.signals["time"])
+            np.testing.assert_array_equal(recorded, values)
+
+
+class Shapes:
+    """A block whose calls report given keep-out polygons (and, if given, predictions)."""
+
+    inputs: tuple[str, ...] = ()
+    outputs = ("delta",)
+
+    def __init__(self, keep_outs, predictions=None) -> None:
+        self.name, self.period = "shapes", 0.1
+        self.keep_outs, self.predictions = keep_outs, predictions
+        self.diagnostics: Diagnostics | None = None
+        self.calls = 0
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, inputs):
+        arrays = {"keep_out": np.array(self.keep_outs[self.calls], dtype=float)}
+        if self.predictions is not None:
+            arrays["prediction"] = np.array(self.predictions[self.calls], dtype=float)
+        self.diagnostics = Diagnostics("ok", {}, arrays)
+        self.calls += 1
+        return np.array([0.0])
+
+
+def test_keep_out_polygons_are_closed_and_predictions_left_open(tmp_path):
+    """Each keep-out polygon is drawn closed (its first point repeated at the end unless it
+    is there already; a segment becomes there and back), whatever the other calls of the
+    same chunk give; a prediction is a path, drawn as given. A block with a keep-out and no
+    prediction gets its keep-out drawn."""
+    triangle = [[0, 0], [4, 0], [0, 3]]
+    square = [[10, 10], [12, 10], [12, 12], [10, 12], [10, 10]]  # closed already
+    segment = [[5, 5], [6, 7]]
+    point = [[8, 9]]
+    keep_outs = [triangle, square, segment, point, triangle]
+    paths = [[[0.1 * k, 2.0 * k + j, k - j, 0.0] for j in range(3)] for k in range(5)]
+    for predictions in (paths, None):
+        path = tmp_path / f"shapes{predictions is None}.rrd"
+        drive(make_run(duration=0.5, blocks=[Shapes(keep_outs, predictions)]), [RerunRecorder(path)])
+        times, polygons = rows(path, "map/shapes/keep_out", "LineStrips2D:strips")
+        assert times == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4])
+        assert [row[0] for row in polygons] == [
+            triangle + [triangle[0]], square, segment + [segment[0]], point, triangle + [triangle[0]]]
+        _, drawn = rows(path, "map/shapes/prediction", "LineStrips2D:strips")
+        if predictions is None:
+            assert drawn == []
+        else:
+            assert [row[0] for row in drawn] == [[p[1:3] for p in call] for call in paths]
+
+
+def test_a_diagnostics_scalar_named_wall_time_is_shadowed_by_the_measured_one(tmp_path):
+    """The recorder writes the scheduler's measured wall time of each call; a block that
+    reports a scalar of that name does not add rows or replace it."""
+
+    class Claims(FakeMpc):
+        def step(self, t, inputs):
+            out = super().step(t, inputs)
+            self.diagnostics.scalars["wall_time"] = -1.0
+            return out
+
+    spy = Spy()
+    path = tmp_path / "claims.rrd"
+    drive(make_run(duration=0.5, blocks=[Claims()]), [spy, RerunRecorder(path)])
+    times, walls = read_recording(path)["controllers/mpc/wall_time"]
+    np.testing.assert_array_equal(times, [0.0, 0.1, 0.2, 0.3, 0.4])
+    np.testing.assert_array_equal(walls, spy.walls["mpc"])
+
+
+def test_settings_are_checked_and_the_wall_clock_gate_defaults_as_documented(tmp_path):
+    with pytest.raises(ValueError, match=r"flush_interval must be > 0 s, got 0"):
+        RerunRecorder(tmp_path / "r.rrd", flush_interval=0)
+    with pytest.raises(ValueError, match="needs a file path, live=True, or both"):
+        RerunRecorder(None, live=False)
+    # a file alone: held in memory for a wall-clock second; live: a chunk every 0.1 s at most
+    assert RerunRecorder(tmp_path / "r.rrd").min_flush_wall == 1.0
+    assert RerunRecorder(None, live=True).min_flush_wall == 0.1
+    assert RerunRecorder(tmp_path / "r.rrd", live=True, min_flush_wall=0.0).min_flush_wall == 0.0
+
+
+def test_start_twice_without_finish_is_refused(tmp_path):
+    recorder = RerunRecorder(tmp_path / "r.rrd")
+    recorder.start(make_run(duration=0.2))
+    with pytest.raises(RuntimeError, match="start called twice without finish"):
+        recorder.start(make_run(duration=0.2))
+    recorder.finish(-1, None)
+
+
+def test_chunks_not_on_the_map_grid_keep_the_map_on_it(tmp_path):
+    """Chunks of 33 rows (flush_interval 0.33 s) start between map steps: every chunk,
+    the map rows stay at the multiples of 5 ticks and the run's last row, the signals
+    whole; chunks of less than one tick are one row each."""
+    path = tmp_path / "odd.rrd"
+    info, _, _ = record(path, flush_interval=0.33, min_flush_wall=0.0)
+    sizes = [c.num_rows for c in RrdReader(path).stream() if c.entity_path == "/signals/x"]
+    assert sizes == [33] * 36 + [13]
+    times, _ = rows(path, "map/ego", "LineStrips2D:strips")
+    assert times == info.times[::5].tolist()
+    np.testing.assert_array_equal(read_recording(path)["signals/x"][1], info.trace[:, 0])
+    tiny = tmp_path / "tiny.rrd"
+    info, _, _ = record(tiny, flush_interval=0.001, min_flush_wall=0.0, fail_at=7)
+    sizes = [c.num_rows for c in RrdReader(tiny).stream() if c.entity_path == "/signals/x"]
+    assert sizes == [1] * 8
+
+
+def test_a_lead_car_without_a_lateral_signal_drives_in_the_right_lane(tmp_path):
+    """A plant without ``lead_y`` (a lead car that keeps its lane): drawn in the middle of
+    the right lane; no driven path of it, which needs both coordinates."""
+    from testbench.recording.demo import overtaking_trace
+
+    keep = [i for i, n in enumerate(SIGNALS) if n != "lead_y"]
+    info = make_run(duration=0.2)
+    info.signal_names = tuple(SIGNALS[i] for i in keep)
+    info.trace = overtaking_trace(info.times)[:, keep]
+    path = tmp_path / "nolane.rrd"
+    recorder = RerunRecorder(path)
+    recorder.start(info)
+    recorder.steps_complete(0, info.n_ticks)
+    recorder.finish(info.n_ticks, None)
+    _, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    first = np.array(lead[0][0])
+    np.testing.assert_allclose(first[:4].mean(axis=0), [50.0, 0.5 * Geometry().lane_width], atol=1e-4)
+    assert rows(path, "map/trajectory/lead", "LineStrips2D:strips") == ([], [])
+    assert len(rows(path, "map/trajectory/ego", "LineStrips2D:strips")[1]) == 1
+
+
+def test_recordings_go_into_new_folders_and_again_into_the_same(tmp_path):
+    for name in ("a.rrd", "b.rrd"):
+        path = tmp_path / "new" / "deeper" / name
+        drive(make_run(duration=0.2), [RerunRecorder(path)])
+        assert len(read_recording(path)["signals/x"][0]) == 21
+
+
+def test_the_requirements_robustness_and_verdicts_are_logged_exactly(tmp_path):
+    """Each verdict's robustness over time under ``requirements/<name>``; the log one row
+    per requirement: INFO at t = 0 if it holds, ERROR at its time of violation if not."""
+    from testbench.requirements.requirement import Verdict
+
+    t = np.array([0.0, 0.1, 0.2])
+    verdicts = [
+        Verdict("keep lane", "always (y < 10)", 2.5, True, None, t, np.array([2.5, 3.0, 4.0])),
+        Verdict("gap", "always (gap > 5)", -1.25, False, 0.1, t, np.array([1.0, -1.25, 0.5])),
+        Verdict("empty", "always (v > 0)", 1.0, True, None, np.zeros(0), np.zeros(0)),
+    ]
+    path = tmp_path / "req.rrd"
+    drive(make_run(duration=0.2), [RerunRecorder(path, verdicts=lambda: verdicts)])
+    data = read_recording(path)
+    np.testing.assert_array_equal(data["requirements/keep\\ lane"][0], t)
+    np.testing.assert_array_equal(data["requirements/keep\\ lane"][1], [2.5, 3.0, 4.0])
+    np.testing.assert_array_equal(data["requirements/gap"][1], [1.0, -1.25, 0.5])
+    assert "requirements/empty" not in data
+    times, texts = rows(path, "requirements/log", "TextLog:text")
+    _, levels = rows(path, "requirements/log", "TextLog:level")
+    assert sorted(zip(times, texts, levels)) == [
+        (0.0, ["empty holds: always (v > 0) (robustness 1)"], ["INFO"]),
+        (0.0, ["keep lane holds: always (y < 10) (robustness 2.5)"], ["INFO"]),
+        (0.1, ["gap violated at t = 0.1 s: always (gap > 5) (robustness -1.25)"], ["ERROR"]),
+    ]
+    plain = tmp_path / "none.rrd"
+    drive(make_run(duration=0.2), [RerunRecorder(plain)])
+    assert "requirements/log" not in read_texts(plain)
+
+
+def test_the_outcome_texts_word_for_word(tmp_path):
+    done, failed = tmp_path / "done.rrd", tmp_path / "failed.rrd"
+    record(done, min_flush_wall=0.0)
+    record(failed, fail_at=347)
+    summary = "completed: 1201 ticks, t = 0 .. 12.000 s"
+    assert read_texts(done)["run/status"] == [(None, f"# synthetic_overtake / fake_mpc\n\n**{summary}**\n")]
+    assert read_texts(done)["run/log"] == [(12.0, summary)]
+    assert rows(done, "run/status", "TextDocument:media_type")[1] == [["text/markdown"]]
+    assert rows(done, "run/log", "TextLog:level")[1] == [["INFO"]]
+    (t, text), = read_texts(failed)["run/log"]
+    assert t == pytest.approx(3.47)
+    assert text == "failed at t = 3.470 s (tick 347): signal y became NaN at t = 3.47 s"
+
+
+def test_the_map_is_flipped_and_each_shape_has_its_colour_and_width(full_run):
+    """The 2-D view draws y downwards: the map's static scale (1, -1, 1) puts the left lane
+    on top. Colours (0xRRGGBBAA) and half-widths (m) of every kind of line."""
+    path, *_ = full_run
+    assert rows(path, "map", "Transform3D:scale") == ([None], [[[1.0, -1.0, 1.0]]])
+    expected = {
+        "map/ego": ((60, 140, 255, 255), [0.08]), "map/lead": ((255, 90, 60, 255), [0.08]),
+        "map/mpc/prediction": ((80, 220, 120, 255), [0.06]), "map/mpc/keep_out": ((255, 170, 0, 255), [0.06]),
+        "map/trajectory/ego": ((60, 140, 255, 110), [0.04]), "map/trajectory/lead": ((255, 90, 60, 110), [0.04]),
+    }
+    for entity, (rgba, radius) in expected.items():
+        _, colors = rows(path, entity, "LineStrips2D:colors")
+        _, radii = rows(path, entity, "LineStrips2D:radii")
+        packed = (rgba[0] << 24) | (rgba[1] << 16) | (rgba[2] << 8) | rgba[3]
+        assert {tuple(c) for c in colors} == {(packed,)}, entity
+        assert {tuple(np.float32(r)) for r in radii} == {tuple(np.float32(radius))}, entity
+    _, strips = rows(path, "map/road", "LineStrips2D:strips")
+    _, widths = rows(path, "map/road", "LineStrips2D:radii")
+    _, colors = rows(path, "map/road", "LineStrips2D:colors")
+    assert colors[-1] == [(200 << 24) | (200 << 16) | (200 << 8) | 255]
+    # two edges, then the dashes: 0.08 m and 0.06 m
+    np.testing.assert_array_equal(widths[-1], np.float32([0.08, 0.08] + [0.06] * (len(strips[-1]) - 2)))
+
+
+@pytest.mark.parametrize("seconds", [1.0, 0.1])
+def test_the_road_is_sent_again_only_when_the_cars_go_beyond_it(tmp_path, seconds):
+    """Chunk by chunk (a chunk per ``seconds`` of simulated time) the static road grows to
+    cover every car position seen so far (in whole 100 m blocks, 20 m behind and 60 m
+    ahead), and is not sent again unchanged."""
+    from testbench.recording import scene
+
+    path = tmp_path / "road.rrd"
+    info, _, _ = record(path, flush_interval=seconds, min_flush_wall=0.0)
+    _, strips = rows(path, "map/road", "LineStrips2D:strips")
+    spans = [(road[0][0][0], road[0][1][0]) for road in strips]  # the first edge: start, end
+    assert len(spans) == len(set(spans)) > 1
+    assert all(a[0] >= b[0] and a[1] <= b[1] for a, b in zip(spans, spans[1:]))
+    xs = info.trace[:, [SIGNALS.index("x"), SIGNALS.index("lead_x")]]
+    lo, hi = scene.road_span(float(xs.min()), float(xs.max()))
+    assert spans[-1][0] == lo and spans[-1][1] == pytest.approx(hi)
+    first = round(seconds / 0.01)
+    assert spans[0] == scene.road_span(float(xs[:first].min()), float(xs[:first].max()))
+
+
+
+class Varying:
+    """A block whose calls report different things: scalars that come and go, calls
+    without diagnostics, an integer count."""
+
+    inputs: tuple[str, ...] = ()
+    outputs = ("delta",)
+
+    def __init__(self) -> None:
+        self.name, self.period = "varying", 0.1
+        self.diagnostics: Diagnostics | None = None
+        self.calls = 0
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, inputs):
+        k = self.calls
+        self.calls += 1
+        if k % 3 == 2:
+            self.diagnostics = None
+        else:
+            scalars = {"always": 0.5 * k, "count": k}
+            if k % 2 == 0:
+                scalars["sometimes"] = -float(k)
+            self.diagnostics = Diagnostics("ok" if k % 4 else "late", scalars, {})
+        return np.array([0.0])
+
+
+def test_scalars_that_come_and_go_are_at_the_calls_that_reported_them(tmp_path):
+    path = tmp_path / "varying.rrd"
+    spy = Spy()
+    drive(make_run(duration=1.0, blocks=[Varying()]), [spy, RerunRecorder(path)])
+    data = read_recording(path)
+    calls = range(10)  # t = 0 .. 0.9
+    reported = [k for k in calls if k % 3 != 2]
+    np.testing.assert_array_equal(data["controllers/varying/wall_time"][0], [k / 10 for k in calls])
+    np.testing.assert_array_equal(data["controllers/varying/wall_time"][1], spy.walls["varying"])
+    np.testing.assert_allclose(data["controllers/varying/always"][0], [0.1 * k for k in reported])
+    np.testing.assert_array_equal(data["controllers/varying/always"][1], [0.5 * k for k in reported])
+    np.testing.assert_array_equal(data["controllers/varying/count"][1], reported)
+    sometimes = [k for k in reported if k % 2 == 0]
+    np.testing.assert_allclose(data["controllers/varying/sometimes"][0], [0.1 * k for k in sometimes])
+    np.testing.assert_array_equal(data["controllers/varying/sometimes"][1], [-float(k) for k in sometimes])
+    times, statuses = rows(path, "controllers/varying/status", "TextLog:text")
+    _, levels = rows(path, "controllers/varying/status", "TextLog:level")
+    assert times == pytest.approx([0.1 * k for k in reported])
+    assert [s[0] for s in statuses] == ["ok" if k % 4 else "late" for k in reported]
+    assert [lv[0] for lv in levels] == ["INFO" if k % 4 else "WARN" for k in reported]
+
+
+class Slow:
+    """An observer that takes ``delay`` seconds of wall-clock time per row."""
+
+    def __init__(self, delay: float) -> None:
+        self.delay = delay
+
+    def start(self, info):
+        pass
+
+    def step_complete(self, tick):
+        time.sleep(self.delay)
+
+    def block_stepped(self, tick, block, wall_time):
+        pass
+
+    def finish(self, last_tick, failure):
+        pass
+
+
+def test_the_wall_clock_gate_keeps_chunks_on_the_flush_grid(tmp_path):
+    """A run slower than real time: chunks of 10 rows are due every 0.1 s of simulated time
+    but go out at most every 0.05 s of wall-clock time, so some are held and sent with the
+    next: every chunk but the last holds a whole number of 10-row steps, and every row."""
+    path = tmp_path / "gated.rrd"
+    info = make_run(duration=2.0)
+    drive(info, [Slow(0.0015), RerunRecorder(path, flush_interval=0.1, min_flush_wall=0.05)])
+    sizes = [c.num_rows for c in RrdReader(path).stream() if c.entity_path == "/signals/x"]
+    assert len(sizes) > 2 and sum(sizes) == info.n_ticks + 1
+    assert all(size % 10 == 0 for size in sizes[:-1]) and any(size > 10 for size in sizes[:-1])
+    np.testing.assert_array_equal(read_recording(path)["signals/x"][1], info.trace[:, 0])
+
+
+def _record_rows(path: Path, names: tuple[str, ...], trace: np.ndarray, **kwargs) -> None:
+    """Record a trace of these signals as the compiled loop would hand it over: in one stretch."""
+    info = make_run(duration=(len(trace) - 1) * 0.01, blocks=[])
+    info.signal_names, info.trace = names, trace
+    recorder = RerunRecorder(path, **kwargs)
+    recorder.start(info)
+    recorder.steps_complete(0, info.n_ticks)
+    recorder.finish(info.n_ticks, None)
+
+
+def test_the_lead_car_is_drawn_where_its_signals_put_it_and_the_ego_car_needs_x_and_y(tmp_path):
+    from testbench.recording.demo import overtaking_trace
+
+    rows_ = overtaking_trace(np.arange(21) * 0.01)
+    rows_[:, SIGNALS.index("lead_y")] = 7.5  # the left lane, not the default right one
+    path = tmp_path / "left.rrd"
+    _record_rows(path, SIGNALS, rows_)
+    _, lead = rows(path, "map/lead", "LineStrips2D:strips")
+    np.testing.assert_allclose(np.array(lead[0][0])[:4].mean(axis=0), [50.0, 7.5], atol=1e-4)
+    no_y = tuple(n for n in SIGNALS if n != "y")
+    path = tmp_path / "no_y.rrd"
+    _record_rows(path, no_y, rows_[:, [SIGNALS.index(n) for n in no_y]])
+    assert rows(path, "map/ego", "LineStrips2D:strips") == ([], [])
+    assert rows(path, "map_relative", "Transform3D:translation") == ([], [])
+    assert len(rows(path, "map/lead", "LineStrips2D:strips")[0]) == 5
+
+
+def test_the_road_waits_for_a_finite_car_position(tmp_path):
+    """Rows whose car positions are all NaN draw no road; the first finite ones do."""
+    from testbench.recording import scene
+    from testbench.recording.demo import overtaking_trace
+
+    rows_ = overtaking_trace(np.arange(41) * 0.01)
+    rows_[:20, [SIGNALS.index("x"), SIGNALS.index("lead_x")]] = np.nan
+    path = tmp_path / "nan.rrd"
+    info = make_run(duration=0.4, blocks=[])
+    recorder = RerunRecorder(path, flush_interval=0.2, min_flush_wall=0.0)
+    recorder.start(info)
+    info.trace[:] = rows_
+    recorder.steps_complete(0, 19)
+    recorder.steps_complete(20, 40)
+    recorder.finish(40, None)
+    _, strips = rows(path, "map/road", "LineStrips2D:strips")
+    xs = rows_[20:, [SIGNALS.index("x"), SIGNALS.index("lead_x")]]
+    (road,) = strips
+    assert (road[0][0][0], road[0][1][0]) == scene.road_span(float(xs.min()), float(xs.max()))

@@ -1,31 +1,16 @@
 """``RerunRecorder``: the observer that writes a run to a Rerun recording (.rrd).
 
-Everything time-varying is sent in columns (``send_columns``) on the ``sim_time`` duration
-timeline, in chunks of about one simulated second (but at most every 0.1 s of wall-clock
-time live, every second to a file alone): a live viewer sees the run progress, a crash loses
-little, and a 12 s run costs a few dozen sends instead of thousands of ``rr.log`` calls.
-Controller calls are buffered the same way and sent with the chunk they fall into.
-``finish`` sends the rest and closes the file, also after a failure; a run that finished
-before its first chunk was held in memory until then and is written in one go.
-
-Entity layout (paths as logged; the viewer shows them with a leading ``/``):
-
-- ``signals/<name>``: every bus signal, one Scalars row per tick.
-- ``controllers/<block>/<key>``: the block's scalar diagnostics and ``wall_time`` (s) at
-  each call; ``controllers/<block>/status``: a TextLog row per call (WARN unless "ok").
-- ``map/road`` (static): road edges and dashed lane dividers, lengthened as cars go.
-- ``map/ego``, ``map/lead``: the cars as closed outlines, every ``map_step`` (0.05 s).
-- ``map/<block>/prediction``, ``map/<block>/keep_out``: the controller's predicted path and
-  keep-out polygon at each call (held until the next call, cleared when a call has none).
-- ``map/trajectory/ego``, ``map/trajectory/lead`` (static, written at the end): the paths
-  driven, for an overview of the whole manoeuvre.
-- ``map_relative``: a frame that moves with the ego car (translation = ego x), so
-  a view with that origin follows the car while showing the same ``map`` entities.
-- ``run/status`` (static TextDocument) and ``run/log`` (TextLog at the last time): how the
-  run ended, with the failure text if it failed.
-- ``requirements/<name>``: a requirement's robustness over time (written at the end);
-  ``requirements/log``: a TextLog row per requirement, at its time of violation (ERROR) or
-  at the start (INFO, it holds).
+Everything time-varying goes out in columns (``send_columns``) on the ``sim_time`` duration
+timeline, in chunks of about one simulated second, controller calls with the chunk they
+fall into. ``finish`` sends the rest and closes the file, also after a failure. Entities
+(the viewer shows them with a leading ``/``): ``signals/<name>`` (a row per tick);
+``controllers/<block>/<key>`` (its scalars and ``wall_time`` in s at each call) and
+``.../status`` (TextLog, WARN unless "ok"); ``map/road`` (static, lengthened as cars go);
+``map/ego``, ``map/lead`` (outlines every ``map_step``); ``map/<block>/prediction`` and
+``keep_out`` (each call's, cleared by a call without); ``map/trajectory/ego``, ``lead``
+(static: the paths driven); ``map_relative`` (a frame at the ego car's x, for the follow
+view); ``run/status``, ``run/log`` (how the run ended); ``requirements/<name>`` (robustness
+over time) and ``requirements/log`` (a row per verdict, ERROR at its violation).
 """
 
 from __future__ import annotations
@@ -50,8 +35,7 @@ from testbench.recording.blueprint import send_blueprint
 APP_ID = "testbench"
 VIEWER_PORT = 9876
 # The arrays of Diagnostics that are drawn on the map; others are not recorded.
-PREDICTION = "prediction"
-KEEP_OUT = "keep_out"
+PREDICTION, KEEP_OUT = "prediction", "keep_out"
 # Which columns of those arrays are the (x, y) points: prediction rows are t, x, y, theta.
 _SHAPE_COLUMNS = {PREDICTION: slice(1, 3), KEEP_OUT: slice(0, 2)}
 # Seconds to wait for a live viewer to take the last data before closing anyway.
@@ -59,8 +43,7 @@ LIVE_FLUSH_TIMEOUT = 10.0
 
 _log = logging.getLogger(__name__)
 
-# (colour, line half-width in m) of the map entities.
-_STYLES: dict[str, tuple[tuple[int, ...], float]] = {
+_STYLES: dict[str, tuple[tuple[int, ...], float]] = {  # (colour, line half-width in m)
     "edges": ((200, 200, 200), 0.08),
     "lanes": ((200, 200, 200), 0.06),
     "ego": ((60, 140, 255), 0.08),
@@ -91,24 +74,31 @@ class _Series:
 
 @dataclass
 class _BlockCalls:
-    """What one block reported at its calls since the last flush."""
+    """What one block reported since the last flush: a call appends its tick, wall time,
+    status and scalars (~1 us), sorted into series at the flush. A scalar named
+    ``wall_time`` is shadowed by the measured one."""
 
     path: str
-    scalars: dict[str, _Series] = field(default_factory=dict)
-    status: _Series = field(default_factory=_Series)
+    ticks: list[int] = field(default_factory=list)
+    walls: list[float] = field(default_factory=list)
+    statuses: list[str | None] = field(default_factory=list)
+    reports: list[dict[str, float] | None] = field(default_factory=list)
     shapes: dict[str, _Series] = field(default_factory=dict)
 
     def add(self, tick: int, wall_time: float, diagnostics: Diagnostics | None) -> None:
-        self.scalars.setdefault("wall_time", _Series()).add(tick, wall_time)
+        self.ticks.append(tick)
+        self.walls.append(wall_time)
         if diagnostics is None:
+            self.statuses.append(None)
+            self.reports.append(None)
             return
-        for key, value in diagnostics.scalars.items():
-            series = self.scalars.get(key)
-            if series is None:
-                series = self.scalars[key] = _Series()
-            series.add(tick, value)
-        self.status.add(tick, diagnostics.status)
+        self.statuses.append(diagnostics.status)
+        self.reports.append(dict(diagnostics.scalars))
         arrays = diagnostics.arrays
+        if arrays or self.shapes:
+            self._add_shapes(tick, arrays)
+
+    def _add_shapes(self, tick: int, arrays: dict[str, np.ndarray]) -> None:
         for key, cols in _SHAPE_COLUMNS.items():
             arr = arrays.get(key)
             series = self.shapes.get(key)
@@ -126,6 +116,27 @@ class _BlockCalls:
                 series = self.shapes[key] = _Series()
             # Copy the (x, y) columns now: a controller may reuse its arrays at the next call.
             series.add(tick, np.array(arr[:, cols], dtype=np.float64))
+
+    def take(self) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, list[str]]]:
+        """The calls since the last take: {key: (ticks, values)} of the scalars
+        (``wall_time`` first, then in the order the keys first came), and (ticks, statuses)
+        of the calls that had diagnostics."""
+        ticks = np.asarray(self.ticks, dtype=np.intp)
+        series = {"wall_time": (ticks, np.asarray(self.walls, dtype=np.float64))}
+        reports, statuses = self.reports, self.statuses
+        keys = dict.fromkeys(k for r in reports if r is not None for k in r)
+        keys.pop("wall_time", None)
+        for key in keys:
+            values = [r.get(key) if r is not None else None for r in reports]
+            have = np.fromiter((v is not None for v in values), dtype=bool, count=len(values))
+            if have.all():
+                series[key] = (ticks, np.asarray(values, dtype=np.float64))
+            else:
+                series[key] = (ticks[have], np.asarray([v for v in values if v is not None], dtype=np.float64))
+        reported = np.fromiter((s is not None for s in statuses), dtype=bool, count=len(statuses))
+        status = (ticks[reported], [s for s in statuses if s is not None])
+        self.ticks, self.walls, self.statuses, self.reports = [], [], [], []
+        return series, status
 
 
 _NO_POINTS = np.zeros((0, 2))
@@ -157,22 +168,15 @@ class RerunRecorder:
     a Rerun viewer, spawned on port 9876 unless one already listens there, or the one at
     ``viewer_url`` (``rerun+http://host:port/proxy``).
 
-    Rows are sent in chunks of ``flush_interval`` simulated seconds, but no more often than
-    every ``min_flush_wall`` seconds of wall-clock time: each chunk costs ~30-40 us per
-    entity in rerun (about 1 ms for the ~20 entities of a run), so a run much faster than
-    real time (12 s in ~35 ms) goes out as one chunk per entity at ``finish``, while a run
-    slow enough to watch, or to crash on, is sent about every simulated second.
-    ``min_flush_wall=0`` always sends every ``flush_interval``. Its default is 0.1 s live
-    (the viewer sees the run progress) and 1 s for a file alone: until its first chunk a
-    recording is held in memory, and a run that ends within a second (any 12 s run, every
-    point of a sweep) is written in one go, without a file sink's thread.
-
-    Signals and controller calls are recorded at every tick and call. The car outlines and
-    the follow frame are drawn every ``map_step`` seconds (default 0.05 s: every 5th tick at
-    0.01 s, 1.5 m of travel at 30 m/s) and at the run's last row, each at its tick's exact
-    time: they are the heaviest rows of a run, and a map at 20 Hz is smooth to scrub.
-    ``map_step=0`` draws every tick. One recorder records one run at a time; ``start``
-    again after ``finish`` records the next.
+    Rows go out every ``flush_interval`` simulated seconds, but at most every
+    ``min_flush_wall`` s of wall-clock time (0: always): rerun costs ~0.1 ms a chunk, so a
+    run much faster than real time goes out as one chunk per entity at ``finish``, a run slow
+    enough to watch or to crash on about every simulated second. The default is 0.1 s live
+    and 1 s for a file alone, which until its first chunk is held in memory: a run that ends
+    within a second (every sweep point) is written in one go, without a file sink's thread.
+    The car outlines and the follow frame are drawn every ``map_step`` s (0.05 s: smooth to
+    scrub, a quarter of the rows) and at the last row; ``map_step=0`` draws every tick. One
+    recorder records one run at a time; ``start`` again after ``finish`` records the next.
     """
 
     def __init__(
@@ -239,6 +243,11 @@ class RerunRecorder:
         block_names = [rr.escape_entity_path_part(b.name) for b in info.blocks]
         send_blueprint(rec, names, block_names, info.geometry)
         self._log_static_scene()
+
+    def steps_complete(self, first: int, last: int) -> None:
+        """Rows first..last are final (the compiled tick loop): as ``step_complete(last)``.
+        Without it a recorded run would keep to the Python loop, ~3x the run's CPU."""
+        self.step_complete(last)
 
     def step_complete(self, tick: int) -> None:
         """Send the rows gathered so far once ``flush_interval`` of them are final."""
@@ -403,6 +412,8 @@ class RerunRecorder:
     def _log_calls(self) -> None:
         times_of = self._info.times
         for calls in self._calls.values():
+            if not calls.ticks and not any(s.ticks for s in calls.shapes.values()):
+                continue
             # Scalars of one block are mostly reported at the same calls: share their times.
             time_cols: dict[bytes, col.TimeCol] = {}
 
@@ -412,23 +423,22 @@ class RerunRecorder:
                     time_cols[key] = col.TimeCol(times_of[ticks])
                 return time_cols[key]
 
-            for key, series in calls.scalars.items():
-                if series.ticks:
-                    ticks, values = series.take()
+            series, (status_ticks, texts) = calls.take()
+            for key, (ticks, values) in series.items():
+                if len(ticks):
                     path = f"controllers/{calls.path}/{rr.escape_entity_path_part(key)}"
-                    self._send(path, times_for(ticks), col.scalars(np.asarray(values, dtype=np.float64)))
-            if calls.status.ticks:
-                ticks, texts = calls.status.take()
+                    self._send(path, times_for(ticks), col.scalars(values))
+            if texts:
                 levels = ["INFO" if s == "ok" else "WARN" for s in texts]
                 self._send(
                     f"controllers/{calls.path}/status",
-                    times_for(ticks),
+                    times_for(status_ticks),
                     col.texts(col.TEXT, texts),
                     col.texts(col.LEVEL, levels),
                 )
-            for key, series in calls.shapes.items():
-                if series.ticks:
-                    ticks, shapes = series.take()
+            for key, shape_series in calls.shapes.items():
+                if shape_series.ticks:
+                    ticks, shapes = shape_series.take()
                     points, lengths = _shape_rows(key, shapes)
                     self._log_strips(f"map/{calls.path}/{key}", times_for(ticks), points, lengths, _STYLES[key])
 
@@ -473,13 +483,18 @@ class RerunRecorder:
         )
 
     def _log_verdicts(self) -> None:
-        """Each requirement's robustness over time, and its verdict on the run log."""
+        """Each requirement's robustness over time, and its verdict on the run log (one
+        chunk for all verdicts: a chunk costs rerun ~0.1 ms whatever its size)."""
+        texts, levels, whens = [], [], []
         for v in self.verdicts():
             path = f"requirements/{rr.escape_entity_path_part(v.name)}"
             if len(v.t):
                 self._send(path, col.TimeCol(np.asarray(v.t, dtype=float)), col.scalars(v.rho))
             verdict = "holds" if v.violated_at is None else f"violated at t = {v.violated_at:.4g} s"
-            text = f"{v.name} {verdict}: {v.formula} (robustness {v.robustness:.4g})"
+            texts.append(f"{v.name} {verdict}: {v.formula} (robustness {v.robustness:.4g})")
             when, level = (0.0, "INFO") if v.violated_at is None else (v.violated_at, "ERROR")
-            self._send("requirements/log", col.TimeCol(np.array([when])),
-                       col.texts(col.TEXT, [text]), col.texts(col.LEVEL, [level]))
+            whens.append(when)
+            levels.append(level)
+        if texts:
+            self._send("requirements/log", col.TimeCol(np.array(whens)),
+                       col.texts(col.TEXT, texts), col.texts(col.LEVEL, levels))
