@@ -99,6 +99,10 @@ class MpcBlock:
         self.period = settings.call_period
         self.model = CondensedModel(settings.N, settings.T, settings.v, settings.l)
         self.diagnostics: Diagnostics | None = None
+        self.diagnostic_arrays = True
+        """Whether each call's report predicts the trajectories it draws (``prediction``,
+        ``prediction_nonlinear``): only observers draw them, so a run that nobody records or
+        watches turns this off (a third of a sweep point's MPC time)."""
         self._fallbacks = 0
         self._plan_u: np.ndarray | None = None
         self._plan_t = 0.0
@@ -208,7 +212,7 @@ class MpcBlock:
         }
         scalars.update(plan.scalars)
         arrays: dict[str, np.ndarray] = {}
-        if math.isfinite(x0):
+        if self.diagnostic_arrays and math.isfinite(x0):
             own = plan.ok and plan.y is not None
             arrays["prediction"] = self.model.predict(t, x0, y0, th0, u, plan.y if own else None,
                                                       plan.theta if own else None)

@@ -212,6 +212,10 @@ def run(
 
         all_observers.append(RerunRecorder(recording, live=view,
                                            verdicts=lambda: monitor.verdicts))
+    elif not observers:  # nobody draws the blocks' geometry: they need not make it
+        for block in blocks:
+            if getattr(block, "diagnostic_arrays", None) is True:
+                block.diagnostic_arrays = False
     try:
         _check_steered(plants[0], name)
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,

@@ -112,7 +112,9 @@ class DiscreteBlock(Protocol):
     ``settings.call_period``, ``name`` (its path in the recording, ``controllers/NAME/``)
     to the table, ``diagnostics`` to ``None``. Each call's wall time, its
     ``diagnostics.scalars`` and ``status`` are recorded; a call that raises is counted,
-    its outputs stay held and its status is ``error``.
+    its outputs stay held and its status is ``error``. A block whose ``diagnostics.arrays``
+    cost time to make may have a ``diagnostic_arrays = True`` attribute: a run that nobody
+    records, watches or observes sets it to ``False`` before the first call.
     """
 
     name: str
