@@ -13,8 +13,12 @@ import pytest
 
 from models.kinematic_bicycle import KinematicBicycle
 from models.lead_vehicle import LeadVehicle
+from models.steering_actuator import SteeringActuatorParameters, SteeringActuatorTwin
 from models.stepping import MAX_SUBSTEPS, check_step, substeps
+from testbench.assembly.plants import load_plant
+from testbench.core.blocks import Plant
 from testbench.core.errors import RunError, ScenarioError
+from testbench.fmi.build import find_c_compiler
 
 
 def _drive(plant, delta, steps, dt=0.01):
@@ -160,3 +164,117 @@ def test_lead_parameters_are_checked_by_name():
     assert (lead.name, lead.period, _lead_at(lead, 2.0)) == ("car", 0.02, [60.0, 2.5, 15.0])
     with pytest.raises(ScenarioError, match="car"):
         LeadVehicle.from_parameters({"speed": 1.0}, 0.01, "car")
+
+
+# -- the steering actuator (model.c and its twin) against hand-computed responses ---------
+
+def _actuator(prefer, **parameters):
+    if prefer == "fmu" and find_c_compiler() is None:
+        pytest.skip("needs a C compiler")
+    return load_plant("steering-actuator", parameters, period=0.01, prefer=prefer, name="act")
+
+
+def _wheel(plant, commands, dt=0.01):
+    """The wheel angle after each step of the command sequence."""
+    plant.reset()
+    out = []
+    for k, u in enumerate(commands):
+        plant.set_inputs(np.array([u]))
+        plant.do_step(k * dt, dt)
+        out.append(float(plant.get_outputs()[0]))
+    return np.array(out)
+
+
+BOTH = pytest.mark.parametrize("prefer", ["fmu", "python"])
+
+
+@BOTH
+def test_the_actuator_lag_is_the_exact_first_order_step_response(prefer):
+    # w(t) = u + (y0 - u) exp(-t / tau) for u held from t = 0, sampled at every step
+    plant = _actuator(prefer, tau=0.08, y0=0.05)
+    assert plant.get_outputs().tolist() == [0.05]
+    t = 0.01 * np.arange(1, 51)
+    np.testing.assert_allclose(_wheel(plant, [0.2] * 50), 0.2 + (0.05 - 0.2) * np.exp(-t / 0.08),
+                               rtol=0, atol=1e-14)
+    # then the command reverses: the response starts from where the wheel is
+    w = _wheel(plant, [0.2] * 20 + [-0.1] * 30)
+    w20 = 0.2 + (0.05 - 0.2) * math.exp(-0.2 / 0.08)
+    np.testing.assert_allclose(w[20:], -0.1 + (w20 + 0.1) * np.exp(-t[:30] / 0.08), atol=1e-14)
+
+
+@BOTH
+def test_the_actuator_rate_limit_ramps_at_rate_max_both_ways(prefer):
+    plant = _actuator(prefer, rate_max=0.5, y0=0.1)
+    w = _wheel(plant, [0.2] * 30 + [-0.05] * 40)
+    # up at 0.5 rad/s (0.005 a step) from 0.1: 0.2 after 20 steps, then held
+    np.testing.assert_allclose(w[:20], 0.1 + 0.005 * np.arange(1, 21), atol=1e-15)
+    np.testing.assert_allclose(w[20:30], 0.2, atol=1e-15)
+    # down to -0.05: 0.25 rad at 0.005 a step = 50 steps, still ramping after 40
+    np.testing.assert_allclose(w[30:], 0.2 - 0.005 * np.arange(1, 41), atol=1e-14)
+
+
+@BOTH
+def test_the_actuator_saturates_at_its_end_stops(prefer):
+    plant = _actuator(prefer, y_max=0.1, tau=0.05)
+    w = _wheel(plant, [0.4] * 100 + [-0.4] * 100)
+    assert w[99] == pytest.approx(0.1 * (1 - math.exp(-1.0 / 0.05)), abs=1e-15)
+    assert w[-1] == pytest.approx(-0.1, abs=1e-9) and w.max() <= 0.1 and w.min() >= -0.1
+    # rate limit, saturation and lag in that order: r ramps to the clamped 0.1, w lags r
+    plant = _actuator(prefer, y_max=0.1, rate_max=2.0, tau=0.03)
+    w = _wheel(plant, [0.5] * 3)
+    a = math.exp(-0.01 / 0.03)
+    w1 = 0.02 * (1 - a)
+    w2 = 0.04 + (w1 - 0.04) * a
+    assert w.tolist() == pytest.approx([w1, w2, 0.06 + (w2 - 0.06) * a], abs=1e-16)
+
+
+@BOTH
+def test_a_pure_saturation_passes_the_command_through_at_once(prefer):
+    plant = _actuator(prefer, y_max=0.3)
+    plant.reset()
+    plant.set_inputs(np.array([0.2]))
+    assert plant.get_outputs().tolist() == [0.2]  # before any step: direct feedthrough
+    plant.set_inputs(np.array([-0.7]))
+    assert plant.get_outputs().tolist() == [-0.3]
+    plant.do_step(0.0, 0.01)
+    assert plant.get_outputs().tolist() == [-0.3]
+    if prefer == "python":
+        assert plant.feedthrough == {"y": ("u",)}
+        assert _actuator(prefer, tau=0.1).feedthrough == {}
+        assert _actuator(prefer, rate_max=1.0).feedthrough == {}
+        assert _actuator(prefer).feedthrough == {"y": ("u",)}
+
+
+def test_the_actuator_twin_is_a_plant_named_and_checked_as_its_fmu():
+    twin = _actuator("python", tau=0.1)
+    assert isinstance(twin, SteeringActuatorTwin) and isinstance(twin, Plant)
+    assert (twin.name, twin.period, twin.inputs, twin.outputs) == ("act", 0.01, ("u",), ("y",))
+    default = SteeringActuatorTwin()
+    assert (default.name, default.period) == ("actuator", 0.01)
+    assert default.params == SteeringActuatorParameters(0.0, math.inf, math.inf, 0.0)
+    assert SteeringActuatorParameters.from_mapping(None).y0 == 0.0
+    twin.set_inputs(np.array([math.nan]))
+    with pytest.raises(RunError) as caught:
+        twin.do_step(0.25, 0.01)
+    assert str(caught.value) == "act: doStep at t=0.25: input u must be finite, got nan"
+    twin.close()
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"tau": -1}, "parameter tau must be a finite time >= 0, got -1.0"),
+    ({"tau": math.inf}, "parameter tau must be a finite time >= 0, got inf"),
+    ({"rate_max": 0}, "parameter rate_max must be > 0 (inf: no limit), got 0.0"),
+    ({"rate_max": math.nan}, "parameter rate_max must be > 0 (inf: no limit), got nan"),
+    ({"y_max": -0.1}, "parameter y_max must be > 0 (inf: no limit), got -0.1"),
+    ({"y_max": math.nan}, "parameter y_max must be > 0 (inf: no limit), got nan"),
+    ({"y0": 2, "y_max": 1}, "parameter y0 must be finite and within +-y_max, got 2.0"),
+    ({"y0": -2, "y_max": 1}, "parameter y0 must be finite and within +-y_max, got -2.0"),
+    ({"y0": math.inf}, "parameter y0 must be finite and within +-y_max, got inf"),
+    ({"foo": 1}, "unknown parameter 'foo'; known parameters: tau, rate_max, y_max, y0"),
+])
+def test_bad_actuator_parameters_are_one_line_naming_the_parameter(values, message):
+    with pytest.raises(ScenarioError) as caught:
+        SteeringActuatorTwin(values, name="act")
+    assert str(caught.value) == f"act (steering-actuator): {message}"
+    # the edges are allowed: tau = 0, y0 = +-y_max
+    SteeringActuatorTwin({"tau": 0.0, "y0": -1.0, "y_max": 1.0})
