@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from models.kinematic_bicycle import KinematicBicycle
+from models.dynamic_single_track import DynamicSingleTrack, DynamicSingleTrackParameters
+from models.kinematic_bicycle import BicycleParameters, KinematicBicycle
 from models.lead_vehicle import LeadVehicle
 from models.steering_actuator import SteeringActuatorParameters, SteeringActuatorTwin
 from models.stepping import MAX_SUBSTEPS, check_step, substeps
@@ -278,3 +279,43 @@ def test_bad_actuator_parameters_are_one_line_naming_the_parameter(values, messa
     assert str(caught.value) == f"act (steering-actuator): {message}"
     # the edges are allowed: tau = 0, y0 = +-y_max
     SteeringActuatorTwin({"tau": 0.0, "y0": -1.0, "y_max": 1.0})
+
+
+# -- what the model registry builds: names, periods, parameters, time ------------------------
+
+@pytest.mark.parametrize("cls, model", [(KinematicBicycle, "kinematic-bicycle"),
+                                        (DynamicSingleTrack, "dynamic-single-track")])
+def test_the_registry_constructor_keeps_name_period_and_parameters(cls, model):
+    plant = cls.from_parameters({"v": 12.0, "x0": 3.0}, 0.02, "ego")
+    assert (plant.name, plant.period, plant.params.v, plant.params.x0) == ("ego", 0.02, 12.0, 3.0)
+    assert plant.time == 0.0
+    plant.set_inputs(np.array([0.0]))
+    plant.do_step(0.0, 0.02)
+    assert plant.time == pytest.approx(0.02) and plant.get_outputs()[0] == pytest.approx(3.24)
+    plant.reset()
+    assert plant.time == 0.0 and plant.get_outputs()[0] == 3.0
+    with pytest.raises(ScenarioError, match=rf"^ego \({model}\): unknown parameter 'speed'"):
+        cls.from_parameters({"speed": 1.0}, 0.02, "ego")
+    # a step needing too many substeps, and an injected failure, name the plant and the time
+    fine = cls.from_parameters({"integration_step": 1e-8}, 0.02, "ego")
+    fine.set_inputs(np.array([0.0]))
+    with pytest.raises(RunError) as caught:
+        fine.do_step(1.5, 1.0)
+    assert str(caught.value) == (f"ego: step at t = 1.5 s: step 1 needs more than {MAX_SUBSTEPS} "
+                                 "substeps of integration_step=1e-08")
+    failing = cls.from_parameters({"fail_at_time": 0.0}, 0.02, "ego")
+    with pytest.raises(RunError) as caught:
+        failing.do_step(0.5, 0.02)
+    assert str(caught.value) == "ego: step failed at t = 0.5 s: injected failure (fail_at_time=0)"
+
+
+def test_parameter_tables_name_their_model_by_default():
+    with pytest.raises(ScenarioError) as caught:
+        BicycleParameters.from_mapping({"speed": 1.0})
+    assert str(caught.value).startswith("kinematic-bicycle: unknown parameter 'speed'")
+    with pytest.raises(ScenarioError) as caught:
+        DynamicSingleTrackParameters.from_mapping({"speed": 1.0})
+    assert str(caught.value).startswith("dynamic-single-track: unknown parameter 'speed'")
+    assert LeadVehicle.from_parameters(None, 0.01).name == "lead"
+    # any positive wheelbase is a bicycle (a model car's 0.3 m too)
+    assert KinematicBicycle({"l": 0.3}).params.l == 0.3
