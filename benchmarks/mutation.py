@@ -65,9 +65,16 @@ GROUPS: tuple[Group, ...] = (
     Group("config", ("testbench/config/scenario.py", "testbench/core/tables.py"),
           ("tests/test_config_exact.py", "tests/test_scenario.py", "tests/test_bad_scenarios.py",
            "tests/test_fuzz.py")),
-    Group("mpc", ("controllers/mpc/*.py",),
-          ("tests/test_mpc_qp.py", "tests/test_mpc_settings.py", "tests/test_mpc_elliptical.py",
-           "tests/test_mpc_fallback.py", "tests/test_mpc_closed_loop.py", "tests/test_golden.py")),
+    # The DAQP formulations and their settings; casadi_solvers.py (1047 mutants, reached only
+    # by the slow ipopt/bonmin tests) is left out. Exact tests against hand values and the
+    # uncondensed reference (tests/oracles), plus the bit-identical goldens.
+    Group("mpc", ("controllers/mpc/qp.py", "controllers/mpc/elliptical.py",
+                  "controllers/mpc/mixed_integer.py", "controllers/mpc/prediction.py",
+                  "controllers/mpc/ocp.py", "controllers/mpc/dynamic.py",
+                  "controllers/mpc/lane_change.py", "controllers/mpc/settings.py",
+                  "controllers/mpc/__init__.py"),
+          ("tests/test_mpc_exact.py", "tests/test_mpc_qp.py", "tests/test_mpc_settings.py",
+           "tests/test_mpc_elliptical.py", "tests/test_mpc_fallback.py", "tests/test_golden.py")),
     Group("binding", ("testbench/fmi/binding.py", "testbench/assembly/plant_roles.py"),
           ("tests/test_fmu_plant.py", "tests/test_ssp.py", "tests/test_system.py",
            "tests/test_run.py")),

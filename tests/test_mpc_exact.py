@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from controllers.mpc import MpcSettings, make_mpc
-from controllers.mpc.dynamic import dynamic_ymin
 from controllers.mpc.elliptical import pass_side
 from controllers.mpc.mixed_integer import allowed_modes, choose_modes, mode_bounds
 from controllers.mpc.ocp import SLACK_REPORT, Lead, ellipse_polygon, profile_arrays
@@ -108,6 +107,9 @@ def test_the_qp_rows_stand_for_the_limits_they_are_named_after():
     assert np.all(qp.bu[8:] == INF) and np.all(qp.bl[8:] == -INF)
     assert qp.rate_step == pytest.approx(0.05) and qp.rate_first == pytest.approx(0.01)
     assert qp.iter_limit == 1000
+    one = HorizonQP(OcpSettings(N=4, R=1.0), CondensedModel(4, 0.3, 30.0, 4.7), 0)
+    plain = HorizonQP(OcpSettings(N=4, R=0.0), CondensedModel(4, 0.3, 30.0, 4.7), 0)
+    np.testing.assert_allclose(one.H - plain.H, 2.0 * np.eye(4), atol=1e-12)
 
 
 def test_a_qp_without_limits_has_no_rows_and_no_bounds():
@@ -161,7 +163,7 @@ def test_soft_violation_is_the_distance_outside_the_box():
 
 LIMITS = [
     dict(),
-    dict(y_min=None),  # only an upper y bound
+    dict(y_min=None, y_max=6.0, y_ref=7.5),  # only an upper y bound, active
     dict(y_max=None, y_min=3.0),  # only a lower one, active
     dict(theta_max=0.02),  # an active heading limit
     dict(delta_rate_max=None, delta_max=0.05),  # steering limit only, active
@@ -219,17 +221,27 @@ def test_a_slack_below_the_report_threshold_is_ok():
     assert d.status == "slack" and d.scalars["max_slack"] == pytest.approx(2 * SLACK_REPORT)
 
 
-def test_rebuilding_at_every_call_gives_the_same_plans():
+def test_rebuilding_at_every_call_gives_the_same_plans_without_the_hot_start():
     for name in ("mpc-sloped", "mpc-elliptical", "mpc-mixed-integer"):
         once, every = make_mpc(name, MpcSettings()), make_mpc(name, MpcSettings(rebuild=True))
         x, y, th, d = 0.0, 2.5, 0.0, 0.0
+        hot, rebuilt, cold = [], [], []
         for k in range(6):
-            a = _call(once, x, y, th, d, (50.0 + 6 * k, 2.5, 20.0), t=0.3 * k)
-            b = _call(every, x, y, th, d, (50.0 + 6 * k, 2.5, 20.0), t=0.3 * k)
+            lead = (50.0 + 6 * k, 2.5, 20.0)
+            a = _call(once, x, y, th, d, lead, t=0.3 * k)
+            b = _call(every, x, y, th, d, lead, t=0.3 * k)
+            c = _call(make_mpc(name, MpcSettings()), x, y, th, d, lead, t=0.3 * k)
             assert a.status == b.status
             np.testing.assert_allclose(b.arrays["plan"], a.arrays["plan"], atol=1e-9)
+            hot.append(a.scalars["iterations"])
+            rebuilt.append(b.scalars["iterations"])
+            cold.append(c.scalars["iterations"])
             d = float(a.arrays["plan"][0])
             x, y, th = x + 9.0, y + 9.0 * th, th + 30.0 / 4.7 * 0.3 * d
+        # DAQP hot-starts from the last working set unless the problem is built anew
+        assert sum(hot) < sum(rebuilt) if name != "mpc-elliptical" else hot != rebuilt
+        if name != "mpc-elliptical":  # (the elliptical one keeps its shifted warm start)
+            assert rebuilt == cold
 
 
 # -- the block: inputs, fallback, diagnostics -------------------------------------------------
@@ -264,13 +276,18 @@ def test_a_failed_call_reports_nan_cost_and_holds_the_clipped_input():
     assert d.scalars["fallbacks"] == 1.0 and d.scalars["infeasible_steps"] == 15.0
     assert d.arrays["plan"].tolist() == [-math.pi / 8] * 15
     assert d.scalars["step_time"] >= 0.0 and d.scalars["iterations"] == 0.0
+    # a lead 70 m ahead: steps 1..9 are more than c - x_s behind it (9 k < 70 + 6 k + x_s - c)
+    part = make_mpc("mpc-mixed-integer", MpcSettings(big_m=100.0))
+    part.step(0.0, np.array([0.0, 2.5, 0.0, 0.0, 70.0, 2.5, 20.0]))
+    assert part.diagnostics.status == "fallback-hold:infeasible"
+    assert part.diagnostics.scalars["infeasible_steps"] == 9.0
     # without a steering limit the held input is the applied one
     free = make_mpc("mpc-mixed-integer", MpcSettings(big_m=100.0, delta_max=None))
     assert free.step(0.0, np.array([0.0, 2.5, 0.0, -0.9, 900.0, 2.5, 20.0])).tolist() == [-0.9]
 
 
 def test_the_shifted_plan_counts_whole_sample_times_since_the_plan():
-    s = MpcSettings(N=4, big_m=100.0)
+    s = MpcSettings(N=6, big_m=100.0)
     block = make_mpc("mpc-mixed-integer", s)
     assert block.shifted_plan(0.0) is None
     block.step(0.6, np.array([0.0, 2.5, 0.0, 0.0, 40.0, 2.5, 20.0]))
@@ -278,13 +295,47 @@ def test_the_shifted_plan_counts_whole_sample_times_since_the_plan():
     np.testing.assert_array_equal(block.shifted_plan(0.6), u)
     np.testing.assert_array_equal(block.shifted_plan(0.5), u)  # before the plan: no shift
     np.testing.assert_array_equal(block.shifted_plan(0.6 + 0.29), u)
-    # 0.6 + 2 * 0.3 in floating point is a hair under two sample times: still two
-    np.testing.assert_array_equal(block.shifted_plan(0.6 + 0.3 + 0.3), [u[2], u[3], u[3], u[3]])
-    np.testing.assert_array_equal(block.shifted_plan(0.9), [u[1], u[2], u[3], u[3]])
-    np.testing.assert_array_equal(block.shifted_plan(60.0), [u[3]] * 4)
+    # (0.6 + 0.3 - 0.6) / 0.3 is 0.9999999999999998 in floating point: still one sample time
+    np.testing.assert_array_equal(block.shifted_plan(0.6 + 0.3), [*u[1:], u[5]])
+    np.testing.assert_array_equal(block.shifted_plan(0.6 + 4 * 0.3), [u[4], u[5], *[u[5]] * 4])
+    np.testing.assert_array_equal(block.shifted_plan(60.0), [u[5]] * 6)
     block.reset()
     assert block.shifted_plan(0.9) is None
     assert block.diagnostics is None
+
+
+def test_inputs_missing_from_a_call_are_an_error_holding_zero():
+    block = make_mpc("mpc-sloped", MpcSettings())
+    assert block.step(0.0, np.array([0.0, 2.5])).tolist() == [0.0]
+    d = block.diagnostics
+    assert d.status == "fallback-hold:error:IndexError" and "prediction" not in d.arrays
+    assert block.step(0.3, np.array([0.0, 2.5, 0.0])).tolist() == [0.0]
+    assert block.diagnostics.status == "fallback-hold:error:IndexError"
+    assert block.diagnostics.arrays["prediction"].shape == (16, 4)
+    assert block.diagnostics.scalars["fallbacks"] == 2.0
+
+
+def test_a_state_too_large_for_the_qp_is_non_finite_and_the_next_call_recovers():
+    block = make_mpc("mpc", MpcSettings())
+    assert block.step(0.0, np.array([0.0, 1e308, 0.0, 0.0])).tolist() == [0.0]
+    assert block.diagnostics.status == "fallback-hold:non_finite"
+    block.step(0.3, np.array([0.0, 2.5, 0.0, 0.0]))
+    assert block.diagnostics.status == "ok" and block.diagnostics.scalars["fallbacks"] == 1.0
+    np.testing.assert_allclose(block.diagnostics.arrays["plan"], 0.0, atol=1e-12)
+
+
+def test_an_old_daqp_is_named_with_the_version_to_install(monkeypatch):
+    import controllers.mpc.qp as qp_module
+
+    class OldDaqp:
+        __version__ = "0.5.1"
+
+    block = make_mpc("mpc", MpcSettings())
+    monkeypatch.setattr(qp_module, "daqp", OldDaqp)
+    with pytest.raises(ScenarioError) as caught:
+        block.qp.setup()
+    assert str(caught.value) == ("mpc: daqp 0.5.1 lacks per-constraint soft weights "
+                                 "(daqp.Model.soft_weights): pip install 'daqp>=0.11'")
 
 
 def test_a_failing_diagnostic_is_reported_and_the_command_still_applied(monkeypatch):
@@ -314,8 +365,12 @@ def test_the_dynamic_keep_out_picture_and_bound():
         slope = 90.0 if name == "mpc-straight" else 22.5
         bound = d.arrays["keep_out_bound"]
         np.testing.assert_allclose(bound[:, 0], xk)
-        expected = dynamic_ymin(xk, xL, 7.0, 40.0, slope)
-        np.testing.assert_allclose(bound[:, 1], np.where(expected <= -INF / 2, np.nan, expected))
+        dist = np.abs(xk - xL)
+        if slope == 90.0:  # gamma2 inside the window, no bound outside
+            expected = np.where(dist <= 40.0, 7.0, np.nan)
+        else:
+            expected = np.minimum(7.0, 7.0 + math.tan(math.radians(22.5)) * (40.0 - dist))
+        np.testing.assert_allclose(bound[:, 1], expected)
     # the floor is gamma1 when set, and never above gamma2
     d = _call(make_mpc("mpc-straight", MpcSettings(x_s=40.0, gamma1=9.0)), 0.0, 2.5, 0.0, 0.0,
               (30.0, 2.5, 20.0))
@@ -326,6 +381,7 @@ def test_profile_arrays_mark_absent_bounds_nan():
     out = profile_arrays(np.array([1.0, 2.0, 3.0]), np.array([5.0, -INF, -INF / 2]))
     assert out[:, 0].tolist() == [1.0, 2.0, 3.0]
     assert out[0, 1] == 5.0 and np.isnan(out[1:, 1]).all()
+    assert ellipse_polygon(0.0, 0.0, 1.0, 1.0).shape == (49, 2)  # 48 sides, closed
     e = ellipse_polygon(1.0, 2.0, 3.0, 0.5, n=4)
     np.testing.assert_allclose(e, [(4.0, 2.0), (1.0, 2.5), (-2.0, 2.0), (1.0, 1.5), (4.0, 2.0)],
                                atol=1e-15)
@@ -414,6 +470,26 @@ def test_the_elliptical_plan_passes_on_the_right_at_a_kkt_point():
     np.testing.assert_allclose(d.arrays["keep_out_bound"][:, 1], h[1:], atol=1e-12)
 
 
+def test_the_sequential_programme_reports_its_qp_solves(monkeypatch):
+    solves = []
+    original = HorizonQP.solve
+
+    def spy(self, *args, **kwargs):
+        solves.append(original(self, *args, **kwargs))
+        return solves[-1]
+
+    monkeypatch.setattr(HorizonQP, "solve", spy)
+    for max_iter in (3, 50):
+        solves.clear()
+        d = _call(make_mpc("mpc-elliptical", MpcSettings(sqp_max_iter=max_iter)), 0.0, 2.5, 0.0,
+                  0.0, (40.0, 2.5, 20.0))
+        assert d.scalars["qp_solves"] == len(solves) and len(solves) >= 3
+        assert d.scalars["iterations"] == sum(r.iterations for r in solves)
+        assert d.scalars["solve_time"] == pytest.approx(sum(r.solve_time for r in solves))
+        assert d.scalars["step_time"] > d.scalars["solve_time"] > 0.0
+    assert d.status == "slack" and d.scalars["converged"] == 1.0  # y(1) = 2.5 is in the ellipse
+
+
 def test_the_sequential_programme_stops_at_its_iteration_limit():
     s = MpcSettings(sqp_max_iter=1)
     d = _call(make_mpc("mpc-elliptical", s), 0.0, 2.5, 0.0, 0.0, (40.0, 2.5, 20.0))
@@ -487,6 +563,15 @@ def test_the_edges_of_the_settings_are_accepted():
     MpcSettings(y_min=None, y_max=None, y_ref=-1.0, solver="bonmin").validate()
 
 
+def test_the_defaults_not_shown_in_fig_10():
+    s = MpcSettings()
+    assert (s.R, s.period, s.r_last, s.qp_iter_limit, s.solver, s.rebuild) == (
+        0.0, None, 1e-4, 1000, "daqp", False)
+    assert (s.friction, s.x_s, s.gamma1, s.sqp_max_iter, s.sqp_tol) == (0.8, None, None, 50, 1e-9)
+    assert MpcSettings.lane_change().q == 1.0 and MpcSettings.lane_change().R == 0.0
+    MpcSettings(N=1, qp_iter_limit=1, sqp_max_iter=1).validate()
+
+
 def test_derived_settings():
     assert OcpSettings(T=0.2).call_period == 0.2 and OcpSettings(period=0.05).call_period == 0.05
     assert KeepOutSettings(gamma1=3.0).gamma1_value == 3.0
@@ -525,3 +610,6 @@ def test_make_mpc_refuses_what_it_cannot_build_in_one_line():
     with pytest.raises(ScenarioError, match="^mpc setting N = 0: "):
         make_mpc("mpc", MpcSettings(N=0))
     assert make_mpc("mpc").settings == OcpSettings()
+    # through CasADi: the straight edge is 90 degrees whatever slope_deg says
+    assert make_mpc("mpc-straight", MpcSettings(solver="ipopt", slope_deg=30.0)).slope_deg == 90.0
+    assert make_mpc("mpc-sloped", MpcSettings(solver="ipopt", slope_deg=30.0)).slope_deg == 30.0
