@@ -319,3 +319,53 @@ def test_parameter_tables_name_their_model_by_default():
     assert LeadVehicle.from_parameters(None, 0.01).name == "lead"
     # any positive wheelbase is a bicycle (a model car's 0.3 m too)
     assert KinematicBicycle({"l": 0.3}).params.l == 0.3
+
+
+def test_a_dynamic_state_that_becomes_infinite_is_a_run_error_and_is_not_kept():
+    plant = DynamicSingleTrack({"v": 1e308}, name="ego")  # x overflows in the first step
+    plant.set_inputs(np.array([0.1]))
+    before = plant.get_outputs().tolist()
+    with pytest.raises(RunError, match=r"^ego: step failed at t = 0.5 s: state became non-finite "
+                                       r"\(x=inf, y=2.5, theta=\S+, beta=\S+, r=\S+, "
+                                       r"delta=0.1\)$"):
+        plant.do_step(0.5, 0.01)
+    assert plant.get_outputs().tolist() == before and plant.time == 0.0
+
+
+def test_the_lead_cars_outputs_for_many_steps_at_once_are_its_steps_bit_for_bit():
+    lead = LeadVehicle(x0=10.0, v=20.0, y0=2.5, brake_at=1.0, decel=4.0, min_speed=8.0,
+                       lane_change_at=0.5, lane_change_y=6.5, lane_change_duration=2.0)
+    dt = 0.01
+    starts = dt * np.arange(600)
+    rows = lead.outputs_after_steps(starts, dt)
+    stepped = []
+    for t in starts:
+        lead.do_step(float(t), dt)
+        stepped.append(lead.get_outputs())
+    np.testing.assert_array_equal(rows, np.array(stepped))
+    # and the closed form: at t = 2 (1 s braking) x = 10 + 20 + 20 - 2, v = 16; half-way
+    # through the lane change at t = 1.5: y = 4.5; from t = 4 on 8 m/s, 3.5 s later 6.5
+    at = {round(float(t + dt), 6): r for t, r in zip(starts, rows)}
+    assert at[2.0].tolist() == pytest.approx([48.0, 2.5 + 4.0 * 0.5 * (1 - math.cos(0.75 * math.pi)),
+                                              16.0])
+    assert at[1.5][1] == pytest.approx(4.5)
+    assert at[6.0].tolist() == pytest.approx([10 + 20 + 20 * 3 - 0.5 * 4 * 9 + 8 * 2, 6.5, 8.0])
+    # no braking below the minimum speed, none before brake_at, none without it
+    assert LeadVehicle(v=5.0, brake_at=0.0, decel=4.0, min_speed=8.0).outputs_after_steps(
+        np.array([0.0, 1.0]), 1.0).tolist() == [[55.0, 2.5, 5.0], [60.0, 2.5, 5.0]]
+    plain = LeadVehicle(x0=0.0, v=10.0, y0=1.0).outputs_after_steps(np.array([0.0, 0.5]), 0.5)
+    assert plain.tolist() == [[5.0, 1.0, 10.0], [10.0, 1.0, 10.0]]
+    early = LeadVehicle(x0=0.0, v=10.0, brake_at=5.0, decel=1.0, lane_change_at=5.0,
+                        lane_change_y=9.0)
+    assert early.outputs_after_steps(np.array([0.0, 4.0]), 1.0).tolist() == [
+        [10.0, 2.5, 10.0], [50.0, 2.5, 10.0]]
+
+
+def test_the_lead_cars_outputs_at_once_are_none_where_a_step_would_raise():
+    assert LeadVehicle(brake_at=1.0, decel=0.0).outputs_after_steps(np.array([0.0, 1.0]), 0.5) \
+        is None
+    assert LeadVehicle(lane_change_at=0.5, lane_change_duration=0.0).outputs_after_steps(
+        np.array([0.0, 1.0]), 0.5) is None
+    # before the event the zero duration or deceleration does not matter
+    ok = LeadVehicle(brake_at=5.0, decel=0.0, lane_change_at=5.0, lane_change_duration=0.0)
+    assert ok.outputs_after_steps(np.array([0.0]), 1.0).tolist() == [[70.0, 2.5, 20.0]]
