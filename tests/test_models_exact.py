@@ -369,3 +369,30 @@ def test_the_lead_cars_outputs_at_once_are_none_where_a_step_would_raise():
     # before the event the zero duration or deceleration does not matter
     ok = LeadVehicle(brake_at=5.0, decel=0.0, lane_change_at=5.0, lane_change_duration=0.0)
     assert ok.outputs_after_steps(np.array([0.0]), 1.0).tolist() == [[70.0, 2.5, 20.0]]
+
+
+@pytest.mark.parametrize("values, message", [
+    *[({name: math.inf}, f"parameter {name} must be finite, got inf")
+      for name in ("v", "E", "x0", "y0", "psi0")],
+    *[({name: bad}, f"parameter {name} must be finite and > 0, got {float(bad)}")
+      for name in ("m", "Iz", "lf", "lr", "B", "C", "g", "integration_step")
+      for bad in (0.0, math.nan)],
+    ({"mu": -0.1}, "parameter mu must be finite and >= 0, got -0.1"),
+    ({"mu": math.inf}, "parameter mu must be finite and >= 0, got inf"),
+    ({"v_kinematic": -1.0}, "parameter v_kinematic must be finite and >= 0, got -1.0"),
+    ({"v_kinematic": math.nan}, "parameter v_kinematic must be finite and >= 0, got nan"),
+    ({"v": 0.0, "v_kinematic": 0.0}, "parameter v = 0 with v_kinematic = 0: the tyre equations "
+     "divide by v; use v_kinematic > 0 (the kinematic model below it)"),
+    ({"fail_at_time": math.nan}, "parameter fail_at_time must not be NaN"),
+])
+def test_bad_dynamic_parameters_are_one_line_naming_the_parameter(values, message):
+    with pytest.raises(ScenarioError) as caught:
+        DynamicSingleTrack(values, name="ego")
+    assert str(caught.value) == f"ego (dynamic-single-track): {message}"
+
+
+def test_the_edges_of_the_dynamic_parameters_are_accepted():
+    plant = DynamicSingleTrack({"mu": 0.0, "v_kinematic": 0.0, "v": 5.0, "fail_at_time": -1.0})
+    assert plant.params.mu == 0.0 and not plant.params.kinematic
+    assert DynamicSingleTrack({"v": 0.0}).params.kinematic  # v below v_kinematic = 1
+    assert DynamicSingleTrack({"v": 1.0}).params.kinematic is False  # v = v_kinematic: tyres
