@@ -613,3 +613,12 @@ def test_make_mpc_refuses_what_it_cannot_build_in_one_line():
     # through CasADi: the straight edge is 90 degrees whatever slope_deg says
     assert make_mpc("mpc-straight", MpcSettings(solver="ipopt", slope_deg=30.0)).slope_deg == 90.0
     assert make_mpc("mpc-sloped", MpcSettings(solver="ipopt", slope_deg=30.0)).slope_deg == 30.0
+
+
+@pytest.mark.parametrize("name", ["mpc-straight", "mpc-elliptical"])
+def test_a_solve_stopped_at_its_iteration_limit_reports_the_work_done(name):
+    d = _call(make_mpc(name, MpcSettings(qp_iter_limit=1)), 0.0, 2.5, 0.0, 0.0, (40.0, 2.5, 20.0))
+    assert d.status == "fallback-hold:iteration_limit"
+    assert d.scalars["iterations"] == 1.0 and d.scalars["solve_time"] > 0.0
+    assert d.scalars.get("qp_solves", 1.0) == 1.0
+    assert ("qp_solves" in d.scalars) == (name == "mpc-elliptical")
