@@ -292,8 +292,12 @@ def test_the_registry_constructor_keeps_name_period_and_parameters(cls, model):
     plant.set_inputs(np.array([0.0]))
     plant.do_step(0.0, 0.02)
     assert plant.time == pytest.approx(0.02) and plant.get_outputs()[0] == pytest.approx(3.24)
+    plant.set_inputs(np.array([0.2]))
     plant.reset()
     assert plant.time == 0.0 and plant.get_outputs()[0] == 3.0
+    plant.do_step(0.0, 0.02)  # reset forgets the wheel angle: straight ahead
+    assert plant.get_outputs()[1:3].tolist() == [2.5, 0.0]
+    plant.reset()
     with pytest.raises(ScenarioError, match=rf"^ego \({model}\): unknown parameter 'speed'"):
         cls.from_parameters({"speed": 1.0}, 0.02, "ego")
     # a step needing too many substeps, and an injected failure, name the plant and the time
