@@ -321,6 +321,14 @@ def test_parameter_tables_name_their_model_by_default():
         DynamicSingleTrackParameters.from_mapping({"speed": 1.0})
     assert str(caught.value).startswith("dynamic-single-track: unknown parameter 'speed'")
     assert LeadVehicle.from_parameters(None, 0.01).name == "lead"
+    assert KinematicBicycle().name == "plant" and DynamicSingleTrack().name == "plant"
+    with pytest.raises(ScenarioError) as caught:
+        DynamicSingleTrackParameters.from_mapping({"m": 0.0})
+    assert str(caught.value) == "dynamic-single-track: parameter m must be finite and > 0, got 0.0"
+    with pytest.raises(ScenarioError) as caught:
+        BicycleParameters.from_mapping({"l": 0.0})
+    assert str(caught.value) == ("kinematic-bicycle: parameter l must be a finite length > 0, "
+                                 "got 0.0")
     # any positive wheelbase is a bicycle (a model car's 0.3 m too)
     assert KinematicBicycle({"l": 0.3}).params.l == 0.3
 
@@ -347,6 +355,13 @@ def test_the_lead_cars_outputs_for_many_steps_at_once_are_its_steps_bit_for_bit(
         lead.do_step(float(t), dt)
         stepped.append(lead.get_outputs())
     np.testing.assert_array_equal(rows, np.array(stepped))
+    # already at the minimum speed: braking does nothing, to the last bit
+    cruise = LeadVehicle(x0=50.0, v=20.0, brake_at=0.37, decel=4.0, min_speed=20.0)
+    stepped = []
+    for t in starts:
+        cruise.do_step(float(t), dt)
+        stepped.append(cruise.get_outputs())
+    np.testing.assert_array_equal(cruise.outputs_after_steps(starts, dt), np.array(stepped))
     # and the closed form: at t = 2 (1 s braking) x = 10 + 20 + 20 - 2, v = 16; half-way
     # through the lane change at t = 1.5: y = 4.5; from t = 4 on 8 m/s, 3.5 s later 6.5
     at = {round(float(t + dt), 6): r for t, r in zip(starts, rows)}
