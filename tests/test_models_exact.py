@@ -355,13 +355,14 @@ def test_the_lead_cars_outputs_for_many_steps_at_once_are_its_steps_bit_for_bit(
         lead.do_step(float(t), dt)
         stepped.append(lead.get_outputs())
     np.testing.assert_array_equal(rows, np.array(stepped))
-    # already at the minimum speed: braking does nothing, to the last bit
-    cruise = LeadVehicle(x0=50.0, v=20.0, brake_at=0.37, decel=4.0, min_speed=20.0)
-    stepped = []
-    for t in starts:
-        cruise.do_step(float(t), dt)
-        stepped.append(cruise.get_outputs())
-    np.testing.assert_array_equal(cruise.outputs_after_steps(starts, dt), np.array(stepped))
+    # braking from any time, and already at the minimum speed (braking does nothing), to the bit
+    for min_speed in (8.0, 20.0):
+        other = LeadVehicle(x0=50.0, v=20.0, brake_at=0.37, decel=4.0, min_speed=min_speed)
+        stepped = []
+        for t in starts:
+            other.do_step(float(t), dt)
+            stepped.append(other.get_outputs())
+        np.testing.assert_array_equal(other.outputs_after_steps(starts, dt), np.array(stepped))
     # and the closed form: at t = 2 (1 s braking) x = 10 + 20 + 20 - 2, v = 16; half-way
     # through the lane change at t = 1.5: y = 4.5; from t = 4 on 8 m/s, 3.5 s later 6.5
     at = {round(float(t + dt), 6): r for t, r in zip(starts, rows)}
