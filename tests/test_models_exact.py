@@ -416,3 +416,14 @@ def test_the_edges_of_the_dynamic_parameters_are_accepted():
     assert plant.params.mu == 0.0 and not plant.params.kinematic
     assert DynamicSingleTrack({"v": 0.0}).params.kinematic  # v below v_kinematic = 1
     assert DynamicSingleTrack({"v": 1.0}).params.kinematic is False  # v = v_kinematic: tyres
+
+
+def test_the_lead_cars_defaults_and_its_checks_word_for_word():
+    lead = LeadVehicle()
+    assert (lead.x0, lead.y0, lead.v, lead.period, lead.name) == (50.0, 2.5, 20.0, 0.01, "lead")
+    assert (lead.brake_at, lead.decel, lead.min_speed) == (None, 0.0, 0.0)
+    assert (lead.lane_change_at, lead.lane_change_y, lead.lane_change_duration) == (None, 2.5, 1.0)
+    for key in ("x0", "y0", "v"):
+        with pytest.raises(ScenarioError) as caught:
+            LeadVehicle(**{key: math.nan}, name="car")
+        assert str(caught.value) == f"car (lead-vehicle): parameter {key} must be finite, got nan"
