@@ -254,6 +254,20 @@ def test_the_actuator_twin_is_a_plant_named_and_checked_as_its_fmu():
     assert (default.name, default.period) == ("actuator", 0.01)
     assert default.params == SteeringActuatorParameters(0.0, math.inf, math.inf, 0.0)
     assert SteeringActuatorParameters.from_mapping(None).y0 == 0.0
+    assert SteeringActuatorTwin.from_parameters(None, 0.02).name == "actuator"
+    with pytest.raises(ScenarioError) as caught:
+        SteeringActuatorParameters.from_mapping({"speed": 1.0})
+    assert str(caught.value).startswith("steering-actuator: unknown parameter 'speed'")
+    # reset forgets the command: without a new one the wheel stays where it starts
+    twin.set_inputs(np.array([0.3]))
+    twin.do_step(0.0, 0.01)
+    twin.reset()
+    twin.do_step(0.0, 0.01)
+    assert twin.get_outputs().tolist() == [0.0]
+    saturation = SteeringActuatorTwin({"y_max": 0.5})
+    saturation.set_inputs(np.array([0.3]))
+    saturation.reset()
+    assert saturation.get_outputs().tolist() == [0.0]
     twin.set_inputs(np.array([math.nan]))
     with pytest.raises(RunError) as caught:
         twin.do_step(0.25, 0.01)
@@ -267,6 +281,7 @@ def test_the_actuator_twin_is_a_plant_named_and_checked_as_its_fmu():
     ({"rate_max": 0}, "parameter rate_max must be > 0 (inf: no limit), got 0.0"),
     ({"rate_max": math.nan}, "parameter rate_max must be > 0 (inf: no limit), got nan"),
     ({"y_max": -0.1}, "parameter y_max must be > 0 (inf: no limit), got -0.1"),
+    ({"y_max": 0.0}, "parameter y_max must be > 0 (inf: no limit), got 0.0"),
     ({"y_max": math.nan}, "parameter y_max must be > 0 (inf: no limit), got nan"),
     ({"y0": 2, "y_max": 1}, "parameter y0 must be finite and within +-y_max, got 2.0"),
     ({"y0": -2, "y_max": 1}, "parameter y0 must be finite and within +-y_max, got -2.0"),
