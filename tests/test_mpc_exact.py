@@ -612,7 +612,8 @@ def test_make_mpc_refuses_what_it_cannot_build_in_one_line():
     assert make_mpc("mpc").settings == OcpSettings()
     # through CasADi: the straight edge is 90 degrees whatever slope_deg says
     assert make_mpc("mpc-straight", MpcSettings(solver="ipopt", slope_deg=30.0)).slope_deg == 90.0
-    assert make_mpc("mpc-sloped", MpcSettings(solver="ipopt", slope_deg=30.0)).slope_deg == 30.0
+    sloped = make_mpc("mpc-sloped", MpcSettings(solver="ipopt", slope_deg=30.0))
+    assert (sloped.name, sloped.slope_deg) == ("mpc-sloped", 30.0)
 
 
 @pytest.mark.parametrize("name", ["mpc-straight", "mpc-elliptical"])
