@@ -392,6 +392,7 @@ def test_allowed_modes_follow_eq_20_by_hand():
     # (alongside) phi1 <= x <= phi1 + c, mode 3 (ahead) phi2 <= x <= phi1 + c
     xk = np.array([-61.0, -40.5, -40.0, 0.0, 40.0, 50.0, 60.0, 140.0, 140.5])
     out = allowed_modes(xk, np.full(9, 50.0), 10.0, 100.0)
+    assert out.shape == (3, 9) and out.dtype == bool
     assert out[0].tolist() == [False, False, True, True, True, False, False, False, False]
     assert out[1].tolist() == [False, False, False, False, True, True, True, True, False]
     assert out[2].tolist() == [False, False, False, False, False, False, True, True, False]
