@@ -624,3 +624,11 @@ def test_a_solve_stopped_at_its_iteration_limit_reports_the_work_done(name):
     assert d.scalars["iterations"] == 1.0 and d.scalars["solve_time"] > 0.0
     assert d.scalars.get("qp_solves", 1.0) == 1.0
     assert ("qp_solves" in d.scalars) == (name == "mpc-elliptical")
+
+
+def test_without_road_bounds_the_elliptical_plan_passes_on_the_egos_side():
+    s = MpcSettings(y_min=None, y_max=None, y_ref=2.5)
+    for y0, sign in ((2.6, 1.0), (2.4, -1.0)):
+        d = _call(make_mpc("mpc-elliptical", s), 0.0, y0, 0.0, 0.0, (40.0, 2.5, 20.0))
+        assert d.status in ("ok", "slack")
+        assert sign * (d.arrays["prediction"][8, 2] - 2.5) > 1.0
