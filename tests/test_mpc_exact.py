@@ -632,3 +632,25 @@ def test_without_road_bounds_the_elliptical_plan_passes_on_the_egos_side():
         d = _call(make_mpc("mpc-elliptical", s), 0.0, y0, 0.0, 0.0, (40.0, 2.5, 20.0))
         assert d.status in ("ok", "slack")
         assert sign * (d.arrays["prediction"][8, 2] - 2.5) > 1.0
+
+
+@pytest.mark.parametrize("name", ["mpc-elliptical", "mpc-mixed-integer", "mpc-sloped"])
+def test_the_prediction_and_cost_with_an_input_weight_are_eq_10_and_11(name):
+    s = MpcSettings(R=2.0, theta_max=0.01)
+    prob = ref.Problem(0.0, 7.0, 0.01, 0.02, (40.0, 2.5, 20.0))  # beside the lead, left lane
+    d = _call(make_mpc(name, s), prob.x, prob.y, prob.theta, prob.delta_applied, prob.lead)
+    u = d.arrays["plan"]
+    z = _eq10(s.N, s.T, s.v, s.l, (0.0, 7.0, 0.01), u)
+    np.testing.assert_allclose(d.arrays["prediction"][1:, 1:], z, atol=1e-12)
+    y, th = z[:, 1], z[:, 2]
+    box = (np.maximum(y - 8.5, 0) + np.maximum(1.5 - y, 0), np.maximum(np.abs(th) - 0.01, 0))
+    track = np.sum((y - 2.5) ** 2) + 2.0 * np.sum(u**2) + 1e5 * sum(np.sum(b**2) for b in box)
+    assert d.scalars["cost"] >= track * (1 - 1e-12)  # plus the keep-out slacks, if any
+    if name == "mpc-elliptical":
+        r = ref.solve_nlp(name, s, prob, u_guess=u)
+        assert r.success and d.scalars["cost"] == pytest.approx(r.cost, rel=1e-6, abs=1e-6)
+    elif name == "mpc-sloped":  # (the mixed-integer QP shares this code path)
+        r = ref.solve_qp(name, s, prob)
+        assert d.scalars["cost"] == pytest.approx(r.cost, rel=1e-7, abs=1e-7)
+    calm = _call(make_mpc(name, MpcSettings(y_ref=7.5)), 0.0, 7.5, 0.0, 0.0, (40.0, 2.5, 20.0))
+    assert calm.status == "ok" and calm.scalars["max_slack"] == 0.0
