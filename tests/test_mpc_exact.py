@@ -379,6 +379,7 @@ def test_the_dynamic_keep_out_picture_and_bound():
 
 def test_profile_arrays_mark_absent_bounds_nan():
     out = profile_arrays(np.array([1.0, 2.0, 3.0]), np.array([5.0, -INF, -INF / 2]))
+    assert out.shape == (3, 2)  # rows (x, bound), as the recorder draws them
     assert out[:, 0].tolist() == [1.0, 2.0, 3.0]
     assert out[0, 1] == 5.0 and np.isnan(out[1:, 1]).all()
     assert ellipse_polygon(0.0, 0.0, 1.0, 1.0).shape == (49, 2)  # 48 sides, closed
