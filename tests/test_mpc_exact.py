@@ -208,6 +208,8 @@ def test_the_reported_cost_and_slack_are_eq_15_at_the_plan():
     assert d.scalars["cost"] == pytest.approx(cost, rel=1e-9)
     assert d.scalars["max_slack"] == pytest.approx(slacks.max(), rel=1e-9)
     assert slacks.max() > SLACK_REPORT and d.status == "slack"
+    assert d.scalars["solve_time"] > 0.0 and d.scalars["iterations"] >= 1.0  # DAQP's own
+    assert d.scalars["step_time"] > d.scalars["solve_time"] and "qp_fval" in d.scalars
     np.testing.assert_allclose(d.arrays["prediction"][1:, 1:], z, atol=1e-12)
 
 
