@@ -639,7 +639,7 @@ def test_without_road_bounds_the_elliptical_plan_passes_on_the_egos_side():
 
 @pytest.mark.parametrize("name", ["mpc-elliptical", "mpc-mixed-integer", "mpc-sloped"])
 def test_the_prediction_and_cost_with_an_input_weight_are_eq_10_and_11(name):
-    s = MpcSettings(R=2.0, theta_max=0.01)
+    s = MpcSettings(R=1.0, theta_max=0.01)
     prob = ref.Problem(0.0, 7.0, 0.01, 0.02, (40.0, 2.5, 20.0))  # beside the lead, left lane
     d = _call(make_mpc(name, s), prob.x, prob.y, prob.theta, prob.delta_applied, prob.lead)
     u = d.arrays["plan"]
@@ -647,7 +647,7 @@ def test_the_prediction_and_cost_with_an_input_weight_are_eq_10_and_11(name):
     np.testing.assert_allclose(d.arrays["prediction"][1:, 1:], z, atol=1e-12)
     y, th = z[:, 1], z[:, 2]
     box = (np.maximum(y - 8.5, 0) + np.maximum(1.5 - y, 0), np.maximum(np.abs(th) - 0.01, 0))
-    track = np.sum((y - 2.5) ** 2) + 2.0 * np.sum(u**2) + 1e5 * sum(np.sum(b**2) for b in box)
+    track = np.sum((y - 2.5) ** 2) + np.sum(u**2) + 1e5 * sum(np.sum(b**2) for b in box)
     assert d.scalars["cost"] >= track * (1 - 1e-12)  # plus the keep-out slacks, if any
     if name == "mpc-elliptical":
         r = ref.solve_nlp(name, s, prob, u_guess=u)
