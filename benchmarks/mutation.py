@@ -182,8 +182,11 @@ def run_group(group: Group, deadline: float, retest: bool, niceness: int) -> Non
     if retest:
         # New tests are unknown to the recorded coverage: collect it again, re-run survivors.
         (workdir / "mutants" / "mutmut-stats.json").unlink(missing_ok=True)
+        # Those judged equivalent cannot be killed: re-running them costs their whole tests.
+        known = _equivalents()
         names = [n for n, c in _exit_codes(workdir).items()
-                 if _status(c) in ("survived", "no tests")]
+                 if _status(c) in ("survived", "no tests")
+                 and not _equivalent_reason(_survivor(group, workdir, n, _status(c)), known)]
         if not names:
             return
     start = time.monotonic()
@@ -215,6 +218,12 @@ def _diff(workdir: Path, name: str) -> tuple[str, str, str]:
     removed = "\n".join(l[1:] for l in lines if l.startswith("-") and not l.startswith("---"))
     added = "\n".join(l[1:] for l in lines if l.startswith("+") and not l.startswith("+++"))
     return path, removed, added
+
+
+def _survivor(group: Group, workdir: Path, name: str, status: str) -> Survivor:
+    path, removed, added = _diff(workdir, name)
+    return Survivor(group.name, name, path, _line_of(ROOT / path, name, removed), removed, added,
+                    status)
 
 
 def _line_of(path: Path, name: str, removed: str) -> int:
@@ -283,9 +292,7 @@ def report() -> None:
         for name, code in sorted(codes.items()):
             status = _status(code)
             if status in ("survived", "no tests", "suspicious", "skipped"):
-                path, removed, added = _diff(workdir, name)
-                s = Survivor(group.name, name, path, _line_of(ROOT / path, name, removed),
-                             removed, added, status)
+                s = _survivor(group, workdir, name, status)
                 s.reason = _equivalent_reason(s, known)
                 if s.reason:
                     status = "equivalent"
@@ -346,7 +353,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget", type=float, default=4 * 3600,
                         help="wall-clock seconds for this invocation (default 4 h)")
     parser.add_argument("--retest", action="store_true",
-                        help="re-run only the survivors (after adding tests)")
+                        help="re-run only the survivors not listed as equivalent (after adding "
+                             "tests)")
     parser.add_argument("--nice", type=int, default=10, help="niceness of mutmut (default 10)")
     parser.add_argument("--report", action="store_true", help="only rewrite the results")
     args = parser.parse_args(argv)
