@@ -657,3 +657,19 @@ def test_the_prediction_and_cost_with_an_input_weight_are_eq_10_and_11(name):
         assert d.scalars["cost"] == pytest.approx(r.cost, rel=1e-7, abs=1e-7)
     calm = _call(make_mpc(name, MpcSettings(y_ref=7.5)), 0.0, 7.5, 0.0, 0.0, (40.0, 2.5, 20.0))
     assert calm.status == "ok" and calm.scalars["max_slack"] == 0.0
+
+
+def test_the_elliptical_cost_is_eq_15_with_the_input_weight_at_its_plan():
+    s = MpcSettings(R=50.0)
+    d = _call(make_mpc("mpc-elliptical", s), 0.0, 2.5, 0.0, 0.0, (60.0, 2.5, 20.0))
+    u = d.arrays["plan"]
+    z = _eq10(s.N, s.T, s.v, s.l, (0.0, 2.5, 0.0), u)
+    x, y, th = z.T
+    dx = (x - (60.0 + 20.0 * s.T * np.arange(1, s.N + 1))) / s.x_safety
+    slacks = np.concatenate([np.maximum(y - 8.5, 0) + np.maximum(1.5 - y, 0),
+                             np.maximum(np.abs(th) - math.pi / 4, 0),
+                             np.maximum(1.0 - dx**2 - ((y - 2.5) / 4.5) ** 2, 0)])
+    cost = np.sum((y - 2.5) ** 2) + 50.0 * np.sum(u**2) + 1e5 * np.sum(slacks**2)
+    assert 50.0 * np.sum(u**2) > 1e-5 * cost  # far above the tolerance below
+    assert d.scalars["cost"] == pytest.approx(cost, rel=1e-9)
+    assert d.scalars["max_slack"] == pytest.approx(slacks.max(), rel=1e-9, abs=1e-15)
