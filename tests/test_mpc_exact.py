@@ -11,6 +11,7 @@ and every settings error word for word. Fast: the whole file runs in a few secon
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -673,3 +674,20 @@ def test_the_elliptical_cost_is_eq_15_with_the_input_weight_at_its_plan():
     assert 50.0 * np.sum(u**2) > 1e-5 * cost  # far above the tolerance below
     assert d.scalars["cost"] == pytest.approx(cost, rel=1e-9)
     assert d.scalars["max_slack"] == pytest.approx(slacks.max(), rel=1e-9, abs=1e-15)
+
+
+def test_an_overflow_is_a_failed_call_not_a_warning():
+    block = make_mpc("mpc", MpcSettings())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning would surface as an error status
+        block.step(0.0, np.array([0.0, 1e308, 0.0, 0.0]))
+    assert block.diagnostics.status == "fallback-hold:non_finite"
+
+
+def test_a_keep_out_mpc_called_without_the_lead_columns_plans_without_a_lead():
+    s = MpcSettings()
+    block = make_mpc("mpc-straight", s)
+    block.step(0.0, np.array([0.0, 3.5, 0.02, 0.01]))
+    plain = _call(make_mpc("mpc", s), 0.0, 3.5, 0.02, 0.01)
+    assert block.diagnostics.status == "ok"
+    np.testing.assert_allclose(block.diagnostics.arrays["plan"], plain.arrays["plan"], atol=1e-9)
