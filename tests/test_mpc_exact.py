@@ -11,6 +11,7 @@ and every settings error word for word. Fast: the whole file runs in a few secon
 from __future__ import annotations
 
 import math
+import time
 import warnings
 
 import numpy as np
@@ -197,7 +198,9 @@ def test_the_plan_is_the_references_optimum_under_each_limit(name, changes):
 def test_the_reported_cost_and_slack_are_eq_15_at_the_plan():
     s = MpcSettings(N=6, R=0.3, theta_max=0.01, y_max=4.0)
     block = make_mpc("mpc-straight", s)
+    before = time.perf_counter()
     d = _call(block, 0.0, 3.9, 0.05, 0.0, (20.0, 2.5, 20.0))
+    took = time.perf_counter() - before
     u = d.arrays["plan"]
     z = _eq10(6, s.T, s.v, s.l, (0.0, 3.9, 0.05), u)
     y, th = z[:, 1], z[:, 2]
@@ -210,7 +213,7 @@ def test_the_reported_cost_and_slack_are_eq_15_at_the_plan():
     assert d.scalars["max_slack"] == pytest.approx(slacks.max(), rel=1e-9)
     assert slacks.max() > SLACK_REPORT and d.status == "slack"
     assert d.scalars["solve_time"] > 0.0 and d.scalars["iterations"] >= 1.0  # DAQP's own
-    assert d.scalars["step_time"] > d.scalars["solve_time"] and "qp_fval" in d.scalars
+    assert took > d.scalars["step_time"] > d.scalars["solve_time"] and "qp_fval" in d.scalars
     np.testing.assert_allclose(d.arrays["prediction"][1:, 1:], z, atol=1e-12)
 
 
