@@ -342,6 +342,9 @@ def test_an_old_daqp_is_named_with_the_version_to_install(monkeypatch):
         block.qp.setup()
     assert str(caught.value) == ("mpc: daqp 0.5.1 lacks per-constraint soft weights "
                                  "(daqp.Model.soft_weights): pip install 'daqp>=0.11'")
+    monkeypatch.setattr(qp_module, "daqp", object())  # not even a version
+    with pytest.raises(ScenarioError, match=r"^mpc: daqp \(unknown version\) lacks "):
+        block.qp.setup()
 
 
 def test_a_failing_diagnostic_is_reported_and_the_command_still_applied(monkeypatch):
