@@ -66,9 +66,17 @@ GROUPS: tuple[Group, ...] = (
     Group("config", ("testbench/config/scenario.py", "testbench/core/tables.py"),
           ("tests/test_config_exact.py", "tests/test_scenario.py", "tests/test_bad_scenarios.py",
            "tests/test_fuzz.py")),
-    Group("mpc", ("controllers/mpc/*.py",),
-          ("tests/test_mpc_qp.py", "tests/test_mpc_settings.py", "tests/test_mpc_elliptical.py",
-           "tests/test_mpc_fallback.py", "tests/test_mpc_closed_loop.py", "tests/test_golden.py")),
+    # The DAQP formulations and their settings; casadi_solvers.py (1047 mutants, reached only
+    # by the slow ipopt/bonmin tests) is left out. Exact tests against hand values and the
+    # uncondensed reference (tests/oracles), plus the bit-identical goldens.
+    Group("mpc", ("controllers/mpc/qp.py", "controllers/mpc/elliptical.py",
+                  "controllers/mpc/mixed_integer.py", "controllers/mpc/prediction.py",
+                  "controllers/mpc/ocp.py", "controllers/mpc/dynamic.py",
+                  "controllers/mpc/lane_change.py", "controllers/mpc/settings.py",
+                  "controllers/mpc/__init__.py"),
+          ("tests/test_mpc_exact.py", "tests/test_mpc_qp.py", "tests/test_mpc_settings.py",
+           "tests/test_mpc_elliptical.py", "tests/test_mpc_fallback.py", "tests/test_golden.py",
+           "tests/test_diagnostic_arrays.py")),
     Group("binding", ("testbench/fmi/binding.py", "testbench/assembly/plant_roles.py"),
           ("tests/test_binding_exact.py", "tests/test_fmu_plant.py", "tests/test_ssp.py",
            "tests/test_system.py", "tests/test_run.py")),
@@ -176,8 +184,11 @@ def run_group(group: Group, deadline: float, retest: bool, niceness: int) -> Non
     if retest:
         # New tests are unknown to the recorded coverage: collect it again, re-run survivors.
         (workdir / "mutants" / "mutmut-stats.json").unlink(missing_ok=True)
+        # Those judged equivalent cannot be killed: re-running them costs their whole tests.
+        known = _equivalents()
         names = [n for n, c in _exit_codes(workdir).items()
-                 if _status(c) in ("survived", "no tests")]
+                 if _status(c) in ("survived", "no tests")
+                 and not _equivalent_reason(_survivor(group, workdir, n, _status(c)), known)]
         if not names:
             return
     start = time.monotonic()
@@ -209,6 +220,12 @@ def _diff(workdir: Path, name: str) -> tuple[str, str, str]:
     removed = "\n".join(l[1:] for l in lines if l.startswith("-") and not l.startswith("---"))
     added = "\n".join(l[1:] for l in lines if l.startswith("+") and not l.startswith("+++"))
     return path, removed, added
+
+
+def _survivor(group: Group, workdir: Path, name: str, status: str) -> Survivor:
+    path, removed, added = _diff(workdir, name)
+    return Survivor(group.name, name, path, _line_of(ROOT / path, name, removed), removed, added,
+                    status)
 
 
 def _line_of(path: Path, name: str, removed: str) -> int:
@@ -277,9 +294,7 @@ def report() -> None:
         for name, code in sorted(codes.items()):
             status = _status(code)
             if status in ("survived", "no tests", "suspicious", "skipped"):
-                path, removed, added = _diff(workdir, name)
-                s = Survivor(group.name, name, path, _line_of(ROOT / path, name, removed),
-                             removed, added, status)
+                s = _survivor(group, workdir, name, status)
                 s.reason = _equivalent_reason(s, known)
                 if s.reason:
                     status = "equivalent"
@@ -340,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget", type=float, default=4 * 3600,
                         help="wall-clock seconds for this invocation (default 4 h)")
     parser.add_argument("--retest", action="store_true",
-                        help="re-run only the survivors (after adding tests)")
+                        help="re-run only the survivors not listed as equivalent (after adding "
+                             "tests)")
     parser.add_argument("--nice", type=int, default=10, help="niceness of mutmut (default 10)")
     parser.add_argument("--report", action="store_true", help="only rewrite the results")
     args = parser.parse_args(argv)
