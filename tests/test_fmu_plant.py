@@ -289,13 +289,16 @@ def test_the_fmu_classes_declare_every_function_as_fmpy_does(fmus, version, tmp_
 
 
 def test_a_builtin_build_is_extracted_once_and_two_live_instances_keep_their_own_state(
-        monkeypatch):
+        monkeypatch, tmp_path):
     """``testbench.fmi.unpacked``: a built-in build's files are kept beside it for the next
     instance (no extraction then), but two instances alive at once in one process must not
-    share one loaded library (its static state): the second gets its own copy."""
+    share one loaded library (its static state): the second gets its own copy. A cache of
+    its own: an instance an earlier test of this process keeps alive (a plant pool's) would
+    hold the shared cache's kept folder, and rightly send this test's first to a copy."""
     from testbench.fmi import unpacked
     from testbench.fmi.build import cached_fmu
 
+    monkeypatch.setenv("TESTBENCH_CACHE_DIR", str(tmp_path / "cache"))
     path = cached_fmu("kinematic-bicycle", 3)
     FmuPlant.open(path, _bicycle_options()).close()  # makes the kept folder if none yet
     kept = [path.with_name(path.name + ".files")]
@@ -304,10 +307,11 @@ def test_a_builtin_build_is_extracted_once_and_two_live_instances_keep_their_own
     def no_extraction(*args, **kwargs):
         raise AssertionError("extracted again")
 
+    real_extract = unpacked.extract
     monkeypatch.setattr(unpacked, "extract", no_extraction)
     first = FmuPlant.open(path, _bicycle_options())
     assert Path(first._tmpdir) == kept[0]
-    monkeypatch.undo()
+    monkeypatch.setattr(unpacked, "extract", real_extract)
     second = FmuPlant.open(path, _bicycle_options())
     assert Path(second._tmpdir) != kept[0] and Path(second._tmpdir).is_dir()
     for plant in (first, second):
