@@ -429,23 +429,28 @@ def test_live_mode_streams_to_a_viewer_and_still_writes_the_file(tmp_path):
         path = tmp_path / "live.rrd"
         info, _, _ = record(path, live=True, viewer_url=f"rerun+http://127.0.0.1:{port}/proxy")
         assert len(read_recording(path)["signals/y"][0]) == info.n_ticks + 1
-        while True:
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # no footer yet: the server is still writing
-                    got = read_recording(received).get("signals/y", ((),))[0]
-            except (OSError, ValueError, RuntimeError):  # mid-write; retry until the deadline
-                got = ()
-            if len(got) == info.n_ticks + 1:
-                break
-            assert time.monotonic() < deadline + 20, f"live server got {len(got)} rows"
-            time.sleep(0.2)
+        _wait_for_rows(received, info.n_ticks + 1, deadline + 20, "live server")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             assert [b.application_id for b in RrdReader(received).blueprints()] == [APP_ID]
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
+
+
+def _wait_for_rows(received: Path, rows: int, deadline: float, who: str) -> None:
+    """Until the server's file holds ``rows`` rows of ``signals/y`` (it writes as it gets)."""
+    while True:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # no footer yet: the server is still writing
+                got = read_recording(received).get("signals/y", ((),))[0]
+        except (OSError, ValueError, RuntimeError):  # mid-write; retry until the deadline
+            got = ()
+        if len(got) == rows:
+            return
+        assert time.monotonic() < deadline, f"{who} got {len(got)} rows"
+        time.sleep(0.2)
 
 
 def test_live_mode_without_a_url_streams_to_the_viewer_on_rerun_s_port(tmp_path):
@@ -461,17 +466,7 @@ def test_live_mode_without_a_url_streams_to_the_viewer_on_rerun_s_port(tmp_path)
     server, _ = _start_grpc_server(received, deadline, fixed=VIEWER_PORT)
     try:
         info, _, _ = record(None, live=True)
-        while True:
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # no footer yet: the server is still writing
-                    got = read_recording(received).get("signals/y", ((),))[0]
-            except (OSError, ValueError, RuntimeError):  # mid-write; retry until the deadline
-                got = ()
-            if len(got) == info.n_ticks + 1:
-                break
-            assert time.monotonic() < deadline + 20, f"the viewer's port got {len(got)} rows"
-            time.sleep(0.2)
+        _wait_for_rows(received, info.n_ticks + 1, deadline + 20, "the viewer's port")
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)

@@ -18,7 +18,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from testbench.core.errors import ModelError
@@ -45,7 +45,7 @@ SHLIB_SUFFIX = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
 """A shared library's file name ending on this platform."""
 
 _STAMPS_KEPT = 16
-"""Stamps kept per source: the checkouts sharing the cache each keep theirs."""
+"""Stamps kept per stamps file: the checkouts sharing the cache each keep theirs."""
 
 _DIGESTS: dict[str, str] = {}
 """Digests by stamp, in this process."""
@@ -60,30 +60,37 @@ def source_digest(source: Path, flags: Sequence[str]) -> str:
     return digest.hexdigest()[:16]
 
 
-def _known_digest(source: Path, flags: Sequence[str], stamps: Path) -> str:
-    """``source_digest``, remembered by the source's path and stat in this process and in
-    ``stamps`` for the next (written to a temporary file renamed into place)."""
-    stat = source.stat()
-    stamp = repr((str(source.resolve()), stat.st_mtime_ns, stat.st_size, tuple(flags),
-                  sys.platform, SHLIB_SUFFIX))
-    digest = _DIGESTS.get(stamp)
-    if digest is not None:
-        return digest
+def remembered(stamp: str, stamps: Path, memo: dict[str, str], compute: Callable[[], str]) -> str:
+    """``compute()``, remembered under ``stamp`` in this process (``memo``) and in the JSON
+    file ``stamps`` for the next (its last entries, written to a temporary file renamed into
+    place: sweep workers may write it at once). A stamp holds what the value depends on, a
+    file's stat for its contents, so an unchanged source is not read and hashed again."""
+    value = memo.get(stamp)
+    if value is not None:
+        return value
     known = None
     with contextlib.suppress(OSError, ValueError):
         known = json.loads(stamps.read_text())
     known = known if isinstance(known, dict) else {}
-    digest = known.get(stamp)
-    if not isinstance(digest, str):
-        digest = source_digest(source, flags)
+    value = known.get(stamp)
+    if not isinstance(value, str):
+        value = compute()
         kept = dict(list(known.items())[-(_STAMPS_KEPT - 1):])
         with contextlib.suppress(OSError):
             stamps.parent.mkdir(parents=True, exist_ok=True)
             temporary = stamps.with_name(f".{stamps.name}.{os.getpid()}")
-            temporary.write_text(json.dumps({**kept, stamp: digest}))
-            os.replace(temporary, stamps)  # atomic: sweep workers may write it at once
-    _DIGESTS[stamp] = digest
-    return digest
+            temporary.write_text(json.dumps({**kept, stamp: value}))
+            os.replace(temporary, stamps)
+    memo[stamp] = value
+    return value
+
+
+def _known_digest(source: Path, flags: Sequence[str], stamps: Path) -> str:
+    """``source_digest``, remembered by the source's path and stat."""
+    stat = source.stat()
+    stamp = repr((str(source.resolve()), stat.st_mtime_ns, stat.st_size, tuple(flags),
+                  sys.platform, SHLIB_SUFFIX))
+    return remembered(stamp, stamps, _DIGESTS, lambda: source_digest(source, flags))
 
 
 def cached_library(source: Path, flags: Sequence[str], timeout_s: float = 120.0) -> Path:

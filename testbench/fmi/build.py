@@ -16,7 +16,6 @@ the compiler from fusing multiply-adds, so the binary rounds exactly like the Py
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import re
 import shutil
@@ -33,7 +32,7 @@ from fmpy.model_description import read_build_description, read_model_descriptio
 
 import models
 from testbench.core.errors import ModelError, ScenarioError
-from testbench.core.native import cache_dir, find_c_compiler  # shared with the master's loop
+from testbench.core.native import cache_dir, find_c_compiler, remembered  # shared with the master's loop
 from testbench.core.suggest import did_you_mean
 from testbench.fmi.description import read_fmu, read_fmu_kept
 
@@ -180,35 +179,13 @@ def cached_fmu(model: str = "kinematic-bicycle", fmi_version: int = 3) -> Path:
     return target
 
 
-_STAMPS_KEPT = 16
-"""Stamps kept per model and FMI version: two checkouts (or a branch switched back and
-forth) sharing the cache each keep theirs, instead of hashing again at every turn."""
-
-
 def _known_hash(spec, fmi_version: int, stamps: Path) -> str:
     """The source hash (16 digits) of ``spec``'s build, remembered by the stat of its files
     in this process and in ``stamps`` for the next: hashing parses the model description
     and reads every source, 5-10 ms of a run's start and of every point of a sweep."""
     stamp = repr((_source_stamp(spec), fmi_version, _BUILD_FORMAT, CFLAGS, LIBS,
                   fmpy.__version__, sys.platform))
-    key = _HASHES.get(stamp)
-    if key is not None:
-        return key
-    known = None
-    with contextlib.suppress(OSError, ValueError):
-        known = json.loads(stamps.read_text())
-    known = known if isinstance(known, dict) else {}
-    key = known.get(stamp)
-    if not isinstance(key, str):
-        key = source_hash(spec.name, fmi_version)[:16]
-        kept = dict(list(known.items())[-(_STAMPS_KEPT - 1):])
-        with contextlib.suppress(OSError):
-            stamps.parent.mkdir(parents=True, exist_ok=True)
-            temporary = stamps.with_name(f".{stamps.name}.{os.getpid()}")
-            temporary.write_text(json.dumps({**kept, stamp: key}))
-            os.replace(temporary, stamps)  # atomic: sweep workers may write it at once
-    _HASHES[stamp] = key
-    return key
+    return remembered(stamp, stamps, _HASHES, lambda: source_hash(spec.name, fmi_version)[:16])
 
 
 def _require_compiler() -> str:
