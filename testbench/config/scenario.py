@@ -32,7 +32,7 @@ from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_fault
 from testbench.config.roles import VEHICLE_ROLES, check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
-from testbench.core.tables import apply_override, fill_dataclass, read_toml, set_value
+from testbench.core.tables import apply_override, as_float, fill_dataclass, read_toml, set_value
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 from testbench.requirements.requirement import Requirement, parse_requirements
@@ -268,11 +268,9 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
             raise ScenarioError(
                 f"{source}: plant.{key} = {value!r}: a model parameter must be a number"
             )
-        try:
-            float(value)
-        except OverflowError:  # an integer of hundreds of digits (TOML reads any)
+        if isinstance(value, int) and math.isinf(as_float(value)):
             raise ScenarioError(f"{source}: plant.{key} = {value!r}: too large for a float "
-                                f"(at most {sys.float_info.max:.3g})") from None
+                                f"(at most {sys.float_info.max:.3g})")
 
     raw_faults = data.pop("faults", [])
     raw_system = data.pop("system", None)

@@ -97,6 +97,15 @@ def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,
     return cls(**values)
 
 
+def as_float(value: int | float) -> float:
+    """``float(value)``, or inf for an integer beyond the float range (TOML reads integers of
+    any length: ``--set duration=1`` followed by 400 zeros)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
 def _coerce(value: Any, hint: Any, source: str, key: str) -> Any:
     """Check one value against a field's type hint (float takes ints; None where allowed)."""
     origin = typing.get_origin(hint)
@@ -118,10 +127,7 @@ def _coerce(value: Any, hint: Any, source: str, key: str) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{source}: {key} = {value!r}: expected a number")
-        try:
-            number = float(value)
-        except OverflowError:  # an integer of hundreds of digits (TOML reads any)
-            number = math.inf
+        number = as_float(value)
         if not math.isfinite(number):  # nan/inf would only fail later, mid-run, as exit 1
             raise ScenarioError(f"{source}: {key} = {value!r}: expected a finite number")
         return number
