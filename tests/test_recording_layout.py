@@ -16,6 +16,10 @@ import testbench
 from testbench.recording import read_recording
 
 
+MEASURED_TIMES = ("wall_time", "solve_time", "step_time", "build_time")
+"""The scalars a block's call measures on the clock (seconds), not computes."""
+
+
 @dataclass
 class View:
     name: str
@@ -137,7 +141,10 @@ def _view_id(path: Path, name: str) -> str:
 @pytest.mark.parametrize("run", ["mpc_run", "pid_run"])
 def test_every_controller_scalar_is_in_a_panel_of_one_scale(run, request):
     """No diagnostic is left out, and no panel puts a cost of ~5e6 beside an iteration count
-    or a slack in metres (the larger would flatten the others to a line at zero)."""
+    or a slack in metres (the larger would flatten the others to a line at zero). Measured
+    times are left out of the scale check: they share a panel by their unit (seconds, as the
+    next test asserts), and their size is the machine's (a call preempted on a loaded
+    machine took 20 ms beside the PID's 18 us)."""
     path = request.getfixturevalue(run)
     views, _ = read_layout(path)
     data = read_recording(path)
@@ -147,7 +154,8 @@ def test_every_controller_scalar_is_in_a_panel_of_one_scale(run, request):
     for view in series:
         paths = shown(view, scalars)
         seen.update(paths)
-        peaks = {p: np.nanmax(np.abs(data[p[1:]][1])) for p in paths}
+        peaks = {p: np.nanmax(np.abs(data[p[1:]][1])) for p in paths
+                 if p.rsplit("/", 1)[1] not in MEASURED_TIMES}
         sizes = [v for v in peaks.values() if v > 0 and np.isfinite(v)]
         if len(sizes) > 1:
             assert max(sizes) / min(sizes) < 1e3, (view.name, peaks)
