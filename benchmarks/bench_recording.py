@@ -29,31 +29,62 @@ The CPU figures (all threads, pair by pair) are the ones to read on a shared mac
 (``--keep-rrd``), in one process: the cost of a recording in a sweep. It runs the
 ``testbench`` that is imported, so ``PYTHONPATH=OTHER_CHECKOUT`` gives another checkout's.
 
+``--bound`` (issue 15, goal 3: can it be met with Rerun 0.41 at all?) takes every scalar
+series, map row and text today's recorder wrote for the real 12 s PID run (read back from
+its .rrd) and writes the same rows and values again in the cheapest forms Rerun offers,
+each a whole recording (stream, memory sink, name, its own layout, the data, the file),
+in the same interleaved rounds as Rerun's floor and today's recorder: (a) today's entities,
+(b) one entity per panel of the default layout (a multi-series ``Scalars`` batch per row,
+the names in a static ``SeriesLines``), (c) one entity per time grid (every tick; every
+controller call), its panels chosen by ``visible_series`` overrides in the layout, (d) one
+entity and one chunk for every scalar, each series a custom component (float64, then
+float32) that the layout's ``SeriesLines`` visualizers read by component mapping. (a)-(c)
+once building their Arrow columns from numpy in the timed part (what a recorder must do),
+once from ready columns; (d) from ready columns only: Rerun's cost alone. Every file is
+read back (``testbench.recording.reader`` and Rerun's ``RrdReader``) and checked value for
+value against the run.
+
     python benchmarks/bench_recording.py [-n 50] [--per-second] [--real [--vs /tmp/main]]
     python benchmarks/bench_recording.py --sweep [-n 60]
+    python benchmarks/bench_recording.py --bound [-n 30]
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import statistics
 import sys
 import tempfile
 import time
 import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
 import rerun as rr
+import rerun.blueprint as rrb
+from rerun.blueprint.encodings import ComponentSourceKind, VisualizerComponentMapping
+from rerun.chunk import RrdReader
 
-import testbench
-from testbench.core.observers import Geometry
-from testbench.recording import APP_ID, RerunRecorder
-from testbench.recording.blueprint import send_blueprint
-from testbench.recording.demo import drive, make_run, overtaking_trace
+sys.path.insert(0, str(Path(__file__).parent))
+
+from _stats import machine  # noqa: E402
+
+import testbench  # noqa: E402
+from testbench.core.observers import Geometry  # noqa: E402
+from testbench.recording import APP_ID, RerunRecorder  # noqa: E402
+from testbench.recording import columns as col  # noqa: E402
+from testbench.recording.blueprint import _Layout, build_blueprint, send_blueprint  # noqa: E402
+from testbench.recording.demo import drive, make_run, overtaking_trace  # noqa: E402
+from testbench.recording.reader import read_recording  # noqa: E402
 
 REAL_RUN_MS = 35.0
+TODAY_FLOOR = "floor: today's layout, no data"
 _RECORDER_OPTIONS: dict = {}
 
 
@@ -206,6 +237,419 @@ def sweep_points(n: int) -> None:
     print(f"  a recording costs   {_stats(added)} (pair by pair)")
 
 
+# --- --bound: the cheapest forms Rerun offers for the same data (issue 15, goal 3) ----------
+
+
+class _Ns:
+    """A ``sim_time`` column from ready int64 nanoseconds (the ``TimeColumnLike`` protocol)."""
+
+    __slots__ = ("array",)
+
+    def __init__(self, ns: np.ndarray) -> None:
+        self.array = pa.array(np.asarray(ns, dtype=np.int64)).view(pa.duration("ns"))
+
+    def timeline_name(self) -> str:
+        return col.TIMELINE
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+@dataclass
+class _Scalar:
+    """One scalar series as today's recorder wrote it: entity path (no leading slash),
+    times in ns, float64 values."""
+
+    path: str
+    ns: np.ndarray
+    values: np.ndarray
+
+
+@dataclass
+class _Captured:
+    """Everything today's recorder wrote for one run: its scalar series, and the rest (map,
+    texts) as ready columns ``(path, times or None, columns)``, sent alike by every form."""
+
+    scalars: list[_Scalar]
+    rest: list[tuple[str, _Ns | None, list[col.Col]]]
+
+    def send_rest(self, rec: rr.RecordingStream) -> None:
+        for path, times, columns in self.rest:
+            indexes = [] if times is None else [times]
+            rec.send_columns(path, indexes=indexes, columns=columns, strict=True)
+
+
+@dataclass
+class _Group:
+    """One entity of a form: the series it holds as one ``Scalars`` batch per row, and
+    their names (a static ``SeriesLines``) if more than one."""
+
+    entity: str
+    members: list[_Scalar]
+    names: list[str] | None = None
+
+    def columns(self) -> tuple[col.TimeCol, col.Col]:
+        first = self.members[0]
+        if len(self.members) == 1:
+            return col.TimeCol(first.ns / 1e9), col.scalars(first.values)
+        for m in self.members[1:]:
+            if not np.array_equal(m.ns, first.ns):
+                raise SystemExit(f"{m.path}: not on the times of {first.path}")
+        values = np.column_stack([m.values for m in self.members])
+        rows, k = values.shape
+        offsets = pa.array(np.arange(0, rows * k + 1, k, dtype=np.int32))
+        batches = pa.ListArray.from_arrays(offsets, pa.array(values.reshape(-1)))
+        return col.TimeCol(first.ns / 1e9), col.Col(col.SCALARS, batches)
+
+    def names_column(self) -> col.Col | None:
+        if self.names is None:
+            return None
+        names = pa.array([self.names], type=pa.list_(pa.utf8()))
+        return col.Col(rr.SeriesLines.descriptor_names(), names)
+
+
+@dataclass
+class _Form:
+    """One way of writing the captured data: its layout, what it sends (None: only the
+    stream, the name and the layout: that layout's floor), and its read-back check."""
+
+    label: str
+    layout: _Layout
+    send: Callable[[rr.RecordingStream], None] | None = None
+    check: Callable[[Path], None] | None = None
+    floor: str = ""
+    """The label of the floor of its layout, if not today's."""
+
+
+def _descriptor(field: pa.Field) -> rr.ComponentDescriptor:
+    meta = {k.decode(): v.decode() for k, v in (field.metadata or {}).items()}
+    return rr.ComponentDescriptor(meta["rerun:component"], archetype=meta.get("rerun:archetype"),
+                                  component_type=meta.get("rerun:component_type"))
+
+
+def _capture(path: Path, result) -> _Captured:
+    """Read back today's recording (the stream's own properties are each form's floor, not
+    data), checked against the run's own trace and robustness: what every form must hold."""
+    scalars, rest = [], []
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path == "/__properties":
+            continue
+        batch = chunk.to_record_batch()
+        times = None if chunk.is_static else batch.column(col.TIMELINE).cast(pa.int64()).to_numpy()
+        fields = [f for f in batch.schema if (f.metadata or {}).get(b"rerun:kind") == b"data"]
+        if [f.name for f in fields] == ["Scalars:scalars"] and times is not None:
+            values = pc.list_flatten(batch.column("Scalars:scalars")).to_numpy()
+            if len(values) != len(times):
+                raise SystemExit(f"{chunk.entity_path}: not one scalar per row")
+            scalars.append(_Scalar(chunk.entity_path.lstrip("/"), times, values.astype(np.float64)))
+        else:
+            columns = [col.Col(_descriptor(f), batch.column(f.name)) for f in fields]
+            rest.append((chunk.entity_path, None if times is None else _Ns(times), columns))
+    by_path = {s.path: s for s in scalars}
+    truth = {f"signals/{rr.escape_entity_path_part(n)}": (result.times, v)
+             for n, v in result.signals.items() if n != "time"}
+    truth.update({f"requirements/{rr.escape_entity_path_part(v.name)}": (v.t, v.rho)
+                  for v in result.verdicts})
+    for path, (t, v) in truth.items():
+        s = by_path.get(path)
+        if s is None or not (np.array_equal(s.ns, np.rint(np.asarray(t) * 1e9).astype(np.int64))
+                             and np.array_equal(s.values, v)):
+            raise SystemExit(f"{path}: today's recording does not hold the run's values")
+    return _Captured(scalars, rest)
+
+
+def _views(container) -> list[rrb.View]:
+    views = []
+    for part in container.contents:
+        views.extend([part] if isinstance(part, rrb.View) else _views(part))
+    return views
+
+
+def _time_series_views(blueprint: rrb.Blueprint) -> list[rrb.View]:
+    return [v for v in _views(blueprint.root_container) if v.class_identifier == "TimeSeries"]
+
+
+def _shows(view: rrb.View, path: str) -> bool:
+    """Whether a view's entity query holds ``/path``, for the rules the default layout uses
+    (exact paths, ``prefix/**``, ``- `` exclusions, ``$origin``)."""
+    rules = [view.contents] if isinstance(view.contents, str) else list(view.contents)
+    full, shown = "/" + path, False
+    for rule in rules:
+        exclude = rule.startswith("- ")
+        rule = (rule[2:] if exclude else rule).replace("$origin", str(view.origin).rstrip("/"))
+        hit = full == rule or (rule.endswith("/**") and (full + "/").startswith(rule[:-2]))
+        if hit and exclude:
+            return False
+        shown = shown or hit
+    return shown
+
+
+def _relayout(blueprint: rrb.Blueprint,
+              contents: Callable[[rrb.View], tuple[list[str], dict]]) -> _Layout:
+    """The layout with each time-series view's contents and overrides replaced."""
+    for view in _time_series_views(blueprint):
+        view.contents, view.visualizer_overrides = contents(view)
+    return _Layout(APP_ID, blueprint)
+
+
+def _grouped(data: _Captured, groups: list[_Group], ready: bool,
+             rest: bool = True) -> Callable[[rr.RecordingStream], None]:
+    """Send the rest and the groups, their columns built from numpy in the call or ready
+    beforehand."""
+    def columns() -> list[tuple]:
+        return [(g.entity, *g.columns(), g.names_column()) for g in groups]
+
+    prepared = columns() if ready else None
+
+    def send(rec: rr.RecordingStream) -> None:
+        if rest:
+            data.send_rest(rec)
+        for entity, times, values, names in prepared or columns():
+            rec.send_columns(entity, indexes=[times], columns=[values], strict=True)
+            if names is not None:
+                rec.send_columns(entity, indexes=[], columns=[names], strict=True)
+
+    return send
+
+
+def _check_groups(groups: list[_Group]) -> Callable[[Path], None]:
+    """Read the file back with ``testbench.recording.reader``: each entity's rows hold its
+    series' times and values, bit for bit, and the names in their order."""
+
+    def check(path: Path) -> None:
+        series = {k: v for k, v in read_recording(path).items() if k in {g.entity for g in groups}}
+        names = {}
+        for chunk in RrdReader(path).stream():
+            batch = chunk.to_record_batch()
+            if chunk.is_static and "SeriesLines:names" in batch.schema.names:
+                names[chunk.entity_path.lstrip("/")] = batch.column("SeriesLines:names").to_pylist()[0]
+        if len(series) != len(groups):
+            raise SystemExit(f"{path.name}: entities {sorted(series)}")
+        for g in groups:
+            t, v = series[g.entity]
+            v = v.reshape(len(t), -1)
+            if names.get(g.entity) != g.names:
+                raise SystemExit(f"{path.name}: {g.entity} names {names.get(g.entity)}")
+            ns = np.rint(t * 1e9).astype(np.int64)
+            for i, m in enumerate(g.members):
+                if not (np.array_equal(ns, m.ns) and np.array_equal(v[:, i], m.values)):
+                    raise SystemExit(f"{path.name}: {g.entity} series {i} ({m.path}) differs")
+
+    return check
+
+
+def _check_components(data: _Captured, component: dict[str, str],
+                      dtype: type) -> Callable[[Path], None]:
+    """Read the file back with Rerun's ``RrdReader``: each custom component's non-null rows
+    are its series' times and values, cast to ``dtype`` exactly."""
+
+    def check(path: Path) -> None:
+        (chunk,) = [c for c in RrdReader(path).stream() if c.entity_path == "/signals"]
+        batch = chunk.to_record_batch()
+        ns = batch.column(col.TIMELINE).cast(pa.int64()).to_numpy()
+        for s in data.scalars:
+            column = batch.column(component[s.path])
+            have = column.is_valid().to_numpy(zero_copy_only=False)
+            values = pc.list_flatten(column).to_numpy()
+            if not (np.array_equal(ns[have], s.ns) and values.dtype == dtype
+                    and np.array_equal(values, s.values.astype(dtype))):
+                raise SystemExit(f"{path.name}: {component[s.path]} differs")
+
+    return check
+
+
+def _forms(data: _Captured, signals: list[str], blocks: list[str]) -> list[_Form]:
+    """The layouts' floors and the forms of ``--bound``, each with its own layout."""
+
+    def fresh() -> rrb.Blueprint:
+        return build_blueprint(signals, blocks, Geometry())
+
+    # (a) today's entities: one chunk per series.
+    today = _Form(TODAY_FLOOR, _Layout(APP_ID, fresh()))
+    a = [_Group(s.path, [s]) for s in data.scalars]
+    forms = [today, _Form("rest alone: map, texts (ready)", today.layout, data.send_rest),
+             *_variants("(a)", "today's entities", today, data, a)]
+
+    # (b) one entity per panel: the series each time-series view shows.
+    b: list[_Group] = []
+    panel = {}
+    for view in _time_series_views(fresh()):
+        members = [s for s in data.scalars if _shows(view, s.path)]
+        if len(members) == 1:
+            b.append(_Group(members[0].path, members))
+        elif members:
+            parent = os.path.commonpath([m.path for m in members])
+            slug = "_".join("".join(c if c.isalnum() else " " for c in view.name.lower()).split())
+            b.append(_Group(f"{parent}/{slug}", members, [m.path[len(parent) + 1:] for m in members]))
+        if members:
+            panel[view.name] = b[-1].entity
+    if sorted(m.path for g in b for m in g.members) != sorted(s.path for s in data.scalars):
+        raise SystemExit("a series is in no panel, or in two")
+    layout_b = _relayout(fresh(), lambda v: ([f"/{panel[v.name]}"] if v.name in panel else [], {}))
+    floor_b = _Form("floor: (b)'s layout", layout_b)
+    forms += [floor_b, *_variants("(b)", "an entity per panel", floor_b, data, b)]
+
+    # (c) one entity per time grid (every tick; the controllers' calls); each view picks its
+    # series of an entity by a visible_series override.
+    grids: dict[bytes, list[_Scalar]] = {}
+    for s in data.scalars:
+        grids.setdefault(s.ns.tobytes(), []).append(s)
+    c = [_Group("signals" if i == 0 else f"calls/{i}", ms, [m.path for m in ms])
+         for i, ms in enumerate(sorted(grids.values(), key=lambda ms: -len(ms[0].ns)))]
+
+    def c_view(view: rrb.View) -> tuple[list[str], dict]:
+        shown = {f"/{g.entity}": [_shows(view, m.path) for m in g.members] for g in c}
+        shown = {entity: mask for entity, mask in shown.items() if any(mask)}
+        return list(shown), {entity: rr.SeriesLines(visible_series=mask) for entity, mask in shown.items()}
+
+    layout_c = _relayout(fresh(), c_view)
+    floor_c = _Form("floor: (c)'s layout", layout_c)
+    forms += [floor_c, *_variants("(c)", "an entity per time grid", floor_c, data, c)]
+
+    # (d) one entity, one chunk: each series a custom component, null between its rows; each
+    # view's SeriesLines visualizers read their components by component mapping.
+    grid = np.unique(np.concatenate([s.ns for s in data.scalars]))
+    component = {s.path: f"signals:{s.path}" for s in data.scalars}
+
+    def d_view(view: rrb.View) -> tuple[list[str], dict]:
+        lines = [rr.SeriesLines(names=s.path).visualizer(mappings=[VisualizerComponentMapping(
+                     target="Scalars:scalars", source_kind=ComponentSourceKind.SourceComponent,
+                     source_component=component[s.path])])
+                 for s in data.scalars if _shows(view, s.path)]
+        return (["/signals"], {"/signals": lines}) if lines else ([], {})
+
+    def d_send(dtype: type, rest: bool = True) -> Callable[[rr.RecordingStream], None]:
+        columns = []
+        for s in data.scalars:
+            have = np.zeros(len(grid), dtype=bool)
+            have[np.searchsorted(grid, s.ns)] = True
+            offsets = np.zeros(len(grid) + 1, dtype=np.int32)
+            np.cumsum(have, out=offsets[1:])
+            lists = pa.ListArray.from_arrays(pa.array(offsets), pa.array(s.values.astype(dtype)),
+                                             mask=None if have.all() else pa.array(~have))
+            columns.append(col.Col(rr.ComponentDescriptor(component[s.path], archetype="signals"), lists))
+        times = _Ns(grid)
+
+        def send(rec: rr.RecordingStream) -> None:
+            if rest:
+                data.send_rest(rec)
+            rec.send_columns("signals", indexes=[times], columns=columns, strict=True)
+
+        return send
+
+    layout_d, floor_d = _relayout(fresh(), d_view), "floor: (d)'s layout"
+    forms.append(_Form(floor_d, layout_d))
+    for dtype in (np.float64, np.float32):
+        check = _check_components(data, component, dtype)
+        forms.append(_Form(f"(d) one chunk, {np.dtype(dtype).name}, ready", layout_d, d_send(dtype), check, floor_d))
+    forms.append(_Form("(d) scalars only, float32, ready", layout_d, d_send(np.float32, rest=False), check, floor_d))
+    return forms
+
+
+def _variants(key: str, what: str, floor: _Form, data: _Captured, groups: list[_Group]) -> list[_Form]:
+    """A form with its columns built in the call, ready, and ready without the rest."""
+    check, layout, floor = _check_groups(groups), floor.layout, floor.label
+    return [_Form(f"{key} {what}, built", layout, _grouped(data, groups, False), check, floor),
+            _Form(f"{key} {what}, ready", layout, _grouped(data, groups, True), check, floor),
+            _Form(f"{key} scalars only, ready", layout, _grouped(data, groups, True, rest=False), check, floor)]
+
+
+def _write(form: _Form, path: Path) -> None:
+    """One whole recording of the form, as the recorder makes a run that stays in memory."""
+    rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4(),
+                             batcher_config=rr.ChunkBatcherConfig.NEVER())
+    stored = rec.memory_recording()
+    rec.send_recording_name("overtake / pid")
+    form.layout.send_to(rec)
+    if form.send is not None:
+        form.send(rec)
+    path.write_bytes(stored.drain_as_bytes())
+    rec.disconnect()
+
+
+def _chunk_counts(path: Path) -> tuple[int, int]:
+    """(data chunks of the recording, chunks of its layout) in a file."""
+    reader = RrdReader(path)
+    (layout,) = reader.blueprints()
+    data = sum(1 for c in reader.stream() if c.entity_path != "/__properties")
+    return data, sum(1 for _ in reader.stream(store=layout).to_chunks())
+
+
+def bound_runs(n: int) -> None:
+    """Today's recorder, Rerun's floor and the cheapest forms of the same data, interleaved."""
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        result = testbench.run(controller="pid", scenario="overtake", out=folder / "today.rrd")
+        data = _capture(folder / "today.rrd", result)
+        forms = _forms(data, list(result.signals)[1:], list(result.blocks))
+        files = {f.label: folder / f"form{i}.rrd" for i, f in enumerate(forms)}
+        for form in forms:  # once, to check what the file holds
+            _write(form, files[form.label])
+            if form.check is not None:
+                form.check(files[form.label])
+        plain, recorded = "run without recording", "run with today's recorder"
+        files[recorded] = folder / "recorded.rrd"
+        variants: dict[str, Callable[[], object]] = {
+            plain: lambda: testbench.run(controller="pid", scenario="overtake", record=False),
+            recorded: lambda: testbench.run(controller="pid", scenario="overtake", out=files[recorded])}
+        variants.update({f.label: (lambda f=f: _write(f, files[f.label])) for f in forms})
+        for fn in variants.values():  # warm-up
+            fn(), fn()
+        wall: dict[str, list[float]] = {name: [] for name in variants}
+        cpu: dict[str, list[float]] = {name: [] for name in variants}
+        for _ in range(n):
+            for name, fn in variants.items():
+                c0, w0 = time.process_time(), time.perf_counter()
+                fn()
+                wall[name].append((time.perf_counter() - w0) * 1e3)
+                cpu[name].append((time.process_time() - c0) * 1e3)
+        sizes = {name: (path.stat().st_size, *_chunk_counts(path)) for name, path in files.items()}
+    _print_bound(n, data, forms, sizes, cpu, wall, plain, recorded)
+
+
+def _print_bound(n: int, data: _Captured, forms: list[_Form], sizes: dict, cpu: dict, wall: dict,
+                 plain: str, recorded: str) -> None:
+    own_floor = {f.label: f.floor for f in forms}
+    print(f"--bound: the 12 s PID overtake's recording, {n} rounds interleaved; {machine()}, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    print(f"  {len(data.scalars)} scalar series ({sum(len(s.ns) for s in data.scalars)} values), "
+          f"{len(data.rest)} other entities; every form's file read back, equal to the run's values")
+    print(f"  {'':<38} {'bytes':>7} {'chunks':>8}  {'CPU ms: median / p95 / max':>24}  "
+          f"{'wall ms: median / p95 / max':>24}  over today's floor: CPU / wall")
+    over: dict[str, float] = {}
+    for name in cpu:
+        size = chunks = extra = ""
+        if name in sizes:
+            size, chunks = f"{sizes[name][0]:d}", "{} + {}".format(*sizes[name][1:])
+        if name == recorded:
+            extra = f"adds {_paired(cpu[name], cpu[plain]):5.2f} / {_paired(wall[name], wall[plain]):5.2f}"
+        elif name not in (plain, TODAY_FLOOR):
+            over[name] = _paired(cpu[name], cpu[TODAY_FLOOR])
+            extra = f"{over[name]:5.2f} / {_paired(wall[name], wall[TODAY_FLOOR]):5.2f}"
+            if own_floor.get(name) not in (None, "", TODAY_FLOOR):
+                extra += f"; own floor {_paired(cpu[name], cpu[own_floor[name]]):5.2f}"
+        print(f"  {name:<38} {size:>7} {chunks:>8}  {_triple(cpu[name]):>24}  {_triple(wall[name]):>24}  {extra}")
+    print("  chunks: the recording's + its layout's. 'over': minus today's floor (an empty recording, the"
+          " same sink and layout), median of the pairs; 'own floor': minus the empty recording with the"
+          " form's own layout; today's recorder 'adds' its run minus the run without recording.")
+    whole = {name: v for name, v in over.items() if name.startswith("(") and "scalars only" not in name}
+    best = min(whole, key=whole.get)
+    ratio = [r / p for r, p in zip(cpu[recorded], cpu[plain])]
+    print(f"  goal 3 (at most floor + 2 ms, or 1.30 x the run): today's recorder adds "
+          f"{_paired(cpu[recorded], cpu[plain]):.2f} ms CPU ({np.median(ratio):.2f} x); the cheapest whole "
+          f"form, {best}, {whole[best]:.2f} ms over the floor: {'met' if whole[best] <= 2.0 else 'not met'}")
+
+
+def _paired(values: list[float], baseline: list[float]) -> float:
+    """The median of the pair-by-pair differences."""
+    return float(np.median([v - b for v, b in zip(values, baseline)]))
+
+
+def _triple(ms: list[float]) -> str:
+    a = np.asarray(ms)
+    return f"{np.median(a):6.2f} / {np.percentile(a, 95):6.2f} / {a.max():6.2f}"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-n", type=int, default=50, help="repeats (default 50)")
@@ -213,7 +657,11 @@ def main() -> None:
     parser.add_argument("--real", action="store_true", help="the real 12 s PID run and the floor")
     parser.add_argument("--vs", type=Path, help="with --real: another checkout's recorder too")
     parser.add_argument("--sweep", action="store_true", help="per sweep point, with --keep-rrd")
+    parser.add_argument("--bound", action="store_true",
+                        help="the same data in Rerun's cheapest forms, beside the floor and today's recorder")
     args = parser.parse_args()
+    if args.bound:
+        return bound_runs(args.n)
     if args.sweep:
         return sweep_points(args.n)
     if args.real:
