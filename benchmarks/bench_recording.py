@@ -76,6 +76,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _stats import machine  # noqa: E402
 
 import testbench  # noqa: E402
+from testbench.assembly.runner import summary_path_for  # noqa: E402
 from testbench.core.observers import Geometry  # noqa: E402
 from testbench.recording import APP_ID, RerunRecorder  # noqa: E402
 from testbench.recording import columns as col  # noqa: E402
@@ -467,7 +468,10 @@ def _forms(data: _Captured, signals: list[str], blocks: list[str]) -> list[_Form
     # (a) today's entities: one chunk per series.
     today = _Form(TODAY_FLOOR, _Layout(APP_ID, fresh()))
     a = [_Group(s.path, [s]) for s in data.scalars]
-    forms = [today, _Form("rest alone: map, texts (ready)", today.layout, data.send_rest),
+    first = data.scalars[0]
+    one = _Group(first.path, [_Scalar(first.path, first.ns[:1], first.values[:1])])
+    forms = [today, _Form("one row of one scalar (ready)", today.layout, _grouped(data, [one], True, rest=False)),
+             _Form("rest alone: map, texts (ready)", today.layout, data.send_rest),
              *_variants("(a)", "today's entities", today, data, a)]
 
     # (b) one entity per panel: the series each time-series view shows.
@@ -588,27 +592,37 @@ def bound_runs(n: int) -> None:
             if form.check is not None:
                 form.check(files[form.label])
         plain, recorded = "run without recording", "run with today's recorder"
+        overwrite = "floor, overwriting last round's file"
         files[recorded] = folder / "recorded.rrd"
+        files[overwrite] = folder / "overwritten.rrd"
         variants: dict[str, Callable[[], object]] = {
             plain: lambda: testbench.run(controller="pid", scenario="overtake", record=False),
             recorded: lambda: testbench.run(controller="pid", scenario="overtake", out=files[recorded])}
         variants.update({f.label: (lambda f=f: _write(f, files[f.label])) for f in forms})
+        variants[overwrite] = lambda: _write(forms[0], files[overwrite])
+        # Every file is new (the last one removed before the clock starts), as the default
+        # `testbench run` and a sweep write them, but for the one variant that shows the cost
+        # of rewriting a file in place (ext4 pushes a truncated-and-rewritten file out at close).
+        fresh = {name: [path] for name, path in files.items() if name != overwrite}
+        fresh[recorded].append(summary_path_for(files[recorded]))
         for fn in variants.values():  # warm-up
             fn(), fn()
         wall: dict[str, list[float]] = {name: [] for name in variants}
         cpu: dict[str, list[float]] = {name: [] for name in variants}
         for _ in range(n):
             for name, fn in variants.items():
+                for path in fresh.get(name, ()):
+                    path.unlink(missing_ok=True)
                 c0, w0 = time.process_time(), time.perf_counter()
                 fn()
                 wall[name].append((time.perf_counter() - w0) * 1e3)
                 cpu[name].append((time.process_time() - c0) * 1e3)
         sizes = {name: (path.stat().st_size, *_chunk_counts(path)) for name, path in files.items()}
-    _print_bound(n, data, forms, sizes, cpu, wall, plain, recorded)
+    _print_bound(n, data, forms, sizes, cpu, wall, plain, recorded, overwrite)
 
 
 def _print_bound(n: int, data: _Captured, forms: list[_Form], sizes: dict, cpu: dict, wall: dict,
-                 plain: str, recorded: str) -> None:
+                 plain: str, recorded: str, overwrite: str) -> None:
     own_floor = {f.label: f.floor for f in forms}
     print(f"--bound: the 12 s PID overtake's recording, {n} rounds interleaved; {machine()}, "
           f"load average {os.getloadavg()[0]:.1f}")
@@ -623,6 +637,8 @@ def _print_bound(n: int, data: _Captured, forms: list[_Form], sizes: dict, cpu: 
             size, chunks = f"{sizes[name][0]:d}", "{} + {}".format(*sizes[name][1:])
         if name == recorded:
             extra = f"adds {_paired(cpu[name], cpu[plain]):5.2f} / {_paired(wall[name], wall[plain]):5.2f}"
+        elif name == overwrite:
+            extra = f"{_paired(cpu[name], cpu[TODAY_FLOOR]):5.2f} / {_paired(wall[name], wall[TODAY_FLOOR]):5.2f}"
         elif name not in (plain, TODAY_FLOOR):
             over[name] = _paired(cpu[name], cpu[TODAY_FLOOR])
             extra = f"{over[name]:5.2f} / {_paired(wall[name], wall[TODAY_FLOOR]):5.2f}"
@@ -632,6 +648,19 @@ def _print_bound(n: int, data: _Captured, forms: list[_Form], sizes: dict, cpu: 
     print("  chunks: the recording's + its layout's. 'over': minus today's floor (an empty recording, the"
           " same sink and layout), median of the pairs; 'own floor': minus the empty recording with the"
           " form's own layout; today's recorder 'adds' its run minus the run without recording.")
+    # Rerun's cost per chunk and per byte: a least-squares fit over the ready forms, each
+    # against the floor of its own layout (chunks and bytes beyond that floor).
+    fit = [name for name in over if name.startswith("rest") or "ready" in name]
+    base = {name: own_floor.get(name) or TODAY_FLOOR for name in fit}
+    x = np.array([[1.0, sizes[m][1] - sizes[base[m]][1], (sizes[m][0] - sizes[base[m]][0]) / 1e5] for m in fit])
+    y = np.array([_paired(cpu[m], cpu[base[m]]) for m in fit])
+    (c0, per_chunk, per_100k), *_ = np.linalg.lstsq(x, y, rcond=None)
+    print(f"  fit over the {len(fit)} ready forms: {per_chunk:.3f} ms a chunk + {per_100k:.3f} ms per 100 kB"
+          f" + {c0:.2f} ms (CPU, against each form's own floor)")
+    built, ready = cpu["(a) today's entities, built"], cpu["(a) today's entities, ready"]
+    print(f"  today's recorder adds {_paired(cpu[recorded], cpu[plain]):.2f} ms: the floor "
+          f"{np.median(cpu[TODAY_FLOOR]):.2f} + Rerun's data {_paired(ready, cpu[TODAY_FLOOR]):.2f} + building "
+          f"the columns {_paired(built, ready):.2f} + what is left: the recorder's own work, the summary file")
     whole = {name: v for name, v in over.items() if name.startswith("(") and "scalars only" not in name}
     best = min(whole, key=whole.get)
     ratio = [r / p for r, p in zip(cpu[recorded], cpu[plain])]
