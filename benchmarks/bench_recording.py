@@ -20,9 +20,11 @@ the CPU time (all threads) the steadiest figure of the work done.
 ``--real`` (issue 15, goal 3) times the real 12 s PID overtake through ``testbench.run``
 without and with recording, interleaved, beside Rerun's own floor: an empty recording with
 the same sink and blueprint (a memory sink written at the end, as a fast run is now; and the
-file sink every run used before). ``--vs OTHER_CHECKOUT`` adds that checkout's recorder as
-an observer of the same runs (its module loaded from the file), for a same-run baseline.
-The CPU figures (all threads, pair by pair) are the ones to read on a shared machine.
+file sink every run used before). Every file is new, as ``testbench run`` writes them by
+default; one variant rewrites last round's files instead, which ext4 charges in wall time.
+``--vs OTHER_CHECKOUT`` adds that checkout's recorder as an observer of the same runs (its
+module loaded from the file), for a same-run baseline. The CPU figures (all threads, pair by
+pair) are the ones to read on a shared machine.
 
 ``--sweep`` (issue 15, goal 3) times what a sweep worker runs per point (``run_point``) for
 12 s overtake points under mpc-sloped, alternating without and with a kept recording
@@ -172,7 +174,11 @@ def real_runs(n: int, vs: Path | None) -> None:
     def recorded() -> None:
         testbench.run(controller="pid", scenario="overtake", out=folder / "r.rrd")
 
+    def rewritten() -> None:
+        testbench.run(controller="pid", scenario="overtake", out=folder / "o.rrd")
+
     variants = {"without recording": plain, "with recording": recorded,
+                "with recording, rewriting last round's files": rewritten,
                 "floor: empty recording, memory sink":
                     lambda: _empty_recording(folder / "m.rrd", True, names, blocks),
                 "floor: empty recording, file sink":
@@ -184,10 +190,17 @@ def real_runs(n: int, vs: Path | None) -> None:
             observers=[baseline(folder / "b.rrd")])
     for fn in variants.values():  # warm-up: rerun's one-time start, the reused blueprint
         fn(), fn()
+    # Every file new, as `testbench run` and a sweep write them (the last one removed before
+    # the clock starts): rewriting a file in place costs ~4 ms of wall on ext4, which pushes a
+    # truncated-and-rewritten file out at close; one variant shows it.
+    fresh = [folder / name for name in ("r.rrd", "m.rrd", "f.rrd", "b.rrd")]
+    fresh.append(summary_path_for(folder / "r.rrd"))
     times: dict[str, list[float]] = {name: [] for name in variants}
     cpu: dict[str, list[float]] = {name: [] for name in variants}
     for _ in range(n):
         for name, fn in variants.items():
+            for path in fresh:
+                path.unlink(missing_ok=True)
             c0, start = time.process_time(), time.perf_counter()
             fn()
             times[name].append((time.perf_counter() - start) * 1e3)
@@ -470,7 +483,8 @@ def _forms(data: _Captured, signals: list[str], blocks: list[str]) -> list[_Form
     a = [_Group(s.path, [s]) for s in data.scalars]
     first = data.scalars[0]
     one = _Group(first.path, [_Scalar(first.path, first.ns[:1], first.values[:1])])
-    forms = [today, _Form("one row of one scalar (ready)", today.layout, _grouped(data, [one], True, rest=False)),
+    forms = [today,
+             _Form("one row of one scalar (ready)", today.layout, _grouped(data, [one], True, rest=False)),
              _Form("rest alone: map, texts (ready)", today.layout, data.send_rest),
              *_variants("(a)", "today's entities", today, data, a)]
 
@@ -545,8 +559,10 @@ def _forms(data: _Captured, signals: list[str], blocks: list[str]) -> list[_Form
     forms.append(_Form(floor_d, layout_d))
     for dtype in (np.float64, np.float32):
         check = _check_components(data, component, dtype)
-        forms.append(_Form(f"(d) one chunk, {np.dtype(dtype).name}, ready", layout_d, d_send(dtype), check, floor_d))
-    forms.append(_Form("(d) scalars only, float32, ready", layout_d, d_send(np.float32, rest=False), check, floor_d))
+        label = f"(d) one chunk, {np.dtype(dtype).name}, ready"
+        forms.append(_Form(label, layout_d, d_send(dtype), check, floor_d))
+    scalars_only = d_send(np.float32, rest=False)
+    forms.append(_Form("(d) scalars only, float32, ready", layout_d, scalars_only, check, floor_d))
     return forms
 
 
@@ -624,6 +640,7 @@ def bound_runs(n: int) -> None:
 def _print_bound(n: int, data: _Captured, forms: list[_Form], sizes: dict, cpu: dict, wall: dict,
                  plain: str, recorded: str, overwrite: str) -> None:
     own_floor = {f.label: f.floor for f in forms}
+    floor = TODAY_FLOOR
     print(f"--bound: the 12 s PID overtake's recording, {n} rounds interleaved; {machine()}, "
           f"load average {os.getloadavg()[0]:.1f}")
     print(f"  {len(data.scalars)} scalar series ({sum(len(s.ns) for s in data.scalars)} values), "
@@ -638,13 +655,14 @@ def _print_bound(n: int, data: _Captured, forms: list[_Form], sizes: dict, cpu: 
         if name == recorded:
             extra = f"adds {_paired(cpu[name], cpu[plain]):5.2f} / {_paired(wall[name], wall[plain]):5.2f}"
         elif name == overwrite:
-            extra = f"{_paired(cpu[name], cpu[TODAY_FLOOR]):5.2f} / {_paired(wall[name], wall[TODAY_FLOOR]):5.2f}"
-        elif name not in (plain, TODAY_FLOOR):
-            over[name] = _paired(cpu[name], cpu[TODAY_FLOOR])
-            extra = f"{over[name]:5.2f} / {_paired(wall[name], wall[TODAY_FLOOR]):5.2f}"
+            extra = f"{_paired(cpu[name], cpu[floor]):5.2f} / {_paired(wall[name], wall[floor]):5.2f}"
+        elif name not in (plain, floor):
+            over[name] = _paired(cpu[name], cpu[floor])
+            extra = f"{over[name]:5.2f} / {_paired(wall[name], wall[floor]):5.2f}"
             if own_floor.get(name) not in (None, "", TODAY_FLOOR):
                 extra += f"; own floor {_paired(cpu[name], cpu[own_floor[name]]):5.2f}"
-        print(f"  {name:<38} {size:>7} {chunks:>8}  {_triple(cpu[name]):>24}  {_triple(wall[name]):>24}  {extra}")
+        figures = f"{_triple(cpu[name]):>24}  {_triple(wall[name]):>24}"
+        print(f"  {name:<38} {size:>7} {chunks:>8}  {figures}  {extra}")
     print("  chunks: the recording's + its layout's. 'over': minus today's floor (an empty recording, the"
           " same sink and layout), median of the pairs; 'own floor': minus the empty recording with the"
           " form's own layout; today's recorder 'adds' its run minus the run without recording.")
