@@ -78,7 +78,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _stats import machine  # noqa: E402
 
 import testbench  # noqa: E402
-from testbench.assembly.runner import summary_path_for  # noqa: E402
+from testbench.assembly.runner import RunResult, summary_path_for  # noqa: E402
 from testbench.core.observers import Geometry  # noqa: E402
 from testbench.recording import APP_ID, RerunRecorder  # noqa: E402
 from testbench.recording import columns as col  # noqa: E402
@@ -341,7 +341,7 @@ def _descriptor(field: pa.Field) -> rr.ComponentDescriptor:
                                   component_type=meta.get("rerun:component_type"))
 
 
-def _capture(path: Path, result) -> _Captured:
+def _capture(path: Path, result: RunResult) -> _Captured:
     """Read back today's recording (the stream's own properties are each form's floor, not
     data), checked against the run's own trace and robustness: what every form must hold."""
     scalars, rest = [], []
@@ -372,7 +372,7 @@ def _capture(path: Path, result) -> _Captured:
     return _Captured(scalars, rest)
 
 
-def _views(container) -> list[rrb.View]:
+def _views(container: rrb.Container) -> list[rrb.View]:
     views = []
     for part in container.contents:
         views.extend([part] if isinstance(part, rrb.View) else _views(part))
