@@ -228,7 +228,7 @@ def sweep_points(n: int) -> None:
     from testbench.studies.sweep.worker import run_point
 
     folder = Path(tempfile.mkdtemp())
-    speeds = [14.0 + 10.0 * (i % 8) / 7 for i in range(n)]
+    speeds = [14.0 + 10.0 * (i % 8) / 7 for i in range(max(n, 3))]  # the warm-up takes 3
 
     def point(i: int, out: Path | None) -> Point:
         sets = (f"lead.v={speeds[i]}",)
