@@ -9,6 +9,12 @@ FMA (x86-64-v3: every x86 server and laptop of the last decade) this selects Ope
 kernels and numpy's loops below AVX-512, so a scenario gives the same bits on a laptop, a CI
 runner and a cluster's nodes. A value the user set wins; nothing is done elsewhere, or once
 numpy is loaded (its kernels are chosen by then).
+
+On every machine, OpenBLAS gets one thread unless the user asked for threads (``BLAS_THREADS``):
+a run's matrices are far below the size OpenBLAS splits across threads, yet at import it
+starts a thread per core that spins for a while (B of ``benchmarks/bench_start.py``: 0.3 s of
+CPU for 0.19 s of wall), and a sweep's worker processes, one per core, would each start them
+again on the same cores.
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ OPENBLAS_CORE = "Haswell"
 # numpy >= 2.4 names its AVX-512 dispatch targets by level; older numpy names every extension.
 NUMPY_AVX512_NEW = "X86_V4 AVX512_ICL AVX512_SPR"
 NUMPY_AVX512_OLD = "AVX512F AVX512CD AVX512_KNL AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+"""OpenBLAS's thread count, in the order it reads them: any of them set is the user's choice."""
 
 
 def _cpu_has_avx2_fma() -> bool:
@@ -48,8 +56,13 @@ def _numpy_version() -> tuple[int, int] | None:
 
 
 def pin() -> bool:
-    """Pin the kernels for this process and its children; True if they are pinned."""
-    if "numpy" in sys.modules or not hasattr(os, "uname") or os.uname().machine != "x86_64":
+    """Pin the kernels (and OpenBLAS to one thread) for this process and its children; True
+    if the kernels are pinned."""
+    if "numpy" in sys.modules:
+        return False
+    if not any(name in os.environ for name in BLAS_THREADS):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    if not hasattr(os, "uname") or os.uname().machine != "x86_64":
         return False
     if not sys.platform.startswith("linux") or not _cpu_has_avx2_fma():
         return False
