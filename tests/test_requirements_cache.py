@@ -4,6 +4,8 @@ does; a damaged entry costs only the parse again."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -93,18 +95,19 @@ def test_a_warm_parse_gives_the_cold_parses_errors(cache, monkeypatch) -> None:
     assert errors() == cold
 
 
-@pytest.mark.parametrize("damage", [b"", b"{not json", b'{"formula": "always (x > 0.2)"}',
-                                    b'{"formula": "always (x > 0.2)", "aliased": "x", '
+@pytest.mark.parametrize("damage", [b"", b"{not json", b'{"key": KEY}',
+                                    b'{"key": KEY, "aliased": "x", '
                                     b'"aliases": [], "tree": ["Until", [], "", 0, "", "0", "0"],'
                                     b' "time_bounds": []}',
-                                    b'{"formula": "always (x > 0.2)", "aliased": "x", '
+                                    b'{"key": KEY, "aliased": "x", '
                                     b'"aliases": [], "tree": ["Always", [], "", 0, "", "0", "0"],'
                                     b' "time_bounds": []}'])
 def test_a_damaged_entry_is_parsed_again_and_rewritten(cache, damage) -> None:
     signals = trace()
     cold = evaluate(requirements("always (x > 0.2)"), signals)
     (entry,) = cache.glob("*.json")
-    entry.write_bytes(damage)
+    key = json.dumps(stl.parse_cache._key("always (x > 0.2)")).encode()
+    entry.write_bytes(damage.replace(b"KEY", key))
     new_process()
     again = evaluate(requirements("always (x > 0.2)"), signals)
     np.testing.assert_array_equal(again[0].rho, cold[0].rho)
@@ -127,3 +130,19 @@ def test_another_rtamt_version_does_not_read_the_entry(cache, monkeypatch) -> No
     new_process()
     monkeypatch.setattr(stl.parse_cache, "_rtamt_version", lambda: "rtamt-9.9.dist-info")
     assert stl._kept("always (x > 0.2)") is None
+
+
+def test_two_formulas_whose_entries_share_a_name_each_get_their_own_parse(cache, monkeypatch) -> None:
+    """The entry's name is a checksum, not a cryptographic hash: a collision (here every key
+    gets one name) must cost a parse, never hand one formula another's tree."""
+    monkeypatch.setattr(stl.parse_cache, "_path", lambda formula: cache / "same.json")
+    signals = trace()
+    first, second = "always (x > 0.2)", "always (x < 0.9)"
+    cold = [evaluate(requirements(f), signals)[0] for f in (first, second)]
+    assert cold[0].robustness != cold[1].robustness
+    new_process()
+    assert stl._kept(second) is not None and stl._kept(first) is None  # the last one written
+    new_process()
+    warm = [evaluate(requirements(f), signals)[0] for f in (first, second)]
+    for was, now in zip(cold, warm):
+        np.testing.assert_array_equal(now.rho, was.rho)

@@ -2,10 +2,13 @@
 imports rtamt and its ANTLR runtime (~0.14 s of CPU at every start, issue 15).
 
 An entry is one formula's parse as plain data: the aliased text, signal -> alias, the
-kernels' tree (``kernels.Node``) and its time bounds, in ``<cache>/stl/<key>.json``. The
-key hashes the formula's text, rtamt's installed version (an upgrade may parse otherwise)
-and ``KERNEL_VERSION`` (the tree's form). Only a tree that the kernels evaluate alone is
-kept (one with an operator left to rtamt's interpreter needs rtamt anyway). A write goes to
+kernels' tree (``kernels.Node``) and its time bounds, in ``<cache>/stl/<name>.json``. The
+key is the formula's text, rtamt's installed version (an upgrade may parse otherwise) and
+``KERNEL_VERSION`` (the tree's form); the file is named by a checksum of the key and holds
+the key itself, which a read compares whole, so the checksum need not be a cryptographic
+hash (zlib's, loaded by fmpy's zipfile anyway; hashlib loads OpenSSL, ~3 ms of a run's
+start) and two keys sharing a name only cost a parse. Only a tree that the kernels evaluate
+alone is kept (one with an operator left to rtamt's interpreter needs rtamt anyway). A write goes to
 a temporary file renamed into place (two processes may write at once); an entry that cannot
 be read or does not hold what it should is ignored, and the formula parsed again.
 """
@@ -13,9 +16,9 @@ be read or does not hold what it should is ignored, and the formula parsed again
 from __future__ import annotations
 
 import functools
-import hashlib
 import json
 import os
+import zlib
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -49,7 +52,7 @@ def load(formula: str) -> Parsed | None:
     """The kept parse of ``formula``, or None (never kept, unreadable, or not as written)."""
     try:
         data = json.loads(_path(formula).read_text(encoding="utf-8"))
-        if data["formula"] != formula:
+        if data["key"] != _key(formula):
             return None
         return Parsed(str(data["aliased"]), {str(k): str(v) for k, v in data["aliases"]},
                       Node.from_data(data["tree"]),
@@ -65,7 +68,7 @@ def store(formula: str, parsed: Parsed) -> None:
         return
     import tempfile
 
-    entry = {"formula": formula, "aliased": parsed.aliased,
+    entry = {"key": _key(formula), "aliased": parsed.aliased,
              "aliases": list(parsed.aliases.items()), "tree": parsed.tree.to_data(),
              "time_bounds": [[b, u, str(ns)] for b, u, ns in parsed.time_bounds]}
     target = _path(formula)
@@ -83,9 +86,13 @@ def store(formula: str, parsed: Parsed) -> None:
         pass
 
 
+def _key(formula: str) -> str:
+    return "\0".join((formula, _rtamt_version(), str(KERNEL_VERSION)))
+
+
 def _path(formula: str) -> Path:
-    key = "\0".join((formula, _rtamt_version(), str(KERNEL_VERSION)))
-    return cache_dir() / "stl" / f"{hashlib.sha256(key.encode()).hexdigest()[:24]}.json"
+    key = _key(formula).encode()
+    return cache_dir() / "stl" / f"{zlib.crc32(key):08x}{zlib.adler32(key):08x}.json"
 
 
 @functools.lru_cache(maxsize=1)
