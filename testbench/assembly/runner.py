@@ -21,7 +21,6 @@ from models.actuator import wrap_with_actuator
 from models.lead_vehicle import LeadVehicle
 from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
-from testbench.config.faults import make_manipulators
 from testbench.assembly.metrics import DiagnosticsLog, Summary, summarize
 from testbench.assembly.off_road import tyre_peak_slip
 from testbench.core.observers import Geometry, Observer
@@ -216,11 +215,16 @@ def run(
         for block in blocks:
             if getattr(block, "diagnostic_arrays", None) is True:
                 block.diagnostic_arrays = False
+    manipulators = []
+    if spec.faults:  # the fault types load only for a scenario that has faults
+        from testbench.config.faults import make_manipulators
+
+        manipulators = make_manipulators(spec.faults, spec.base_step)
     try:
         _check_steered(plants[0], name)
         trace = simulate(plants, blocks, spec.duration, spec.base_step, all_observers,
-                         latency_setting, spec.name, name, geometry,
-                         make_manipulators(spec.faults, spec.base_step), wiring=wiring)
+                         latency_setting, spec.name, name, geometry, manipulators,
+                         wiring=wiring)
     except BaseException:
         for p in plants:
             p.close()

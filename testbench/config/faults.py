@@ -9,6 +9,9 @@ The lead car's manoeuvres (braking, changing lane) are written as ``[[faults]]``
 they are not manipulators: the lead car is a prescribed trajectory, so the parsed scenario
 holds them in its lead settings (``LeadManoeuvres``, ``scenario.lead.manoeuvres``) and they
 become part of the lead car's model (``models.lead_vehicle``).
+
+The scenario loads this module only when its list has an entry (ten dataclasses, ~4 ms of
+every run's start), and so does the runner.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from testbench.config.scenario import LeadManoeuvres
 from testbench.core.errors import ScenarioError
 from testbench.core.tables import fill_dataclass
 
@@ -102,18 +106,6 @@ class LeadLaneChangeFault:
     at: float = 5.0
     y: float = 7.5
     duration: float = 2.0
-
-
-@dataclass
-class LeadManoeuvres:
-    """What the lead car does besides driving on: at most one braking, one lane change."""
-
-    brake: LeadBrakeFault | None = None
-    lane_change: LeadLaneChangeFault | None = None
-
-    @property
-    def any(self) -> bool:
-        return self.brake is not None or self.lane_change is not None
 
 
 FAULT_KINDS: dict[str, type] = {

@@ -28,7 +28,6 @@ from controllers.mpc.settings import MpcSettings
 from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
-from testbench.config.faults import LeadManoeuvres, lead_manoeuvres, parse_faults
 from testbench.config.roles import VEHICLE_ROLES, check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
@@ -36,6 +35,9 @@ from testbench.core.tables import apply_override, as_float, fill_dataclass, read
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 from testbench.requirements.requirement import Requirement, parse_requirements
+
+if typing.TYPE_CHECKING:
+    from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -83,6 +85,19 @@ class PlantSettings:
     """CVODE relative tolerance for Model Exchange (default 1e-8)."""
     actuator: dict[str, Any] | None = None
     """``[plant.actuator]``: a steering actuator before the plant (tau, rate_max, dead_time)."""
+
+
+@dataclass
+class LeadManoeuvres:
+    """What the lead car does besides driving on: at most one braking, one lane change
+    (``testbench.config.faults``' lead-brake and lead-lane-change entries)."""
+
+    brake: LeadBrakeFault | None = None
+    lane_change: LeadLaneChangeFault | None = None
+
+    @property
+    def any(self) -> bool:
+        return self.brake is not None or self.lane_change is not None
 
 
 @dataclass
@@ -279,14 +294,17 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
     scenario = fill_dataclass(Scenario, data, source, "",
                               skip={"source", "faults", "system", "requirements", *_TABLES,
                                     *_RESOLVED})
-    scenario.faults = parse_faults(raw_faults, source)
+    scenario.faults = _parse_faults(raw_faults, source)
     scenario.road = fill_dataclass(RoadSettings, tables["road"], source, "road.")
     scenario.plant = fill_dataclass(PlantSettings, plant_raw, source, "plant.")
     # Not through the type check: the model itself judges its parameters (an FMU may take inf).
     scenario.plant.parameters = {k: float(v) for k, v in parameters.items()}
     scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.",
                                    skip={"manoeuvres"})
-    scenario.lead.manoeuvres = lead_manoeuvres(scenario.faults)
+    if scenario.faults:
+        from testbench.config.faults import lead_manoeuvres
+
+        scenario.lead.manoeuvres = lead_manoeuvres(scenario.faults)
     scenario.reference = fill_dataclass(ReferenceSettings, tables["reference"], source, "reference.")
     scenario.pid = fill_dataclass(PidSettings, tables["pid"], source, "pid.")
     scenario.open_loop = fill_dataclass(OpenLoopSettings, tables["open_loop"], source, "open_loop.")
@@ -299,6 +317,16 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
     scenario = resolve_defaults(scenario)
     _check_mpc_periods(scenario)
     return scenario
+
+
+def _parse_faults(raw: Any, source: str) -> list[Any]:
+    """The ``[[faults]]`` list parsed (``testbench.config.faults``, loaded only for a list
+    that has an entry: its ten fault types cost ~4 ms of a run's start)."""
+    if isinstance(raw, list) and not raw:
+        return []
+    from testbench.config.faults import parse_faults
+
+    return parse_faults(raw, source)
 
 
 def _check_table_key_at_top(data: Mapping[str, Any], source: str) -> None:
