@@ -117,6 +117,11 @@ def test_a_bad_scenario_file_is_one_line(capsys, scenario_file, case):
     (["--set", "plant.v.w=1"], ["'plant.v' is a value, not a table"]),
     (["--set", "plant.w={a = 1}"], ["plant.w", "a model parameter must be a number"]),
     (["--ctrl", "mpc", "--set", "mpc.N=-3"], ["N = -3", ">= 1"]),
+    # [mpc] is checked in a run without an MPC too (which does not load the MPC's settings)
+    (["--ctrl", "pid", "--set", "mpc.Nx=3"], ["unknown key 'mpc.Nx'", "did you mean 'mpc.N'"]),
+    (["--ctrl", "pid", "--set", 'mpc.N="ten"'], ["mpc.N = 'ten'", "expected a whole number"]),
+    (["--ctrl", "pid", "--set", "mpc.delta_max=[1]"], ["mpc.delta_max = [1]", "expected a number"]),
+    (["--ctrl", "pid", "--set", "mpc.T=1e300"], ["mpc.T = 1e+300 s", "too long"]),
 ])
 def test_bad_set_and_map_values_are_one_line(capsys, args, words):
     line = _error_line(capsys, ["run", "--scenario", "lane-change", "--no-record", *args])

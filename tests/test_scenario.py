@@ -5,7 +5,7 @@ import math
 import pytest
 
 from testbench.core.errors import ScenarioError
-from testbench.config.scenario import builtin_scenarios, load_scenario
+from testbench.config.scenario import MPC_KEYS, builtin_scenarios, load_scenario
 from testbench.core.tables import apply_override
 
 
@@ -92,6 +92,20 @@ def test_the_mpc_table_is_typed_when_read_with_its_defaults_from_the_scenario():
     assert load_scenario("lane-change", ["plant.l=3.0", "mpc.l=4.0"]).mpc_settings.l == 4.0
     with pytest.raises(ScenarioError, match="unknown key 'mpc.Nx': did you mean 'mpc.N'?"):
         load_scenario("lane-change", ["mpc.Nx=3"])
+
+
+def test_the_keys_a_run_without_an_mpc_checks_mpc_against_are_the_mpc_settings_fields():
+    """``MPC_KEYS`` checks ``[mpc]`` where the MPC's settings are not loaded (a PID run): the
+    same names, types and order as ``MpcSettings``, or a PID run would refuse a valid key,
+    let a typo through, or list the valid keys otherwise than an MPC run."""
+    import dataclasses
+    import typing
+
+    from controllers.mpc.settings import MpcSettings
+
+    hints = typing.get_type_hints(MpcSettings)
+    assert list(MPC_KEYS.items()) == [(f.name, hints[f.name])
+                                      for f in dataclasses.fields(MpcSettings)]
 
 
 def test_lead_manoeuvres_are_part_of_the_lead_settings_and_typed_values_go_in_directly():

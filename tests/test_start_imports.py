@@ -82,6 +82,8 @@ def test_a_plain_run_loads_neither_studies_nor_recording_nor_other_solvers(contr
     assert "testbench.master.algorithm" in modules  # it did run
     assert {"models.kinematic_bicycle.twin", "testbench.fmi.cs_plant"} <= modules  # its plant
     assert ("daqp" in modules) == (controller == "mpc-sloped")  # the QP solver: MPC only
+    # and its settings: a PID run checks [mpc] against config.scenario's MPC_KEYS
+    assert ("controllers.mpc.settings" in modules) == (controller == "mpc-sloped")
     assert unwanted(modules) == []
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import difflib
 
-from controllers.mpc import make_mpc
 from controllers.open_loop import OpenLoop
 from controllers.pid import Pid
 from controllers.reference import LaneReference, OvertakeReference
@@ -115,6 +114,8 @@ def _builtin_blocks(name: str, scenario: Scenario) -> list[DiscreteBlock]:
             f"{scenario.source}: controller '{name}' overtakes a lead car but the scenario has "
             "none: set lead.enabled = true or use the controller 'mpc'"
         )
+    from controllers.mpc import make_mpc  # its settings load only for an MPC run (issue 15)
+
     try:
         return [make_mpc(name, settings)]
     except ScenarioError as error:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import functools
 import math
 import sys
 import typing
@@ -24,19 +25,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from controllers.mpc.settings import MpcSettings
 from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
 from testbench.config.roles import VEHICLE_ROLES, check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
-from testbench.core.tables import apply_override, as_float, fill_dataclass, read_toml, set_value
+from testbench.core.tables import (apply_override, as_float, check_table, fill_dataclass,
+                                   read_toml, set_value)
 from testbench.core.timebase import TimeBase
 from testbench.core.vehicle import STUDY_SPEED, STUDY_VEHICLE, VehicleGeometry
 from testbench.requirements.requirement import Requirement, parse_requirements
 
 if typing.TYPE_CHECKING:
+    from controllers.mpc.settings import MpcSettings
     from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
@@ -132,8 +134,8 @@ class Scenario:
     """A whole run, checked.
 
     ``load_scenario`` and ``scenario_from_dict`` build it with its resolved fields
-    (``ego_speed``, ``vehicle``, ``mpc_settings``) filled in; a scenario built or changed in
-    code gets them from ``resolve_defaults``.
+    (``ego_speed``, ``vehicle``) filled in; a scenario built or changed in code gets them
+    from ``resolve_defaults``. ``mpc_settings`` is typed from them when first asked for.
     """
 
     name: str = "scenario"
@@ -153,7 +155,8 @@ class Scenario:
     pid: PidSettings = field(default_factory=PidSettings)
     open_loop: OpenLoopSettings = field(default_factory=OpenLoopSettings)
     mpc: dict[str, Any] = field(default_factory=dict)
-    """The ``[mpc]`` table as written (what the user set; ``mpc_settings`` is it typed)."""
+    """The ``[mpc]`` table as written (what the user set; ``mpc_settings`` is it typed), its
+    keys and types checked against ``MPC_KEYS`` at load."""
     system: Any = None
     """The ``[system]`` table: more FMUs and their connections (``testbench.assembly.system``)."""
     faults: list[Any] = field(default_factory=list)
@@ -169,14 +172,24 @@ class Scenario:
     """The ego car's speed (m/s): ``plant.v``, else the study's."""
     vehicle: VehicleGeometry = STUDY_VEHICLE
     """The ego car's geometry: wheelbase and outline length follow ``plant.l`` when set."""
-    mpc_settings: MpcSettings = field(default_factory=MpcSettings)
-    """The ``[mpc]`` table typed, what it leaves out taken from the scenario."""
     controller_settings: dict[str, Any] = field(default_factory=dict)
     """A user controller's own tables, typed (table name -> its settings dataclass); only
     the tables of the controller the scenario was loaded for (``own_tables``)."""
 
     def plant_parameter(self, name: str, default: float) -> float:
         return float(self.plant.parameters.get(name, default))
+
+    @functools.cached_property
+    def mpc_settings(self) -> MpcSettings:
+        """The ``[mpc]`` table typed, what it leaves out taken from the scenario
+        (``mpc_inherited``). Built when first asked for, by a run with an MPC: a run
+        without one never loads the MPC's settings (six dataclasses, ~7 ms of its start).
+        A scenario made by ``dataclasses.replace`` types it anew."""
+        from controllers.mpc.settings import MpcSettings
+
+        typed = fill_dataclass(MpcSettings, self.mpc, self.source, "mpc.")
+        inherited = {k: v for k, v in mpc_inherited(self).items() if k not in self.mpc}
+        return dataclasses.replace(typed, **inherited)
 
 
 MAX_LANES = 100
@@ -185,16 +198,30 @@ MAX_TICKS = 10_000_000
 
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(PlantSettings)} - {"parameters"}
 _TABLES = ("road", "plant", "lead", "reference", "pid", "open_loop", "mpc")
-_RESOLVED = ("ego_speed", "vehicle", "mpc_settings", "controller_settings")
+_RESOLVED = ("ego_speed", "vehicle", "controller_settings")
 _SCENARIO_KEYS = {f.name for f in dataclasses.fields(Scenario)}
+
+MPC_KEYS: dict[str, Any] = {
+    "N": int, "T": float, "q": float, "R": float, "slack_weight": float, "v": float,
+    "l": float, "y_ref": float, "delta_max": float | None, "delta_rate_max": float | None,
+    "y_min": float | None, "y_max": float | None, "theta_max": float | None,
+    "period": float | None, "r_last": float, "qp_iter_limit": int, "solver": str,
+    "rebuild": bool, "friction": float, "x_s": float | None, "y_s": float,
+    "gamma1": float | None, "slope_deg": float, "big_m": float, "sqp_max_iter": int,
+    "sqp_tol": float,
+}
+"""The keys of ``[mpc]`` and their types, in the order of ``MpcSettings``' fields
+(``tests/test_scenario.py`` holds them equal): a run without an MPC checks its ``[mpc]``
+table against these (a typo there is an error in a PID run too) without loading the MPC's
+settings, which only a run with an MPC types (``Scenario.mpc_settings``)."""
 
 _TABLE_KEYS = {
     table: {f.name for f in dataclasses.fields(settings)} - {"parameters", "manoeuvres"}
     for table, settings in (("road", RoadSettings), ("plant", PlantSettings),
                             ("lead", LeadSettings), ("reference", ReferenceSettings),
-                            ("pid", PidSettings), ("open_loop", OpenLoopSettings),
-                            ("mpc", MpcSettings))
+                            ("pid", PidSettings), ("open_loop", OpenLoopSettings))
 }
+_TABLE_KEYS["mpc"] = set(MPC_KEYS)
 _TABLE_KEYS["plant"] |= set(VEHICLE_ROLES)  # v, l, x0, ...: the car's roles, keys of [plant]
 """The keys each table takes, for the hint to a key written without its table."""
 
@@ -365,18 +392,16 @@ def resolve_defaults(s: Scenario) -> Scenario:
     The ego car's speed is ``plant.v`` (else the study's); its wheelbase is ``plant.l``,
     and so is the length of its outline in pictures and clearances (the width is the
     study's car's); without ``plant.l`` both are the study's car's (``core.vehicle``). The
-    ``[mpc]`` table, typed here (unknown keys and wrong types are errors), takes what it
-    leaves out from these: ``mpc.v``, ``mpc.l``, ``mpc.friction`` (``road.friction``),
+    ``[mpc]`` table, checked here (unknown keys and wrong types are errors) and typed as
+    ``Scenario.mpc_settings`` when an MPC asks, takes what it leaves out from these: ``mpc.v``, ``mpc.l``, ``mpc.friction`` (``road.friction``),
     ``mpc.y_ref`` (``reference.y``). Call it again after changing a loaded scenario's
     plant, road or reference (an SSP file replaces the plant).
     """
     l = s.plant.parameters.get("l")  # noqa: E741 - the paper's symbol
     vehicle = STUDY_VEHICLE if l is None else dataclasses.replace(
         STUDY_VEHICLE, wheelbase=float(l), length=float(l))
-    s = dataclasses.replace(s, ego_speed=s.plant_parameter("v", STUDY_SPEED), vehicle=vehicle)
-    typed = fill_dataclass(MpcSettings, s.mpc, s.source, "mpc.")
-    inherited = {k: v for k, v in mpc_inherited(s).items() if k not in s.mpc}
-    return dataclasses.replace(s, mpc_settings=dataclasses.replace(typed, **inherited))
+    check_table(MPC_KEYS, s.mpc, s.source, "mpc.")  # typed later, for an MPC (mpc_settings)
+    return dataclasses.replace(s, ego_speed=s.plant_parameter("v", STUDY_SPEED), vehicle=vehicle)
 
 
 def mpc_inherited(s: Scenario) -> dict[str, float]:
@@ -395,7 +420,7 @@ def check_mpc_inherited(s: Scenario) -> None:
     against the clock under the key the user wrote (``mpc.T``, or ``mpc.period`` when
     given); an MPC run calls it."""
     inherited = {k: v for k, v in mpc_inherited(s).items() if k not in s.mpc}
-    fill_dataclass(MpcSettings, inherited, s.source, "mpc.")
+    check_table(MPC_KEYS, inherited, s.source, "mpc.")
     key = "period" if s.mpc_settings.period is not None else "T"
     period = s.mpc_settings.call_period
     if 0 < period <= 1e9:  # otherwise the MPC's own check names the value
@@ -441,10 +466,10 @@ def _check(s: Scenario) -> None:
 
 def _check_mpc_periods(s: Scenario) -> None:
     """The [mpc] values are checked when an MPC is built, but a period too long for the
-    clock must not reach the scheduler."""
+    clock must not reach the scheduler (the values' types are checked by now)."""
     for key in ("T", "period"):
-        value = getattr(s.mpc_settings, key)
-        if key in s.mpc and value is not None and value > 1e9:
+        value = s.mpc.get(key)
+        if isinstance(value, (int, float)) and as_float(value) > 1e9:
             raise ScenarioError(f"{s.source}: mpc.{key} = {s.mpc[key]!r} s: too long, at most 1e9 s")
 
 

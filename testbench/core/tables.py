@@ -86,15 +86,23 @@ def fill_dataclass(cls: type, raw: dict[str, Any], source: str, prefix: str,
                    skip: typing.Collection[str] = ()) -> Any:
     """Build ``cls`` from a table: unknown keys and wrong types are ``ScenarioError``s."""
     hints = _type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls) if f.name not in skip]
+    fields = {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.name not in skip}
+    return cls(**check_table(fields, raw, source, prefix))
+
+
+def check_table(fields: typing.Mapping[str, Any], raw: dict[str, Any], source: str,
+                prefix: str) -> dict[str, Any]:
+    """``fill_dataclass`` without the class: the table's values checked against ``fields``
+    (name -> type hint, in the order a "valid: ..." message lists them)."""
     values = {}
     for key, value in raw.items():
-        if key not in names:
+        if key not in fields:
+            names = list(fields)
             hint = closest(key, names)
             suggestion = f"did you mean '{prefix}{hint}'?" if hint else f"valid: {', '.join(names)}"
             raise ScenarioError(f"{source}: unknown key '{prefix}{key}': {suggestion}")
-        values[key] = _coerce(value, hints[key], source, prefix + key)
-    return cls(**values)
+        values[key] = _coerce(value, fields[key], source, prefix + key)
+    return values
 
 
 def as_float(value: int | float) -> float:
