@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parent.parent
 NOT_FOR_A_PLAIN_RUN = (
     "control", "scipy", "casadi", "matplotlib", "pyarrow", "pandas", "dask", "distributed",
     "rerun", "numpy.ma", "importlib.metadata", "testbench.recording", "testbench.config.ssp",
-    "lxml", "rtamt", "antlr4", "traceback", "hashlib", "testbench.config.faults",
+    "lxml", "rtamt", "antlr4", "traceback", "hashlib", "testbench.config.faults", "difflib",
+    "models.actuator",
 )
 """Packages and modules a run without recording, with a built-in controller, never needs
 (numpy.ma comes with np.median/np.percentile; importlib.metadata with the entry points;
@@ -27,7 +28,8 @@ lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its 
 rtamt and its ANTLR runtime once every requirement's parse is in the parse cache; traceback
 only for --debug or your own code's error; hashlib, OpenSSL's 3 ms, once the FMU's and the
 compiled loop's sources are stamped and the parse cache's entries are named by zlib; the
-fault types, for a scenario without [[faults]], as the overtake)."""
+fault types, for a scenario without [[faults]], as the overtake; difflib, for an error's
+hint only; the steering actuator, for a [plant.actuator] only)."""
 
 STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand"}
 """What of the studies a plain run may load: the shape of a subcommand. The parser of

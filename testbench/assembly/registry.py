@@ -8,8 +8,6 @@ dispatch from a name to the blocks of a run; ``user_blocks.py`` builds your own.
 
 from __future__ import annotations
 
-import difflib
-
 from controllers.open_loop import OpenLoop
 from controllers.pid import Pid
 from controllers.reference import LaneReference, OvertakeReference
@@ -60,6 +58,8 @@ def check_controller_name(name: str) -> None:
         raise ScenarioError(f"controller {name!r}: name the class in it too, as "
                             f"{name}:ClassName")
     elif kind is None:
+        import difflib  # for the error's hint only
+
         names = [*CONTROLLERS, *installed()]
         hint = difflib.get_close_matches(name, names, n=1)
         suggestion = f"did you mean '{hint[0]}'? " if hint else ""

@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from models.actuator import wrap_with_actuator
 from models.lead_vehicle import LeadVehicle
 from testbench.core.blocks import Plant
 from testbench.core.errors import ScenarioError
@@ -109,6 +108,8 @@ def build_plants(scenario: Scenario, binding: PlantBinding | None = None) -> lis
     plants = [load_plant(p.model, prefer=p.implementation, fmi_version=p.fmi_version,
                          source=scenario.source, options=options)]
     if p.actuator is not None:
+        from models.actuator import wrap_with_actuator  # only for a [plant.actuator]
+
         plants[0] = wrap_with_actuator(plants[0], p.actuator,
                                        where=f"{scenario.source}: plant.actuator")
     if scenario.lead.enabled:

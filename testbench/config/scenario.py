@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import difflib
 import functools
 import math
 import sys
@@ -379,6 +378,10 @@ def _controller_tables(data: dict[str, Any], source: str, controller: str | None
         if not isinstance(raw, dict):
             raise ScenarioError(f"{source}: '{table}' must be a table ([{table}]), not a value")
         typed[table] = fill_dataclass(settings_type, raw, source, f"{table}.")
+    if not typed:  # a built-in controller (difflib with heapq, ~1.3 ms, is not needed)
+        return typed
+    import difflib
+
     for key in data:  # a typo of the controller's own table: name it, not the scenario's keys
         close = difflib.get_close_matches(key, typed, n=1)
         if close and key not in _SCENARIO_KEYS:

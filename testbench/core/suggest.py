@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 
 
 def closest(name: str, candidates: Iterable[str]) -> str | None:
     """The candidate ``name`` most likely meant: the same name in other letter case
     (``n`` for ``N``, which difflib scores 0), else difflib's closest; None if none is close."""
+    import difflib  # with heapq ~1.3 ms: only for an error's hint
+
     candidates = list(candidates)
     same = [c for c in candidates if c.casefold() == name.casefold()]
     if same:
