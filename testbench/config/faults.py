@@ -10,8 +10,9 @@ they are not manipulators: the lead car is a prescribed trajectory, so the parse
 holds them in its lead settings (``LeadManoeuvres``, ``scenario.lead.manoeuvres``) and they
 become part of the lead car's model (``models.lead_vehicle``).
 
-The scenario loads this module only when its list has an entry (ten dataclasses, ~4 ms of
-every run's start), and so does the runner.
+The scenario loads this module only when its list has an entry (its dataclasses cost ~4 ms
+of a run's start), and so does the runner; the lead car's two kinds, and what the lead
+settings hold of them, are ``testbench.config.lead``, which every scenario needs.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from testbench.config.scenario import LeadManoeuvres
+from testbench.config.lead import (  # noqa: F401 - lead_manoeuvres importable from here
+    LeadBrakeFault, LeadLaneChangeFault, lead_manoeuvres)
 from testbench.core.errors import ScenarioError
 from testbench.core.tables import fill_dataclass
 
@@ -90,24 +92,6 @@ class StuckFault(FaultWindow):
     value: float | None = None
 
 
-@dataclass
-class LeadBrakeFault:
-    """The lead car brakes at ``at`` with ``decel`` (m/s^2) down to ``min_speed``."""
-
-    at: float = 5.0
-    decel: float = 4.0
-    min_speed: float = 0.0
-
-
-@dataclass
-class LeadLaneChangeFault:
-    """The lead car moves to lateral position ``y`` from ``at``, over ``duration`` s."""
-
-    at: float = 5.0
-    y: float = 7.5
-    duration: float = 2.0
-
-
 FAULT_KINDS: dict[str, type] = {
     "noise": NoiseFault,
     "bias": BiasFault,
@@ -141,13 +125,6 @@ def parse_faults(raw: Any, source: str) -> list[Any]:
             sum(isinstance(f, LeadLaneChangeFault) for f in faults) > 1:
         raise ScenarioError(f"{source}: faults: at most one lead-brake and one lead-lane-change")
     return faults
-
-
-def lead_manoeuvres(faults: list[Any]) -> LeadManoeuvres:
-    """The lead-car entries of a parsed ``[[faults]]`` list (``parse_faults`` allows one each)."""
-    return LeadManoeuvres(
-        brake=next((f for f in faults if isinstance(f, LeadBrakeFault)), None),
-        lane_change=next((f for f in faults if isinstance(f, LeadLaneChangeFault)), None))
 
 
 def _check(fault: Any, where: str) -> None:

@@ -27,6 +27,7 @@ from typing import Any
 from controllers.open_loop import OpenLoopSettings
 from controllers.pid import PidSettings
 from testbench.core.errors import ScenarioError
+from testbench.config.lead import LeadManoeuvres, lead_manoeuvres
 from testbench.config.roles import VEHICLE_ROLES, check_map
 from testbench.config.system import parse_system
 from testbench.core.latency import Latency
@@ -38,7 +39,6 @@ from testbench.requirements.requirement import Requirement, parse_requirements
 
 if typing.TYPE_CHECKING:
     from controllers.mpc.settings import MpcSettings
-    from testbench.config.faults import LeadBrakeFault, LeadLaneChangeFault
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -86,19 +86,6 @@ class PlantSettings:
     """CVODE relative tolerance for Model Exchange (default 1e-8)."""
     actuator: dict[str, Any] | None = None
     """``[plant.actuator]``: a steering actuator before the plant (tau, rate_max, dead_time)."""
-
-
-@dataclass
-class LeadManoeuvres:
-    """What the lead car does besides driving on: at most one braking, one lane change
-    (``testbench.config.faults``' lead-brake and lead-lane-change entries)."""
-
-    brake: LeadBrakeFault | None = None
-    lane_change: LeadLaneChangeFault | None = None
-
-    @property
-    def any(self) -> bool:
-        return self.brake is not None or self.lane_change is not None
 
 
 @dataclass
@@ -327,10 +314,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
     scenario.plant.parameters = {k: float(v) for k, v in parameters.items()}
     scenario.lead = fill_dataclass(LeadSettings, tables["lead"], source, "lead.",
                                    skip={"manoeuvres"})
-    if scenario.faults:
-        from testbench.config.faults import lead_manoeuvres
-
-        scenario.lead.manoeuvres = lead_manoeuvres(scenario.faults)
+    scenario.lead.manoeuvres = lead_manoeuvres(scenario.faults)
     scenario.reference = fill_dataclass(ReferenceSettings, tables["reference"], source, "reference.")
     scenario.pid = fill_dataclass(PidSettings, tables["pid"], source, "pid.")
     scenario.open_loop = fill_dataclass(OpenLoopSettings, tables["open_loop"], source, "open_loop.")
@@ -347,7 +331,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>", *,
 
 def _parse_faults(raw: Any, source: str) -> list[Any]:
     """The ``[[faults]]`` list parsed (``testbench.config.faults``, loaded only for a list
-    that has an entry: its ten fault types cost ~4 ms of a run's start)."""
+    that has an entry: its fault types cost ~4 ms of a run's start)."""
     if isinstance(raw, list) and not raw:
         return []
     from testbench.config.faults import parse_faults
