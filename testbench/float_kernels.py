@@ -10,11 +10,11 @@ kernels and numpy's loops below AVX-512, so a scenario gives the same bits on a 
 runner and a cluster's nodes. A value the user set wins; nothing is done elsewhere, or once
 numpy is loaded (its kernels are chosen by then).
 
-On every machine, OpenBLAS gets one thread unless the user asked for threads (``BLAS_THREADS``):
+On every machine, OpenBLAS gets one thread unless the user asked for more (``BLAS_THREADS``):
 a run's matrices are far below the size OpenBLAS splits across threads, yet at import it
-starts a thread per core that spins for a while (B of ``benchmarks/bench_start.py``: 0.3 s of
-CPU for 0.19 s of wall), and a sweep's worker processes, one per core, would each start them
-again on the same cores.
+starts a thread per core that spins for a while (B of ``benchmarks/bench_start.py``: 0.3 s
+of CPU for 0.19 s of wall), and a sweep's worker processes, one per core, would each start
+them again on the same cores.
 """
 
 from __future__ import annotations

@@ -380,9 +380,10 @@ def resolve_defaults(s: Scenario) -> Scenario:
     and so is the length of its outline in pictures and clearances (the width is the
     study's car's); without ``plant.l`` both are the study's car's (``core.vehicle``). The
     ``[mpc]`` table, checked here (unknown keys and wrong types are errors) and typed as
-    ``Scenario.mpc_settings`` when an MPC asks, takes what it leaves out from these: ``mpc.v``, ``mpc.l``, ``mpc.friction`` (``road.friction``),
-    ``mpc.y_ref`` (``reference.y``). Call it again after changing a loaded scenario's
-    plant, road or reference (an SSP file replaces the plant).
+    ``Scenario.mpc_settings`` when an MPC asks, takes what it leaves out from these:
+    ``mpc.v``, ``mpc.l``, ``mpc.friction`` (``road.friction``), ``mpc.y_ref``
+    (``reference.y``). Call it again after changing a loaded scenario's plant, road or
+    reference (an SSP file replaces the plant).
     """
     l = s.plant.parameters.get("l")  # noqa: E741 - the paper's symbol
     vehicle = STUDY_VEHICLE if l is None else dataclasses.replace(

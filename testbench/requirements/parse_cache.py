@@ -8,9 +8,10 @@ key is the formula's text, rtamt's installed version (an upgrade may parse other
 the key itself, which a read compares whole, so the checksum need not be a cryptographic
 hash (zlib's, loaded by fmpy's zipfile anyway; hashlib loads OpenSSL, ~3 ms of a run's
 start) and two keys sharing a name only cost a parse. Only a tree that the kernels evaluate
-alone is kept (one with an operator left to rtamt's interpreter needs rtamt anyway). A write goes to
-a temporary file renamed into place (two processes may write at once); an entry that cannot
-be read or does not hold what it should is ignored, and the formula parsed again.
+alone is kept (one with an operator left to rtamt's interpreter needs rtamt anyway). A write
+goes to a temporary file renamed into place (two processes may write at once); an entry
+that cannot be read or does not hold what it should is ignored, and the formula parsed
+again.
 """
 
 from __future__ import annotations
