@@ -19,13 +19,17 @@ ROOT = Path(__file__).resolve().parent.parent
 NOT_FOR_A_PLAIN_RUN = (
     "control", "scipy", "casadi", "matplotlib", "pyarrow", "pandas", "dask", "distributed",
     "rerun", "numpy.ma", "importlib.metadata", "testbench.recording", "testbench.config.ssp",
-    "lxml", "rtamt", "antlr4", "traceback",
+    "lxml", "rtamt", "antlr4", "traceback", "hashlib", "testbench.config.faults", "difflib",
+    "models.actuator",
 )
 """Packages and modules a run without recording, with a built-in controller, never needs
 (numpy.ma comes with np.median/np.percentile; importlib.metadata with the entry points;
 lxml, fmpy's XML parser, once the built-in FMU's description is kept beside its build;
 rtamt and its ANTLR runtime once every requirement's parse is in the parse cache; traceback
-only for --debug or your own code's error)."""
+only for --debug or your own code's error; hashlib, OpenSSL's 3 ms, once the FMU's and the
+compiled loop's sources are stamped and the parse cache's entries are named by zlib; the
+fault types, for a scenario without [[faults]], as the overtake; difflib, for an error's
+hint only; the steering actuator, for a [plant.actuator] only)."""
 
 STUDY_PARSERS = {"testbench.studies", "testbench.studies.subcommand"}
 """What of the studies a plain run may load: the shape of a subcommand. The parser of
@@ -80,6 +84,8 @@ def test_a_plain_run_loads_neither_studies_nor_recording_nor_other_solvers(contr
     assert "testbench.master.algorithm" in modules  # it did run
     assert {"models.kinematic_bicycle.twin", "testbench.fmi.cs_plant"} <= modules  # its plant
     assert ("daqp" in modules) == (controller == "mpc-sloped")  # the QP solver: MPC only
+    # and its settings: a PID run checks [mpc] against config.scenario's MPC_KEYS
+    assert ("controllers.mpc.settings" in modules) == (controller == "mpc-sloped")
     assert unwanted(modules) == []
 
 
