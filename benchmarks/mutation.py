@@ -81,7 +81,7 @@ GROUPS: tuple[Group, ...] = (
           ("tests/test_binding_exact.py", "tests/test_fmu_plant.py", "tests/test_ssp.py",
            "tests/test_system.py", "tests/test_run.py")),
     Group("recorder", ("testbench/recording/recorder.py",),
-          ("tests/test_recording.py", "tests/test_determinism.py")),
+          ("tests/test_recording_exact.py", "tests/test_recording.py", "tests/test_determinism.py")),
     Group("models", ("models/kinematic_bicycle/twin.py", "models/dynamic_single_track/twin.py",
                      "models/steering_actuator/twin.py", "models/lead_vehicle.py",
                      "models/stepping.py"),
