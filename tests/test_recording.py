@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import signal
 import socket
+import stat
 import subprocess
 import sys
 import time
@@ -26,6 +27,7 @@ from testbench.core.errors import ScenarioError
 from testbench.core.observers import Geometry
 from testbench.recording import APP_ID, RerunRecorder, open_viewer, read_recording, read_texts
 from testbench.recording import reader as reader_module
+from testbench.recording.reader import rerun_binary
 from testbench.recording.demo import SIGNALS, FakeMpc, QuietBlock, drive, make_run
 
 
@@ -470,6 +472,63 @@ def test_live_mode_without_a_url_streams_to_the_viewer_on_rerun_s_port(tmp_path)
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
+
+
+def properties(path: Path) -> dict[str, list]:
+    """The recording's properties (``/__properties``): {component: values}."""
+    found: dict[str, list] = {}
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path == "/__properties":
+            batch = chunk.to_record_batch()
+            for i, f in enumerate(batch.schema):
+                component = (f.metadata or {}).get(b"rerun:component", b"").decode()
+                if component:
+                    found.setdefault(component, []).extend(
+                        v for row in batch.column(i).to_pylist() for v in row or [])
+    return found
+
+
+def test_live_alone_spawns_a_viewer_on_rerun_s_port_and_streams_the_run_to_it(tmp_path, monkeypatch):
+    """Nothing listens on port 9876: ``live`` starts the viewer there. The viewer found on
+    PATH is a stand-in that serves headless (this machine has no display) with rerun's own
+    binary and saves what it gets: it must be started, on that port, and get every row. The
+    file written alongside holds the same recording properties (name, start time)."""
+    from testbench.recording.recorder import VIEWER_PORT as port
+    with socket.socket() as s:
+        if s.connect_ex(("127.0.0.1", port)) == 0:
+            pytest.skip(f"port {port} is taken by another process")
+    received, pid_file = tmp_path / "received.rrd", tmp_path / "viewer.pid"
+    viewer = tmp_path / "bin" / "rerun"
+    viewer.parent.mkdir()
+    real = rerun_binary()
+    viewer.write_text(f'#!/bin/sh\nif [ "$1" = "--version" ]; then exec "{real}" --version; fi\n'
+                      f'echo $$ > "{pid_file}"\n'
+                      f'exec "{real}" --serve-grpc --bind 127.0.0.1 --port {port} --save "{received}"\n')
+    viewer.chmod(viewer.stat().st_mode | stat.S_IXUSR)
+    monkeypatch.setenv("PATH", f"{viewer.parent}{os.pathsep}{os.environ['PATH']}")
+    try:
+        info = make_run(duration=0.5)
+        path = tmp_path / "live.rrd"
+        started = time.time_ns()
+        drive(info, [RerunRecorder(path, live=True)])
+        assert pid_file.is_file(), "no viewer was started"
+        _wait_for_rows(received, info.n_ticks + 1, time.monotonic() + 20, "the spawned viewer")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            in_viewer = properties(received)
+        assert properties(path) == in_viewer
+        assert in_viewer["RecordingInfo:name"] == ["synthetic_overtake / fake_mpc"]
+        (start,) = in_viewer["RecordingInfo:start_time"]
+        assert started - 10**9 <= start <= time.time_ns()  # taken by rerun as the stream opened
+    finally:
+        if pid_file.is_file():
+            pid = int(pid_file.read_text())
+            os.kill(pid, signal.SIGTERM)
+            try:
+                os.waitpid(pid, 0)
+            except ChildProcessError:  # not our child: wait until it is gone
+                while Path(f"/proc/{pid}").exists():
+                    time.sleep(0.05)
 
 
 def view_names(path: Path) -> list[str]:

@@ -2,19 +2,17 @@
 
 Error texts word for word; a run's last controller calls after an idle block; the driven
 paths and the outcome of runs of 1, 2, 3 and 11 rows and of one that fails before its
-first row; a verdict that cannot be written; a viewer that is gone (the warning, with its
-timeout and rerun's reason); a viewer spawned when none listens. Real .rrd files, read back
-with testbench.recording.reader and Rerun's own reader; nothing depends on how the rows
-were cut into chunks.
+first row; a slow run on disk as it goes; a verdict that cannot be written; a viewer that
+is gone (the warning, with its timeout and rerun's reason). Spawning a viewer is in
+test_recording.py, beside the other test of rerun's port (one xdist worker for both). Real
+.rrd files, read back with testbench.recording.reader and Rerun's own reader; nothing
+depends on how the rows were cut into chunks.
 """
 
 from __future__ import annotations
 
-import os
 import re
-import signal
 import socket
-import stat
 import time
 import warnings
 from pathlib import Path
@@ -26,7 +24,6 @@ from rerun.chunk import RrdReader
 from testbench.recording import RerunRecorder, read_recording, read_texts
 from testbench.recording import recorder as recorder_module
 from testbench.recording.demo import SIGNALS, FakeMpc, QuietBlock, drive, make_run
-from testbench.recording.reader import rerun_binary
 from testbench.requirements.requirement import Verdict
 
 
@@ -42,20 +39,6 @@ def strips(path: Path, entity: str) -> list[tuple[float | None, list]]:
         (column,) = [i for i, f in enumerate(batch.schema)
                      if (f.metadata or {}).get(b"rerun:component") == b"LineStrips2D:strips"]
         found += zip(times, batch.column(column).to_pylist())
-    return found
-
-
-def properties(path: Path) -> dict[str, list]:
-    """The recording's properties (``/__properties``): {component: values}."""
-    found: dict[str, list] = {}
-    for chunk in RrdReader(path).stream():
-        if chunk.entity_path == "/__properties":
-            batch = chunk.to_record_batch()
-            for i, f in enumerate(batch.schema):
-                component = (f.metadata or {}).get(b"rerun:component", b"").decode()
-                if component:
-                    found.setdefault(component, []).extend(
-                        v for row in batch.column(i).to_pylist() for v in row or [])
     return found
 
 
@@ -220,57 +203,3 @@ def test_a_viewer_that_is_gone_costs_a_warning_with_the_timeout_and_the_reason(t
     assert re.fullmatch(reasons, message[len(head):]), message
     np.testing.assert_array_equal(read_recording(path)["signals/y"][1], info.trace[:, SIGNALS.index("y")])
     assert read_texts(path)["run/log"] == [(0.2, "completed: 21 ticks, t = 0 .. 0.200 s")]
-
-
-def test_live_alone_spawns_a_viewer_on_rerun_s_port_and_streams_the_run_to_it(tmp_path, monkeypatch):
-    """Nothing listens on port 9876: ``live`` starts the viewer there. The viewer found on
-    PATH is a stand-in that serves headless (this machine has no display) with rerun's own
-    binary and saves what it gets: it must be started, on that port, and get every row. The
-    file written alongside holds the same recording properties (name, start time)."""
-    port = recorder_module.VIEWER_PORT
-    with socket.socket() as s:
-        if s.connect_ex(("127.0.0.1", port)) == 0:
-            pytest.skip(f"port {port} is taken by another process")
-    received, pid_file = tmp_path / "received.rrd", tmp_path / "viewer.pid"
-    viewer = tmp_path / "bin" / "rerun"
-    viewer.parent.mkdir()
-    real = rerun_binary()
-    viewer.write_text(f'#!/bin/sh\nif [ "$1" = "--version" ]; then exec "{real}" --version; fi\n'
-                      f'echo $$ > "{pid_file}"\n'
-                      f'exec "{real}" --serve-grpc --bind 127.0.0.1 --port {port} --save "{received}"\n')
-    viewer.chmod(viewer.stat().st_mode | stat.S_IXUSR)
-    monkeypatch.setenv("PATH", f"{viewer.parent}{os.pathsep}{os.environ['PATH']}")
-    try:
-        info = make_run(duration=0.5)
-        path = tmp_path / "live.rrd"
-        started = time.time_ns()
-        drive(info, [RerunRecorder(path, live=True)])
-        assert pid_file.is_file(), "no viewer was started"
-        deadline = time.monotonic() + 20
-        while True:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # no footer yet: the server is still writing
-                try:
-                    got = read_recording(received).get("signals/y", ((),))[0]
-                except (OSError, ValueError, RuntimeError):
-                    got = ()
-            if len(got) == info.n_ticks + 1:
-                break
-            assert time.monotonic() < deadline, f"the spawned viewer got {len(got)} rows"
-            time.sleep(0.2)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            in_viewer = properties(received)
-        assert properties(path) == in_viewer
-        assert in_viewer["RecordingInfo:name"] == ["synthetic_overtake / fake_mpc"]
-        (start,) = in_viewer["RecordingInfo:start_time"]
-        assert started - 10**9 <= start <= time.time_ns()
-    finally:
-        if pid_file.is_file():
-            pid = int(pid_file.read_text())
-            os.kill(pid, signal.SIGTERM)
-            try:
-                os.waitpid(pid, 0)
-            except ChildProcessError:  # not our child: wait until it is gone
-                while Path(f"/proc/{pid}").exists():
-                    time.sleep(0.05)
