@@ -66,9 +66,9 @@ GROUPS: tuple[Group, ...] = (
     Group("config", ("testbench/config/scenario.py", "testbench/core/tables.py"),
           ("tests/test_config_exact.py", "tests/test_scenario.py", "tests/test_bad_scenarios.py",
            "tests/test_fuzz.py")),
-    # The DAQP formulations and their settings; casadi_solvers.py (1047 mutants, reached only
-    # by the slow ipopt/bonmin tests) is left out. Exact tests against hand values and the
-    # uncondensed reference (tests/oracles), plus the bit-identical goldens.
+    # The DAQP formulations and their settings (casadi_solvers.py is the next group). Exact
+    # tests against hand values and the uncondensed reference (tests/oracles), plus the
+    # bit-identical goldens.
     Group("mpc", ("controllers/mpc/qp.py", "controllers/mpc/elliptical.py",
                   "controllers/mpc/mixed_integer.py", "controllers/mpc/prediction.py",
                   "controllers/mpc/ocp.py", "controllers/mpc/dynamic.py",
@@ -77,6 +77,12 @@ GROUPS: tuple[Group, ...] = (
           ("tests/test_mpc_exact.py", "tests/test_mpc_qp.py", "tests/test_mpc_settings.py",
            "tests/test_mpc_elliptical.py", "tests/test_mpc_fallback.py", "tests/test_golden.py",
            "tests/test_diagnostic_arrays.py")),
+    # The same formulations solved by ipopt/bonmin through CasADi: its own group, as its
+    # tests are slower (each ipopt/bonmin call costs ms); the exact tests build its problem's
+    # pieces by hand for a small horizon.
+    Group("casadi", ("controllers/mpc/casadi_solvers.py",),
+          ("tests/test_mpc_casadi_exact.py", "tests/test_mpc_casadi.py",
+           "tests/test_mpc_exact.py")),
     Group("binding", ("testbench/fmi/binding.py", "testbench/assembly/plant_roles.py"),
           ("tests/test_binding_exact.py", "tests/test_fmu_plant.py", "tests/test_ssp.py",
            "tests/test_system.py", "tests/test_run.py")),
