@@ -1,0 +1,290 @@
+"""mpc.solver = "ipopt" / "bonmin": the uncondensed problem and the block, against the paper.
+
+The CasADi formulations (``controllers.mpc.casadi_solvers``) state the paper's problem as
+YALMIP does: states z(1..N) tied by eq. (10) as equality rows, one slack per soft row. Here
+each piece is checked against the equations written out by hand for N = 2 (the objective
+and every constraint row evaluated at chosen numbers, every bound, which variables are
+binary), and the block against what a user reads of a call: the plan and its cost, the
+keep-out it planned around, the solver's status, time and iterations, the warm start, the
+one-line errors. tests/test_mpc_casadi.py compares the answers with DAQP's on whole runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controllers.mpc import MpcSettings, make_mpc
+from controllers.mpc.casadi_solvers import formulate
+
+# N = 2, every number distinct, so that a row or weight swapped for another shows.
+HAND = dict(N=2, T=0.2, period=0.1, v=10.0, l=2.5, q=2.0, R=1.0, slack_weight=50.0,
+            r_last=0.01, y_ref=3.0, y_min=1.0, y_max=8.0, theta_max=0.4, delta_max=0.3,
+            delta_rate_max=0.1, x_s=20.0, y_s=4.0, gamma1=1.5, big_m=100.0)
+P = (1.0, 2.0, 0.05, 0.02, 30.0, 2.5, 20.0)  # x0, y0, theta0, u_prev, lead x, y, v
+INF = math.inf
+
+
+def _evaluate(formulation, solver, w, settings=None):
+    problem = formulate(formulation, settings or MpcSettings(**HAND), solver)
+    f, g = problem.solver.oracle()(w, P)
+    return problem, float(f), np.array(g).ravel()
+
+
+def _base_rows(z, u):
+    """Eq. (10) as equality rows (z(k+1) - A z(k) - B u(k) - K) and the rate rows of eq.
+    (25c) (the first over the call period 0.1 s, from the applied 0.02 rad), N = 2."""
+    x0, y0, th0, u_prev = P[:4]
+    (x1, y1, th1), (x2, y2, th2) = z[0:3], z[3:6]
+    dynamics = [x1 - (x0 + 10 * 0.2), y1 - (y0 + 10 * 0.2 * th0), th1 - (th0 + 10 / 2.5 * 0.2 * u[0]),
+                x2 - (x1 + 10 * 0.2), y2 - (y1 + 10 * 0.2 * th1), th2 - (th1 + 10 / 2.5 * 0.2 * u[1])]
+    rate = [(u[0] - u_prev) / 0.1, (u[1] - u[0]) / 0.2]
+    return dynamics + rate
+
+
+def _box_rows(z, s):
+    """Eq. (25b)/(25d) soft: y + s >= 1, 8 + s - y >= 0, theta + s + 0.4 >= 0, 0.4 + s - theta >= 0."""
+    y, th = z[1::3], z[2::3]
+    s_ylo, s_yhi, s_thlo, s_thhi = s[0:2], s[2:4], s[4:6], s[6:8]
+    return list(y + s_ylo - 1.0) + list(8.0 + s_yhi - y) + list(th + s_thlo + 0.4) \
+        + list(0.4 + s_thhi - th)
+
+
+def _cost(z, u, slacks):
+    """Eq. (15) with eq. (11)'s R ||u||^2 and the r_last regulariser: q = 2, W = 50, R = 1."""
+    y = z[1::3]
+    return (2.0 * np.sum((y - 3.0) ** 2) + 50.0 * np.sum(np.asarray(slacks) ** 2)
+            + 1.0 * np.sum(u ** 2) + 0.01 * u[1] ** 2)
+
+
+BASE_BOUNDS = ([0.0] * 6 + [-0.1] * 2 + [0.0] * 8, [0.0] * 6 + [0.1] * 2 + [INF] * 8)
+"""lbg, ubg of the dynamics (equalities), rate (+-0.1 rad/s) and box rows (>= 0)."""
+
+
+@pytest.mark.parametrize("formulation", ["mpc", "mpc-straight", "mpc-sloped"])
+def test_the_qp_formulations_rows_and_cost_by_hand(formulation):
+    w = np.linspace(-0.9, 1.3, 18 if formulation != "mpc" else 16) ** 3 + 0.1
+    problem, f, g = _evaluate(formulation, "ipopt", w)
+    z, u, s = w[0:6], w[6:8], w[8:]
+    keep_out = formulation != "mpc"
+    expected = _base_rows(z, u) + _box_rows(z, s) + (list(z[1::3] + s[8:10]) if keep_out else [])
+    np.testing.assert_allclose(g, expected, rtol=1e-14, atol=1e-14)
+    assert f == pytest.approx(_cost(z, u, s), rel=1e-14)
+    n_ko = 2 if keep_out else 0
+    # the keep-out row y + s >= ymin (eq. (24)) gets its ymin per call: free until then
+    np.testing.assert_array_equal(problem.lbg, BASE_BOUNDS[0] + [-INF] * n_ko)
+    np.testing.assert_array_equal(problem.ubg, BASE_BOUNDS[1] + [INF] * n_ko)
+    np.testing.assert_array_equal(problem.lbw, [-INF] * 6 + [-0.3] * 2 + [0.0] * (8 + n_ko))
+    np.testing.assert_array_equal(problem.ubw, [INF] * 6 + [0.3] * 2 + [INF] * (8 + n_ko))
+    assert problem.discrete == [False] * (16 + n_ko)
+    assert (problem.n_w, problem.z, problem.u, problem.binaries) == \
+        (16 + n_ko, slice(0, 6), slice(6, 8), None)
+    np.testing.assert_array_equal(problem.slacks, np.arange(8, 16 + n_ko))
+    rows = {"dynamics": slice(0, 6), "rate": slice(6, 8), "y_min": slice(8, 10),
+            "y_max": slice(10, 12), "theta_min": slice(12, 14), "theta_max": slice(14, 16)}
+    assert problem.rows == ({**rows, "keep_out": slice(16, 18)} if keep_out else rows)
+
+
+def test_the_elliptical_rows_and_cost_by_hand():
+    """Eq. (17): ((x - xL)/x_s)^2 + ((y - yL)/y_s)^2 + s >= 1, the lead predicted at
+    constant speed: xL(k) = 30 + 20 * 0.2 k."""
+    w = np.linspace(-0.9, 1.3, 18) ** 3 + 0.1
+    w[0], w[3] = 31.0, 40.0  # x(1), x(2): near the lead, so the row's value is not ~1
+    problem, f, g = _evaluate("mpc-elliptical", "ipopt", w)
+    z, u, s = w[0:6], w[6:8], w[8:]
+    x, y = z[0::3], z[1::3]
+    ellipse = ((x - np.array([34.0, 38.0])) / 20.0) ** 2 + ((y - 2.5) / 4.0) ** 2 + s[8:10]
+    np.testing.assert_allclose(g, _base_rows(z, u) + _box_rows(z, s) + list(ellipse),
+                               rtol=1e-14, atol=1e-14)
+    assert f == pytest.approx(_cost(z, u, s), rel=1e-14)
+    np.testing.assert_array_equal(problem.lbg, BASE_BOUNDS[0] + [1.0] * 2)
+    np.testing.assert_array_equal(problem.ubg, BASE_BOUNDS[1] + [INF] * 2)
+    np.testing.assert_array_equal(problem.slacks, np.arange(8, 18))
+    assert problem.rows["keep_out"] == slice(16, 18) and problem.binaries is None
+
+
+def test_the_mixed_integer_rows_and_cost_by_hand():
+    """Eqs. (19)-(22) with c = 100, phi1/2 = xL -+ 20, gamma1 = 1.5, gamma2 = yL + 4 = 6.5;
+    three binaries per step (f1, f2, f3 of step 1, then of step 2), one slack per
+    keep-out row."""
+    w = np.linspace(-0.9, 1.3, 28) ** 3 + 0.1
+    problem, f, g = _evaluate("mpc-mixed-integer", "bonmin", w)
+    z, u, s, fb, s123 = w[0:6], w[6:8], w[8:16], w[16:22], w[22:28]
+    x, y = z[0::3], z[1::3]
+    f1, f2, f3 = fb[0::3], fb[1::3], fb[2::3]
+    s1, s2, s3 = s123[0:2], s123[2:4], s123[4:6]
+    phi1, phi2 = np.array([34.0, 38.0]) - 20.0, np.array([34.0, 38.0]) + 20.0
+    eq20 = list(phi1 - x + 100 * f1) + list(x - phi1 + 100 * f2) + list(x - phi2 + 100 * f3)
+    eq19 = list(f1 + f2 + f3)
+    eq22 = list(y - 1.5 + 100 * f1 + s1) + list(y - 6.5 + 100 * f2 + s2) \
+        + list(y - 1.5 + 100 * f3 + s3)
+    np.testing.assert_allclose(g, _base_rows(z, u) + _box_rows(z, s) + eq20 + eq19 + eq22,
+                               rtol=1e-14, atol=1e-13)
+    assert f == pytest.approx(_cost(z, u, np.r_[s, s123]), rel=1e-14)
+    np.testing.assert_array_equal(problem.lbg, BASE_BOUNDS[0] + [0.0] * 6 + [2.0] * 2 + [0.0] * 6)
+    np.testing.assert_array_equal(problem.ubg, BASE_BOUNDS[1] + [INF] * 6 + [2.0] * 2 + [INF] * 6)
+    np.testing.assert_array_equal(problem.lbw, [-INF] * 6 + [-0.3] * 2 + [0.0] * 20)
+    np.testing.assert_array_equal(problem.ubw, [INF] * 6 + [0.3] * 2 + [INF] * 8 + [1.0] * 6
+                                  + [INF] * 6)
+    assert problem.discrete == [False] * 16 + [True] * 6 + [False] * 6
+    assert problem.binaries == slice(16, 22)
+    np.testing.assert_array_equal(problem.slacks, np.r_[np.arange(8, 16), np.arange(22, 28)])
+    assert problem.rows == {"dynamics": slice(0, 6), "rate": slice(6, 8), "y_min": slice(8, 10),
+                            "y_max": slice(10, 12), "theta_min": slice(12, 14),
+                            "theta_max": slice(14, 16), "eq20": slice(16, 22),
+                            "eq19": slice(22, 24), "keep_out": slice(24, 30)}
+
+
+def test_absent_limits_leave_only_the_dynamics_and_the_tracking_cost():
+    """With every limit None and R = 0 the problem is eq. (10) and eq. (12) alone: no
+    rate, box or slack rows, the inputs unbounded, no ||u||^2 term but r_last's."""
+    s = MpcSettings(**{**HAND, "R": 0.0, "y_min": None, "y_max": None, "theta_max": None,
+                       "delta_max": None, "delta_rate_max": None})
+    w = np.linspace(-0.9, 1.3, 8) ** 3 + 0.1
+    problem, f, g = _evaluate("mpc", "ipopt", w, s)
+    z, u = w[0:6], w[6:8]
+    np.testing.assert_allclose(g, _base_rows(z, u)[:6], rtol=1e-14, atol=1e-14)
+    assert f == pytest.approx(2.0 * np.sum((z[1::3] - 3.0) ** 2) + 0.01 * u[1] ** 2, rel=1e-14)
+    np.testing.assert_array_equal(problem.lbw, [-INF] * 8)
+    np.testing.assert_array_equal(problem.ubw, [INF] * 8)
+    assert problem.rows == {"dynamics": slice(0, 6)} and problem.slacks.size == 0
+    assert problem.slacks.dtype.kind == "i"
+
+
+# -- the block: what a call reports ---------------------------------------------------------
+
+# A lead 12 m ahead at 15 m/s, the ego at 25 m/s: relative x -8, -4, 0, 4, 8 m at the
+# predicted steps (k T = 0.4 k s), inside x_s = 5 m at steps 2-4; no rate limit, so the
+# plan is the cost's and not the limits'.
+KEEP = dict(N=4, T=0.4, v=25.0, x_s=5.0, y_s=4.5, delta_rate_max=None)
+CALL = np.array([0.0, 2.5, 0.0, 0.0, 12.0, 2.5, 15.0])
+CASES = {  # formulation: (solver, own settings)
+    "mpc-straight": ("ipopt", {}),
+    "mpc-sloped": ("ipopt", {"slope_deg": 45.0}),
+    "mpc-elliptical": ("ipopt", {"R": 1.0}),
+    "mpc-mixed-integer": ("bonmin", {"N": 5}),
+}
+
+
+def _block(formulation, solver=None, **extra):
+    own_solver, own = CASES.get(formulation, ("ipopt", {}))
+    block = make_mpc(formulation, MpcSettings(**{**KEEP, **own, **extra,
+                                                 "solver": solver or own_solver}))
+    block.reset()
+    return block
+
+
+def _eq15(s, y, th, u, keep_out_slack):
+    """Eq. (15) by hand: q (y - y_ref)^2 + W s^2 over every soft row (the boxes' slack is
+    their violation), + R u^2 (eq. (11)); the largest slack."""
+    slacks = np.r_[np.maximum(s.y_min - y, 0), np.maximum(y - s.y_max, 0),
+                   np.maximum(np.abs(th) - s.theta_max, 0), keep_out_slack]
+    cost = s.q * np.sum((y - s.y_ref) ** 2) + s.slack_weight * np.sum(slacks ** 2) \
+        + s.R * np.sum(u ** 2)
+    return cost, slacks.max()
+
+
+def _keep_out_slack(formulation, s, x, y):
+    """The least slack each keep-out row needs at the planned x, y (hand geometry)."""
+    rel = x - (12.0 + 15.0 * 0.4 * np.arange(1, s.N + 1))  # x - xL(k)
+    if formulation == "mpc-elliptical":  # eq. (17)
+        return np.maximum(1.0 - (rel / 5.0) ** 2 - ((y - 2.5) / 4.5) ** 2, 0.0)
+    if formulation == "mpc-mixed-integer":  # eq. (18): behind, alongside, ahead
+        gamma = np.where(np.abs(rel) <= 5.0, 2.5 + 4.5, s.gamma1_value)
+        return np.maximum(gamma - y, 0.0)
+    ymin = {"mpc-straight": np.where(np.abs(rel) <= 5.0, 7.0, -np.inf),  # eq. (23), 90 deg
+            "mpc-sloped": np.minimum(7.0, 7.0 + 1.0 * (5.0 - np.abs(rel)))}[formulation]  # S = 1
+    return np.maximum(ymin - y, 0.0)
+
+
+@pytest.mark.parametrize("formulation", list(CASES))
+def test_a_call_plans_around_the_lead_and_reports_the_paper_cost(formulation):
+    """The plan keeps out of the lead's region as DAQP's formulation does (pinned by hand
+    in tests/test_mpc_exact.py); the reported cost and largest slack are eq. (15) at the
+    plan; the solver's status, time and iteration count are its own."""
+    block = _block(formulation)
+    out = block.step(0.0, CALL)
+    d = block.diagnostics
+    s = block.settings
+    daqp = _block(formulation, solver="daqp")
+    daqp.step(0.0, CALL)
+    expected = daqp.diagnostics
+    pred = d.arrays["prediction"][1:]
+    x, y, th, u = pred[:, 1], pred[:, 2], pred[:, 3], d.arrays["plan"]
+    assert out[0] == u[0]
+    # ipopt stops at residuals of NLP_TOL = 1e-9; the rows' curvature amplifies it little
+    np.testing.assert_allclose(y, expected.arrays["prediction"][1:, 2], rtol=0, atol=1e-7)
+    assert u[0] == pytest.approx(expected.arrays["plan"][0], abs=1e-8)
+    cost, max_slack = _eq15(s, y, th, u, _keep_out_slack(formulation, s, x, y))
+    assert d.scalars["cost"] == pytest.approx(cost, rel=1e-8)
+    assert d.scalars["max_slack"] == pytest.approx(max_slack, abs=1e-8)
+    assert d.status == ("slack" if max_slack > 1e-3 else "ok") == expected.status
+    stats = block._problem.solver.stats()
+    assert d.scalars["solve_time"] == stats["t_wall_total"] > 0.0
+    assert d.scalars["build_time"] == 0.0  # built once, in the constructor
+    if formulation == "mpc-mixed-integer":  # bonmin counts no iterations of its own
+        assert stats["iter_count"] == 0 and d.scalars["iterations"] == 0.0
+        assert math.isnan(d.scalars["solver_iterations"])
+    else:
+        assert d.scalars["iterations"] == d.scalars["solver_iterations"] == stats["iter_count"] > 0
+    assert d.scalars["fallbacks"] == 0.0
+
+
+def test_the_keep_out_each_formulation_reports_is_the_one_it_planned_around():
+    """What the recording draws: the straight and sloped ymin of eq. (23) at the predicted
+    x (NaN where absent), the ellipse of eq. (17) around the lead now, the mixed-integer
+    mode per step of eq. (18)."""
+    arrays = {}
+    for formulation in CASES:
+        block = _block(formulation)
+        block.step(0.0, CALL)
+        arrays[formulation] = block.diagnostics.arrays
+    np.testing.assert_array_equal(arrays["mpc-straight"]["keep_out_bound"],
+                                  [[10.0, np.nan], [20.0, 7.0], [30.0, 7.0], [40.0, 7.0]])
+    # 45 degrees: 7 + (5 - |x - xL|), at most 7; 8 m away at step 1
+    np.testing.assert_array_equal(arrays["mpc-sloped"]["keep_out_bound"],
+                                  [[10.0, 4.0], [20.0, 7.0], [30.0, 7.0], [40.0, 7.0]])
+    ellipse = arrays["mpc-elliptical"]["keep_out"]
+    assert ellipse.shape == (49, 2)
+    np.testing.assert_allclose(ellipse[[0, 12, 24, 36, 48]],
+                               [[17.0, 2.5], [12.0, 7.0], [7.0, 2.5], [12.0, -2.0], [17.0, 2.5]],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(((ellipse[:, 0] - 12.0) / 5.0) ** 2
+                               + ((ellipse[:, 1] - 2.5) / 4.5) ** 2, 1.0, rtol=1e-12)
+    # relative x -8, -4, 0, 4, 8: behind, alongside three times, ahead
+    np.testing.assert_array_equal(arrays["mpc-mixed-integer"]["modes"], [1.0, 2.0, 2.0, 2.0, 3.0])
+    assert "keep_out" not in arrays["mpc-straight"] and "modes" not in arrays["mpc-elliptical"]
+
+
+@pytest.mark.parametrize("formulation", list(CASES))
+def test_without_a_lead_the_call_plans_the_lane_keeping_and_draws_no_keep_out(formulation):
+    """Lead inputs missing (NaN): the keep-out rows are dropped (the mixed-integer's mode
+    rows too), so the plan is the plain tracking one, DAQP's, and nothing is drawn."""
+    call = np.array([0.0, 3.5, 0.0, 0.0, np.nan, np.nan, np.nan])
+    block, daqp = _block(formulation), _block(formulation, solver="daqp")
+    block.step(0.0, call)
+    daqp.step(0.0, call)
+    d = block.diagnostics
+    assert d.status == "ok" and d.scalars["fallbacks"] == 0.0
+    assert set(d.arrays) == {"prediction", "prediction_nonlinear", "plan"}
+    np.testing.assert_allclose(d.arrays["prediction"][1:, 2],
+                               daqp.diagnostics.arrays["prediction"][1:, 2], rtol=0, atol=1e-7)
+    assert 0.0 <= d.scalars["max_slack"] < 1e-6  # no row is active: interior-point slacks
+
+
+@pytest.mark.parametrize("formulation", list(CASES))
+def test_rebuilt_every_call_plans_as_built_once(formulation):
+    """mpc.rebuild: the same problem formulated anew per call, so the same plan to the bit;
+    the call reports the set-up time it paid (0 when built once)."""
+    once, every = _block(formulation), _block(formulation, rebuild=True)
+    assert every._problem is None
+    for t, call in ((0.0, CALL), (0.4, CALL + [10.0, 0.5, 0.02, 0.1, 6.0, 0.0, 0.0])):
+        once.step(t, call)
+        every.step(t, call)
+        np.testing.assert_array_equal(every.diagnostics.arrays["plan"], once.diagnostics.arrays["plan"])
+        assert every.diagnostics.status == once.diagnostics.status
+        assert every.diagnostics.scalars["cost"] == once.diagnostics.scalars["cost"]
+        assert once.diagnostics.scalars["build_time"] == 0.0
+        assert 0.0 < every.diagnostics.scalars["build_time"] < every.diagnostics.scalars["step_time"]
