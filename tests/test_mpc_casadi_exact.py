@@ -11,6 +11,7 @@ one-line errors. tests/test_mpc_casadi.py compares the answers with DAQP's on wh
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -280,7 +281,7 @@ def test_rebuilt_every_call_plans_as_built_once(formulation):
     the call reports the set-up time it paid (0 when built once)."""
     once, every = _block(formulation), _block(formulation, rebuild=True)
     assert every._problem is None
-    for t, call in ((0.0, CALL), (0.4, CALL + [10.0, 0.5, 0.02, 0.1, 6.0, 0.0, 0.0])):
+    for t, call in ((0.0, CALL), (0.4, CALL + [10.0, 0.5, 0.02, 0.1, 40.0, 0.0, 0.0])):
         once.step(t, call)
         every.step(t, call)
         np.testing.assert_array_equal(every.diagnostics.arrays["plan"], once.diagnostics.arrays["plan"])
@@ -288,3 +289,272 @@ def test_rebuilt_every_call_plans_as_built_once(formulation):
         assert every.diagnostics.scalars["cost"] == once.diagnostics.scalars["cost"]
         assert once.diagnostics.scalars["build_time"] == 0.0
         assert 0.0 < every.diagnostics.scalars["build_time"] < every.diagnostics.scalars["step_time"]
+
+
+# -- failures: the solver's own word, the fallback, one-line set-up errors -------------------
+
+def test_a_failed_solve_falls_back_and_reports_ipopts_status(capfd):
+    """A measured y of 1e300 overflows the NLP: ipopt stops (Invalid_Number_Detected), the
+    block keeps the previous plan shifted by one step and says so; without a previous plan
+    it holds the applied input."""
+    block = _block("mpc-straight")
+    block.step(0.0, CALL)
+    plan = block.diagnostics.arrays["plan"].copy()
+    bad = CALL.copy()
+    bad[1] = 1e300
+    out = block.step(0.4, bad)
+    d = block.diagnostics
+    assert d.status == "fallback-shift:ipopt:Invalid_Number_Detected"
+    assert out[0] == plan[1]
+    np.testing.assert_array_equal(d.arrays["plan"], np.r_[plan[1:], plan[-1]])
+    assert math.isnan(d.scalars["cost"]) and math.isnan(d.scalars["max_slack"])
+    assert d.scalars["fallbacks"] == 1.0 and d.scalars["iterations"] == 0.0
+    assert d.scalars["solve_time"] == block._problem.solver.stats()["t_wall_total"] > 0.0
+    assert math.isnan(d.scalars["solver_iterations"])  # it stopped before its first iteration
+    # CasADi names the formulation in its own warning (stderr, not the run's stdout)
+    assert "mpc_straight:nlp_f failed: Inf detected" in capfd.readouterr().err
+    fresh = _block("mpc-straight")
+    bad[3] = 0.5  # the applied input, held inside |delta| <= delta_max = pi/8
+    assert fresh.step(0.0, bad)[0] == math.pi / 8
+    assert fresh.diagnostics.status == "fallback-hold:ipopt:Invalid_Number_Detected"
+
+
+def test_ipopt_stops_at_its_iteration_limit_of_3000():
+    """A heading of 1e10 rad leaves the elliptical NLP without a solution ipopt can reach:
+    it stops at its limit, and the block reports it (not an endless call)."""
+    block = _block("mpc-elliptical", N=1)
+    bad = CALL.copy()
+    bad[2] = 1e10
+    block.step(0.0, bad)
+    d = block.diagnostics
+    assert d.status == "fallback-hold:ipopt:Maximum_Iterations_Exceeded"
+    assert d.scalars["solver_iterations"] == 3000.0
+
+
+class _Fails:
+    """A solver that answers with non-finite numbers and the given stats (fault injection)."""
+
+    def __init__(self, n_w, stats):
+        self.n_w, self._stats = n_w, stats
+
+    def __call__(self, **_):
+        return {"x": np.full(self.n_w, np.nan)}
+
+    def stats(self):
+        return self._stats
+
+
+@pytest.mark.parametrize("stats, status", [
+    ({"success": True, "return_status": "Solve_Succeeded", "iter_count": 7,
+      "t_wall_total": 0.25}, "ipopt:Solve_Succeeded"),  # "success", yet NaN: not a plan
+    ({}, "ipopt:failed"),  # a solver that says nothing
+])
+def test_a_plan_that_is_not_finite_is_a_failed_solve(stats, status):
+    block = _block("mpc-straight")
+    block._problem.solver = _Fails(block._problem.n_w, stats)
+    assert block.step(0.0, CALL)[0] == 0.0  # the applied input held
+    d = block.diagnostics
+    assert d.status == f"fallback-hold:{status}"
+    for key in ("solve_time", "solver_iterations"):
+        want = {"solve_time": "t_wall_total", "solver_iterations": "iter_count"}[key]
+        assert d.scalars[key] == stats[want] if stats else math.isnan(d.scalars[key])
+
+
+@pytest.mark.parametrize("message, shown", [
+    ("Error in Function::Function for 'mpc_straight' [IpoptInterface] at ...\n"
+     "Plugin 'ipopt' is not found.", "Plugin 'ipopt' is not found."),
+    ("  \n", "no message"),
+])
+def test_casadi_that_cannot_set_up_the_solver_is_a_one_line_scenario_error(monkeypatch, message,
+                                                                          shown):
+    import controllers.mpc.casadi_solvers as module
+    from testbench.core.errors import ScenarioError
+
+    def broken(*args, **kwargs):
+        raise RuntimeError(message)
+
+    monkeypatch.setattr(module.ca, "nlpsol", broken)
+    with pytest.raises(ScenarioError) as caught:
+        make_mpc("mpc-straight", MpcSettings(solver="ipopt"))
+    assert str(caught.value) == (f"mpc setting solver = 'ipopt': CasADi cannot set up "
+                                 f"mpc-straight ({shown}); use solver = 'daqp'")
+    assert caught.value.__cause__ is None and caught.value.__suppress_context__
+
+
+# -- the warm start -------------------------------------------------------------------------
+
+def _eq10_states(x0, y0, th0, u, v=25.0, T=0.4, l=None):
+    """z(1..N) of eq. (10) stepped by hand, as the solver's (x, y, theta) triples."""
+    l = l if l is not None else MpcSettings().l
+    x, y, th, out = x0, y0, th0, []
+    for uk in u:
+        x, y, th = x + v * T, y + v * T * th, th + v / l * T * uk
+        out += [x, y, th]
+    return np.array(out)
+
+
+def test_the_first_warm_start_is_no_steering_and_then_the_previous_plan_shifted():
+    """Each call starts the solver from the previous plan shifted to now (held on its last
+    input), zeros on the first call, with the states that plan gives by eq. (10) and every
+    slack at 0; the mixed-integer's binaries at 2/3 (the relaxation's centre of eq. (19))."""
+    from controllers.mpc.ocp import Lead
+
+    lead = Lead(12.0, 2.5, 15.0)
+    block = _block("mpc-mixed-integer", N=4)
+    problem = block._problem
+    w0 = block._guess(problem, 0.0, 1.0, 3.0, 0.05, lead)
+    np.testing.assert_allclose(w0[problem.z], _eq10_states(1.0, 3.0, 0.05, np.zeros(4)),
+                               rtol=1e-15, atol=1e-15)
+    assert np.all(w0[problem.u] == 0.0) and np.all(w0[problem.slacks] == 0.0)
+    np.testing.assert_array_equal(w0[problem.binaries], np.full(12, 2.0 / 3.0))
+    block.step(0.0, CALL)
+    plan = block.diagnostics.arrays["plan"]
+    w1 = block._guess(problem, 0.4, 11.0, 2.6, 0.02, lead)
+    shifted = np.r_[plan[1:], plan[-1]]
+    np.testing.assert_array_equal(w1[problem.u], shifted)
+    np.testing.assert_allclose(w1[problem.z], _eq10_states(11.0, 2.6, 0.02, shifted),
+                               rtol=1e-14, atol=1e-14)
+    assert w1.size == problem.n_w == 4 * 3 + 4 + 4 * 4 + 12 + 3 * 4
+
+
+@pytest.mark.parametrize("lead_y, side", [(2.5, 1.0), (7.5, -1.0)])
+def test_the_elliptical_warm_start_leaves_the_lead_centre_line_on_the_side_it_passes(lead_y, side):
+    """On the lead's centre line the gradient of eq. (17) in y vanishes: the start moves
+    those points onto the ellipse, on the side with more room in [y_min, y_max] (the left
+    behind a lead in the right lane, the right behind one in the left lane), and ipopt
+    passes there as DAQP does."""
+    from controllers.mpc.ocp import Lead
+
+    block = _block("mpc-elliptical", R=0.0)
+    w0 = block._guess(block._problem, 0.0, 0.0, lead_y, 0.0, Lead(12.0, lead_y, 15.0))
+    # relative x -8, -4, 0, 4 m: outside x_s = 5 m at step 1, then 1 - (x/5)^2 = .36, 1, .36
+    np.testing.assert_allclose(w0[block._problem.z][1::3],
+                               lead_y + side * 4.5 * np.array([0.0, 0.6, 1.0, 0.6]),
+                               rtol=0, atol=1e-14)
+    call = CALL.copy()
+    call[1] = call[5] = lead_y
+    daqp = _block("mpc-elliptical", solver="daqp", R=0.0)
+    block.step(0.0, call)
+    daqp.step(0.0, call)
+    y = block.diagnostics.arrays["prediction"][1:, 2]
+    assert np.all(side * (y[1:] - lead_y) > 2.0)
+    np.testing.assert_allclose(y, daqp.diagnostics.arrays["prediction"][1:, 2], rtol=0, atol=1e-7)
+
+
+# -- the solvers' own printing --------------------------------------------------------------
+
+def _flush_c_stdout():
+    import ctypes
+
+    ctypes.CDLL(None).fflush(None)
+
+
+def test_bonmin_and_ipopt_print_nothing_on_the_runs_stdout(capfd):
+    """Bonmin's branch-and-bound log (NLP0012I ...) and ipopt's banner are the C
+    libraries' own printing: a run's stdout is the testbench's alone."""
+    for formulation in ("mpc-mixed-integer", "mpc-elliptical"):
+        block = _block(formulation)
+        block.step(0.0, CALL)
+        assert block.diagnostics.status in ("ok", "slack")
+    print("after")
+    _flush_c_stdout()
+    assert capfd.readouterr().out == "after\n"
+
+
+def _open_fds():
+    import os
+
+    return sorted(os.listdir("/proc/self/fd"))
+
+
+_C_BUFFER = __import__("ctypes").create_string_buffer(8192)
+
+
+@contextlib.contextmanager
+def _c_stdout_buffered():
+    """C's stdout fully buffered, as it is for a run whose stdout is a file or a pipe
+    (PYTHONUNBUFFERED, as under some runners, makes it unbuffered); then as it was."""
+    import ctypes
+    import os
+
+    libc = ctypes.CDLL(None)
+    stdout = ctypes.c_void_p.in_dll(libc, "stdout")
+    libc.fflush(None)
+    # glibc keeps an unbuffered stream's 1-byte buffer unless given one; this one lives
+    # as long as the module (the stream may keep it after the test)
+    libc.setvbuf(stdout, _C_BUFFER, 0, len(_C_BUFFER))  # _IOFBF
+    try:
+        yield
+    finally:
+        libc.fflush(None)
+        unbuffered = bool(os.environ.get("PYTHONUNBUFFERED"))  # as python -u sets it
+        mode = 2 if unbuffered else (1 if os.isatty(1) else 0)  # _IONBF, _IOLBF, _IOFBF
+        libc.setvbuf(stdout, None, mode, 8192)
+
+
+def test_quiet_silences_python_and_c_printing_and_gives_stdout_back(capfd):
+    """Also what the C side left in its buffer: flushed while stdout is still /dev/null."""
+    import ctypes
+    import os
+
+    from controllers.mpc.casadi_solvers import quiet
+
+    before = _open_fds()
+    with _c_stdout_buffered():
+        with quiet():
+            print("python")
+            os.write(1, b"fd 1\n")
+            ctypes.CDLL(None).printf(b"C buffered\n")
+        print("after", flush=True)
+        os.write(1, b"fd 1 after\n")
+    assert capfd.readouterr().out == "after\nfd 1 after\n"
+    assert _open_fds() == before  # the saved stdout and /dev/null closed again
+
+
+def test_quiet_without_a_real_stdout_silences_python_only(capfd):
+    """Embedded interpreters may have no file descriptor 1 to save (os.dup fails)."""
+    import os
+
+    from controllers.mpc.casadi_solvers import quiet
+
+    def no_fd(fd):
+        raise OSError(9, "Bad file descriptor")
+
+    dup = os.dup
+    os.dup = no_fd  # only around the call: pytest's own capture needs os.dup
+    try:
+        with quiet():
+            print("python")
+    finally:
+        os.dup = dup
+    print("after")
+    assert capfd.readouterr().out == "after\n"
+
+
+@pytest.mark.parametrize("error", [OSError, AttributeError])
+def test_quiet_without_a_c_runtime_to_flush_still_gives_stdout_back(capfd, monkeypatch, error):
+    """Where ctypes cannot open the C runtime (or it has no fflush), quiet still restores
+    the real stdout."""
+    import ctypes
+
+    from controllers.mpc.casadi_solvers import quiet
+
+    def no_runtime(name):
+        raise error("no C runtime")
+
+    monkeypatch.setattr(ctypes, "CDLL", no_runtime)
+    before = _open_fds()
+    with quiet():
+        print("python")
+    print("after")
+    assert capfd.readouterr().out == "after\n"
+    assert _open_fds() == before
+
+
+def test_without_a_lead_far_down_the_road_the_mode_rows_are_dropped_too():
+    """Eq. (20) with c = 1000 cannot hold for any binaries once |x - phi| > c: without a
+    lead (its inputs NaN, taken as at x = 0) the mode rows must go with the keep-out rows,
+    or the MIQP of an ego 2 km down the road is infeasible."""
+    block = _block("mpc-mixed-integer")
+    block.step(0.0, np.array([2000.0, 3.5, 0.0, 0.0, np.nan, np.nan, np.nan]))
+    assert block.diagnostics.status == "ok"
