@@ -558,3 +558,80 @@ def test_without_a_lead_far_down_the_road_the_mode_rows_are_dropped_too():
     block = _block("mpc-mixed-integer")
     block.step(0.0, np.array([2000.0, 3.5, 0.0, 0.0, np.nan, np.nan, np.nan]))
     assert block.diagnostics.status == "ok"
+
+
+def test_the_lane_change_of_fig_8_saturates_the_steering_as_daqp_does():
+    """mpc.solver = ipopt on the lane change (y_ref 7.5, only |delta| <= pi/8): the plan
+    steers at the limit and back as DAQP's; no soft row, so no slack at all; the block
+    reads no lead inputs (the master wires only these four)."""
+    block = make_mpc("mpc", MpcSettings.lane_change(solver="ipopt"))
+    daqp = make_mpc("mpc", MpcSettings.lane_change())
+    assert block.inputs == ("x", "y", "theta", "delta") and block.outputs == ("delta",)
+    assert make_mpc("mpc-straight", MpcSettings(solver="ipopt")).inputs == \
+        ("x", "y", "theta", "delta", "lead_x", "lead_y", "lead_v")
+    call = np.array([0.0, 2.5, 0.0, 0.0])
+    block.step(0.0, call)
+    daqp.step(0.0, call)
+    d, s = block.diagnostics, block.settings
+    u = d.arrays["plan"]
+    np.testing.assert_allclose(u[[0, 1, 3, 4]], [math.pi / 8, math.pi / 8, -math.pi / 8, -math.pi / 8],
+                               rtol=0, atol=2e-9)  # the bound, relaxed by NLP_TOL
+    np.testing.assert_allclose(u, daqp.diagnostics.arrays["plan"], rtol=0, atol=1e-7)
+    y = d.arrays["prediction"][1:, 2]
+    assert d.scalars["max_slack"] == 0.0 and d.status == "ok"
+    assert d.scalars["cost"] == pytest.approx(1.0 * np.sum((y - 7.5) ** 2), rel=1e-12)
+    assert s.y_min is None and s.delta_rate_max is None  # (what made it slack-free)
+
+
+@pytest.mark.parametrize("formulation", list(CASES))
+def test_a_call_without_the_lead_leaves_the_next_calls_keep_out_in_place(formulation):
+    """The keep-out rows are dropped for the call that lacks the lead only: the next call
+    with the lead plans as a block that never lost it."""
+    block, fresh = _block(formulation), _block(formulation)
+    block.step(0.0, np.array([0.0, 2.5, 0.0, 0.0, np.nan, np.nan, np.nan]))
+    block.reset()  # the same start for both (no previous plan to warm-start from)
+    block.step(0.0, CALL)
+    fresh.step(0.0, CALL)
+    np.testing.assert_array_equal(block.diagnostics.arrays["plan"], fresh.diagnostics.arrays["plan"])
+
+
+class _Mute:
+    """The real solver, whose stats say only that it succeeded (fault injection)."""
+
+    def __init__(self, solver):
+        self._solver = solver
+
+    def __call__(self, **kwargs):
+        return self._solver(**kwargs)
+
+    def stats(self):
+        return {"success": True}
+
+
+def test_a_solver_that_reports_no_counts_gives_the_plan_with_nan_time_and_no_iterations():
+    block, reference = _block("mpc-straight"), _block("mpc-straight")
+    block._problem.solver = _Mute(block._problem.solver)
+    block.step(0.0, CALL)
+    reference.step(0.0, CALL)
+    d = block.diagnostics
+    assert d.status == reference.diagnostics.status
+    np.testing.assert_array_equal(d.arrays["plan"], reference.diagnostics.arrays["plan"])
+    assert d.scalars["iterations"] == 0.0
+    assert math.isnan(d.scalars["solve_time"]) and math.isnan(d.scalars["solver_iterations"])
+
+
+def test_the_warm_start_moves_only_the_elliptical_points_on_the_lead_centre_line():
+    """The push of the elliptical warm start applies to the points within 1e-6 m of the
+    lead's line, and to that formulation only (the QPs' keep-outs have no such point)."""
+    from controllers.mpc.ocp import Lead
+
+    straight = _block("mpc-straight")
+    w0 = straight._guess(straight._problem, 0.0, 0.0, 2.5, 0.0, Lead(12.0, 2.5, 15.0))
+    np.testing.assert_array_equal(w0[straight._problem.z][1::3], np.full(4, 2.5))
+    ellipse = _block("mpc-elliptical")
+    z = ellipse._problem.z
+    w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 0.5, 0.0, Lead(12.0, 0.0, 15.0))
+    np.testing.assert_array_equal(w0[z][1::3], np.full(4, 0.5))  # 0.5 m off the line: kept
+    w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 1e-6, 0.0, Lead(12.0, 0.0, 15.0))
+    # 1e-6 m off, the edge of "on the line": moved (y_min 1.5 and y_max 8.5: more room left)
+    np.testing.assert_allclose(w0[z][1::3], [1e-6, 4.5 * 0.6, 4.5, 4.5 * 0.6], rtol=0, atol=1e-14)
