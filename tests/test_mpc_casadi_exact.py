@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -635,3 +636,32 @@ def test_the_warm_start_moves_only_the_elliptical_points_on_the_lead_centre_line
     w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 1e-6, 0.0, Lead(12.0, 0.0, 15.0))
     # 1e-6 m off, the edge of "on the line": moved (y_min 1.5 and y_max 8.5: more room left)
     np.testing.assert_allclose(w0[z][1::3], [1e-6, 4.5 * 0.6, 4.5, 4.5 * 0.6], rtol=0, atol=1e-14)
+
+
+def test_without_a_python_stdout_the_solvers_still_answer():
+    """sys.stdout is None under pythonw and some embedded interpreters: a call still
+    plans (it used to fail on flushing it, so every call fell back)."""
+    block = _block("mpc-mixed-integer")
+    with contextlib.redirect_stdout(None):
+        block.step(0.0, CALL)
+    assert block.diagnostics.status in ("ok", "slack")
+    assert sys.stdout is not None  # given back
+
+
+def test_what_python_printed_before_a_solver_call_comes_out_before_what_follows(capfd,
+                                                                             monkeypatch):
+    """A run's stdout to a file or pipe is block-buffered: quiet sends Python's pending
+    text out before it points file descriptor 1 at /dev/null, so the output keeps its order."""
+    import io
+    import os
+
+    from controllers.mpc.casadi_solvers import quiet
+
+    buffered = io.TextIOWrapper(open(1, "wb", buffering=8192, closefd=False), write_through=False)
+    monkeypatch.setattr(sys, "stdout", buffered)
+    print("before")
+    with quiet():
+        pass
+    os.write(1, b"after\n")
+    buffered.flush()
+    assert capfd.readouterr().out == "before\nafter\n"

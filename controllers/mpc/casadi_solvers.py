@@ -209,7 +209,8 @@ def solver_options(solver: str, discrete: list[bool]) -> dict[str, Any]:
 def quiet() -> Iterator[None]:
     """Keep the C solvers' own printing (ipopt's banner, bonmin's and Cbc's logs) off the
     run's stdout, at file-descriptor level."""
-    sys.stdout.flush()
+    if sys.stdout is not None:  # None under pythonw and some embedded interpreters
+        sys.stdout.flush()
     try:
         saved = os.dup(1)
     except OSError:  # no real stdout (embedded interpreters): silence Python's only
