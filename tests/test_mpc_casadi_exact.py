@@ -139,6 +139,24 @@ def test_the_mixed_integer_rows_and_cost_by_hand():
                             "eq19": slice(22, 24), "keep_out": slice(24, 30)}
 
 
+@pytest.mark.parametrize("formulation, solver, keep_out", [
+    ("mpc-straight", "ipopt", "s_ko_0, s_ko_1"),
+    ("mpc-elliptical", "ipopt", "s_e_0, s_e_1"),
+    ("mpc-mixed-integer", "bonmin", "f_0, f_1, f_2, f_3, f_4, f_5, s1_0, s1_1, s2_0, s2_1, s3_0, s3_1"),
+])
+def test_the_problem_printed_names_each_variable_by_its_role(formulation, solver, keep_out):
+    """What CasADi shows of the problem (printing it, or its inputs): the states z, the
+    inputs u, one slack per soft row and side, the binaries f, the call's data p; the
+    solver under the formulation's name (CasADi's warnings quote it)."""
+    problem = formulate(formulation, MpcSettings(**HAND), solver)
+    oracle = problem.solver.oracle()
+    assert str(oracle.sx_in(0)) == (
+        "[z_0, z_1, z_2, z_3, z_4, z_5, u_0, u_1, s_ylo_0, s_ylo_1, s_yhi_0, s_yhi_1, "
+        f"s_thlo_0, s_thlo_1, s_thhi_0, s_thhi_1, {keep_out}]")
+    assert str(oracle.sx_in(1)) == "[p_0, p_1, p_2, p_3, p_4, p_5, p_6]"
+    assert problem.solver.name() == formulation.replace("-", "_")
+
+
 def test_absent_limits_leave_only_the_dynamics_and_the_tracking_cost():
     """With every limit None and R = 0 the problem is eq. (10) and eq. (12) alone: no
     rate, box or slack rows, the inputs unbounded, no ||u||^2 term but r_last's."""
