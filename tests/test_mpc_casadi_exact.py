@@ -381,7 +381,8 @@ def test_a_plan_that_is_not_finite_is_a_failed_solve(stats, status):
 
 @pytest.mark.parametrize("message, shown", [
     ("Error in Function::Function for 'mpc_straight' [IpoptInterface] at ...\n"
-     "Plugin 'ipopt' is not found.", "Plugin 'ipopt' is not found."),
+     "  casadi_nlpsol_ipopt.so: cannot open shared object file\n"
+     "Plugin 'ipopt' is not found.", "Plugin 'ipopt' is not found."),  # the last line
     ("  \n", "no message"),
 ])
 def test_casadi_that_cannot_set_up_the_solver_is_a_one_line_scenario_error(monkeypatch, message,
@@ -586,6 +587,7 @@ def test_the_lane_change_of_fig_8_saturates_the_steering_as_daqp_does():
     block = make_mpc("mpc", MpcSettings.lane_change(solver="ipopt"))
     daqp = make_mpc("mpc", MpcSettings.lane_change())
     assert block.inputs == ("x", "y", "theta", "delta") and block.outputs == ("delta",)
+    assert block.name == "mpc" and block.period == 0.1  # T: no period of its own
     assert make_mpc("mpc-straight", MpcSettings(solver="ipopt")).inputs == \
         ("x", "y", "theta", "delta", "lead_x", "lead_y", "lead_v")
     call = np.array([0.0, 2.5, 0.0, 0.0])
@@ -683,3 +685,49 @@ def test_what_python_printed_before_a_solver_call_comes_out_before_what_follows(
     os.write(1, b"after\n")
     buffered.flush()
     assert capfd.readouterr().out == "before\nafter\n"
+
+
+class _Spy:
+    """The real solver, keeping what each call handed it and what it answered."""
+
+    def __init__(self, solver):
+        self._solver, self.calls = solver, []
+
+    def __call__(self, **kwargs):
+        answer = self._solver(**kwargs)
+        self.calls.append((kwargs, np.array(answer["x"]).ravel()))
+        return answer
+
+    def stats(self):
+        return self._solver.stats()
+
+
+def test_the_solver_gets_the_calls_data_and_the_call_reports_its_answer():
+    """Second call of a straight keep-out: the solver is handed the measured state and the
+    lead as its parameters, the warm start of eq. (10) from the plan shifted by one step,
+    the keep-out's ymin of eq. (23) on its rows; the call reports the solver's own states
+    as the prediction, bit for bit."""
+    block = _block("mpc-straight")
+    spy = block._problem.solver = _Spy(block._problem.solver)
+    block.step(0.0, CALL)
+    plan = block.diagnostics.arrays["plan"].copy()
+    call = np.array([10.0, 2.6, 0.03, 0.04, 18.0, 2.5, 15.0])
+    block.step(0.4, call)
+    kwargs, w = spy.calls[1]
+    problem = block._problem
+    np.testing.assert_array_equal(np.array(kwargs["p"]).ravel(), call)
+    shifted = np.r_[plan[1:], plan[-1]]
+    np.testing.assert_allclose(np.array(kwargs["x0"]).ravel()[problem.z],
+                               _eq10_states(10.0, 2.6, 0.03, shifted), rtol=1e-14, atol=1e-14)
+    np.testing.assert_array_equal(np.array(kwargs["x0"]).ravel()[problem.u], shifted)
+    np.testing.assert_array_equal(kwargs["lbx"], problem.lbw)
+    np.testing.assert_array_equal(kwargs["ubx"], problem.ubw)
+    # x(k) = 10 + 10 k, xL(k) = 18 + 6 k: 4, 0, 4, 8 m apart, within x_s = 5 m at steps 1-3
+    np.testing.assert_array_equal(np.array(kwargs["lbg"])[problem.rows["keep_out"]],
+                                  [7.0, 7.0, 7.0, -INF])
+    np.testing.assert_array_equal(np.array(kwargs["lbg"])[:16], problem.lbg[:16])
+    np.testing.assert_array_equal(kwargs["ubg"], problem.ubg)
+    d = block.diagnostics
+    np.testing.assert_array_equal(d.arrays["plan"], w[problem.u])
+    np.testing.assert_array_equal(d.arrays["prediction"][1:, 2], w[problem.z][1::3])
+    np.testing.assert_array_equal(d.arrays["prediction"][1:, 3], w[problem.z][2::3])
