@@ -731,3 +731,21 @@ def test_the_solver_gets_the_calls_data_and_the_call_reports_its_answer():
     np.testing.assert_array_equal(d.arrays["plan"], w[problem.u])
     np.testing.assert_array_equal(d.arrays["prediction"][1:, 2], w[problem.z][1::3])
     np.testing.assert_array_equal(d.arrays["prediction"][1:, 3], w[problem.z][2::3])
+
+
+def test_bonmin_searches_to_the_optimum_even_when_every_pattern_costs_less_than_one():
+    """bonmin stops at no gap, absolute or relative: with q = 1e-3 and W = 1e-2 every mode
+    pattern of this call costs < 1, and the optimum is still found: alongside the lead
+    (|x - xL| <= 5 m, relative x 0 and 4 m) mode 2, then ahead of it mode 3 (eq. (18)),
+    the plan DAQP's exact reduction gives."""
+    own = dict(q=1e-3, slack_weight=1e-2)
+    call = np.array([0.0, 2.5, 0.0, 0.0, 4.0, 2.5, 15.0])
+    block, daqp = _block("mpc-mixed-integer", **own), _block("mpc-mixed-integer", "daqp", **own)
+    block.step(0.0, call)
+    daqp.step(0.0, call)
+    d = block.diagnostics
+    np.testing.assert_array_equal(d.arrays["modes"], [2.0, 2.0, 3.0, 3.0, 3.0])
+    np.testing.assert_array_equal(daqp.diagnostics.arrays["modes"], d.arrays["modes"])
+    assert d.scalars["cost"] < 1.0
+    np.testing.assert_allclose(d.arrays["prediction"][1:, 2],
+                               daqp.diagnostics.arrays["prediction"][1:, 2], rtol=0, atol=1e-6)
