@@ -454,8 +454,10 @@ def test_the_elliptical_warm_start_leaves_the_lead_centre_line_on_the_side_it_pa
     call = CALL.copy()
     call[1] = call[5] = lead_y
     daqp = _block("mpc-elliptical", solver="daqp", R=0.0)
+    spy = block._problem.solver = _Spy(block._problem.solver)
     block.step(0.0, call)
     daqp.step(0.0, call)
+    np.testing.assert_array_equal(np.array(spy.calls[0][0]["x0"]).ravel(), w0)  # what it starts from
     y = block.diagnostics.arrays["prediction"][1:, 2]
     assert np.all(side * (y[1:] - lead_y) > 2.0)
     np.testing.assert_allclose(y, daqp.diagnostics.arrays["prediction"][1:, 2], rtol=0, atol=1e-7)
