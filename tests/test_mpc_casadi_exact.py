@@ -658,6 +658,10 @@ def test_the_warm_start_moves_only_the_elliptical_points_on_the_lead_centre_line
     w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 1e-6, 0.0, Lead(12.0, 0.0, 15.0))
     # 1e-6 m off, the edge of "on the line": moved (y_min 1.5 and y_max 8.5: more room left)
     np.testing.assert_allclose(w0[z][1::3], [1e-6, 4.5 * 0.6, 4.5, 4.5 * 0.6], rtol=0, atol=1e-14)
+    # as much room on both sides (lead at 5 m: 8.5 - 9.5 = 0.5 - 1.5): the side the ego is on
+    w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 5.0, 0.0, Lead(12.0, 5.0, 15.0))
+    np.testing.assert_allclose(w0[z][1::3], 5.0 + 4.5 * np.array([0.0, 0.6, 1.0, 0.6]),
+                               rtol=0, atol=1e-14)
     # a point on the ellipse's x-edge (|x - xL| = x_s exactly: 10 k - (6 + 4 k) = 6 at step
     # 2) is not inside it: left where it is
     edge = _block("mpc-elliptical", T=0.5, v=20.0, x_s=6.0)
