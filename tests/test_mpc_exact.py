@@ -133,14 +133,58 @@ def test_a_qp_without_limits_has_no_rows_and_no_bounds():
     assert res.fval == pytest.approx(0.5 * res.u @ qp.H @ res.u + np.array([1.0, -2.0, 0.5]) @ res.u)
 
 
-def test_an_overflowing_qp_is_a_one_line_scenario_error():
-    s = OcpSettings(v=1e200, T=1e200)
-    with pytest.raises(ScenarioError) as caught:
-        HorizonQP(s, CondensedModel(s.N, s.T, s.v, s.l), 0)
+_OVERFLOW_FIX = ("the condensed QP overflows; use physical values (m, s, rad; e.g. l = 4.7, "
+                 "T = 0.3, q = 1, slack_weight = 1e5)")
+
+
+@pytest.mark.parametrize("changes, shown", [
+    # v T b = 1e308: Gy's entries v T b (k-1-j) overflow in the prediction model
+    ({"v": 1e154, "T": 1.0, "l": 1.0}, "v = 1e+154, l = 1.0, T = 1.0, N = 15, q = 1.0"),
+    # v T b = inf: inf * 0 is NaN in the prediction model's zero entries
+    ({"v": 1e200, "T": 1e200}, "v = 1e+200, l = 4.7, T = 1e+200, N = 15, q = 1.0"),
+    # the model is finite, H = 2 q Gy'Gy overflows (theta's map stays finite)
+    ({"q": 1e305}, "v = 30.0, l = 4.7, T = 0.3, N = 15, q = 1e+305"),
+    # 2 q = inf: inf * 0 is NaN in H's last row and column
+    ({"q": 1e308}, "v = 30.0, l = 4.7, T = 0.3, N = 15, q = 1e+308"),
+])
+def test_settings_that_overflow_the_qp_are_one_line_errors_without_a_warning(changes, shown):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's RuntimeWarning would surface as an error
+        with pytest.raises(ScenarioError) as caught:
+            make_mpc("mpc", MpcSettings(**changes))
+    assert str(caught.value) == f"mpc settings {shown}, slack_weight = 100000.0: {_OVERFLOW_FIX}"
+
+
+def test_a_qp_daqp_cannot_factor_is_a_one_line_error():
+    # q = 1e300 keeps H finite (entries ~1e305) but too large to factor: DAQP's setup fails
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ScenarioError) as caught:
+            make_mpc("mpc", MpcSettings(q=1e300))
     assert str(caught.value) == (
-        "mpc settings v = 1e+200, l = 4.7, T = 1e+200, N = 15, q = 1.0, slack_weight = 100000.0: "
-        "the condensed QP overflows; use physical values (m, s, rad; e.g. l = 4.7, T = 0.3, "
-        "q = 1, slack_weight = 1e5)")
+        "mpc: DAQP cannot set up the QP (exitflag -5): the settings q, slack_weight, r_last, v, "
+        "l, T are too far apart in scale; use physical values")
+
+
+def test_a_one_step_horizon_plans_whatever_the_speed():
+    # u(0) cannot move y(1) (relative degree 2): the model adds exactly 0 to it, even where
+    # v T b = 1e300 * 1e290 overflows
+    block = make_mpc("mpc", MpcSettings(N=1, v=1e300, T=1.0, l=1e10))
+    block.step(0.0, np.array([0.0, 2.0, 0.0, 0.0]))
+    d = block.diagnostics
+    assert d.status == "ok" and d.arrays["plan"].tolist() == [0.0]
+    assert d.arrays["prediction"].tolist() == [[0.0, 0.0, 2.0, 0.0], [1.0, 1e300, 2.0, 0.0]]
+
+
+def test_integer_settings_predict_as_their_float_values():
+    # Python ints are valid settings; k v T = k 2**60 m exceeds int64 from k = 8 on
+    d = _call(make_mpc("mpc", MpcSettings(v=2**60, T=1, l=10**36)), 0.0, 2.0, 0.0, 0.0)
+    f = _call(make_mpc("mpc", MpcSettings(v=2.0**60, T=1.0, l=1e36)), 0.0, 2.0, 0.0, 0.0)
+    assert d.status == f.status == "ok"
+    assert d.arrays["prediction"][1:, 1].tolist() == [k * 2.0**60 for k in range(1, 16)]
+    assert d.arrays["prediction"][1:, 0].tolist() == [float(k) for k in range(1, 16)]
+    np.testing.assert_array_equal(d.arrays["prediction"], f.arrays["prediction"])
+    np.testing.assert_array_equal(d.arrays["plan"], f.arrays["plan"])
 
 
 @pytest.mark.parametrize("flag, status, ok", [
@@ -511,8 +555,10 @@ def test_the_sequential_programme_stops_at_its_iteration_limit():
     assert d.scalars["qp_solves"] == 1.0 and d.scalars["converged"] == 1.0
 
 
-def test_the_elliptical_mpc_without_a_lead_is_the_plain_qp():
-    s = MpcSettings()
+@pytest.mark.parametrize("slack_weight", [1e5, 10.0])
+def test_the_elliptical_mpc_without_a_lead_is_the_plain_qp(slack_weight):
+    # absent tangent-row bounds are exactly INF: at a low slack weight the solve reads them
+    s = MpcSettings(slack_weight=slack_weight)
     ell = make_mpc("mpc-elliptical", s)
     _call(ell, 0.0, 2.5, 0.0, 0.0, (40.0, 2.5, 20.0))  # tangent rows set by a call with a lead
     d = _call(ell, 0.0, 3.5, 0.02, 0.01, t=0.3)
@@ -572,6 +618,7 @@ def test_the_edges_of_the_settings_are_accepted():
                 T=np.float64(0.1), rebuild=np.bool_(True), delta_max=None, delta_rate_max=None,
                 theta_max=None, gamma1=-3.0).validate()
     MpcSettings(y_min=None, y_max=None, y_ref=-1.0, solver="bonmin").validate()
+    assert make_mpc("mpc-sloped", MpcSettings(slope_deg=0.5)).slope_deg == 0.5  # a gentle edge
 
 
 def test_the_defaults_not_shown_in_fig_10():

@@ -128,7 +128,8 @@ class EllipticalMpc(KeepOutMpc):
 
     def _plan_without_lead(self, t: float, x0: float, y0: float, th0: float,
                            u_prev: float) -> Plan:
+        # the tangent rows: the plain plan resets their lower bounds (to -INF without a lead),
+        # not their upper ones
         sl = self.qp.extra_slices[0]
-        self._bl[sl] = -INF
         self._bu[sl] = INF
         return super()._plan(t, x0, y0, th0, u_prev, None)
