@@ -133,6 +133,21 @@ def test_a_qp_without_limits_has_no_rows_and_no_bounds():
     assert res.fval == pytest.approx(0.5 * res.u @ qp.H @ res.u + np.array([1.0, -2.0, 0.5]) @ res.u)
 
 
+@pytest.mark.parametrize("name, extra", [("mpc", 0), ("mpc-straight", 1), ("mpc-sloped", 1),
+                                         ("mpc-elliptical", 1), ("mpc-mixed-integer", 3)])
+def test_input_limits_are_hard_rows_and_state_limits_soft(name, extra):
+    block = make_mpc(name, MpcSettings())
+    # |u| <= delta_max (15 simple bounds) and the rate (15 rows) hard; y box (14), theta box
+    # (15) and each keep-out group (14) soft: DAQP's flag 8
+    assert block.qp.sense.tolist() == [0] * 30 + [8] * (14 + 15 + 14 * extra)
+    # from y = 0, 1.5 m below y_min: the soft y box gives (slack 1.5 m at y(1), which no input
+    # moves), the hard rate limit (0.05 rad/s over T = 0.3 s) holds at its bound
+    d = _call(block, 0.0, 0.0, 0.0, 0.0, (500.0, 2.5, 20.0))
+    steps = np.abs(np.diff(d.arrays["plan"], prepend=0.0))
+    assert d.status == "slack" and d.scalars["max_slack"] == pytest.approx(1.5, abs=1e-12)
+    assert steps.max() == pytest.approx(0.015, abs=1e-9)
+
+
 _OVERFLOW_FIX = ("the condensed QP overflows; use physical values (m, s, rad; e.g. l = 4.7, "
                  "T = 0.3, q = 1, slack_weight = 1e5)")
 
