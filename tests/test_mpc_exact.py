@@ -582,6 +582,23 @@ def test_the_elliptical_mpc_without_a_lead_is_the_plain_qp(slack_weight):
     assert d.status == "ok" and "keep_out" not in d.arrays
 
 
+@pytest.mark.parametrize("y1, th1, lead_y, y2, th2", [
+    (9.5, 0.3, 2.5, 2.5, 0.3),  # passing on the left: the tangent rows bound y from below
+    (0.5, -0.3, 6.5, 5.0, -0.3),  # on the right: from above
+])
+def test_after_a_lead_the_hot_start_without_it_beats_a_cold_start(y1, th1, lead_y, y2, th2):
+    # the lead call leaves its tangent rows in DAQP's working set with their own soft weights;
+    # the call without the lead resets the weights to the QP's, so hot-starting pays
+    s = MpcSettings()
+    hot = make_mpc("mpc-elliptical", s)
+    _call(hot, 0.0, y1, th1, 0.0, (40.0, lead_y, 20.0))
+    d = _call(hot, 3.0, y2, th2, 0.0, t=0.3)
+    cold = _call(make_mpc("mpc-elliptical", s), 3.0, y2, th2, 0.0, t=0.3)
+    assert d.status == cold.status
+    np.testing.assert_allclose(d.arrays["plan"], cold.arrays["plan"], atol=1e-9)
+    assert d.scalars["iterations"] < cold.scalars["iterations"]
+
+
 # -- settings, word for word -------------------------------------------------------------------
 
 @pytest.mark.parametrize("changes, message", [
