@@ -443,13 +443,20 @@ def test_the_dynamic_keep_out_picture_and_bound():
     d = _call(make_mpc("mpc-straight", MpcSettings(x_s=40.0, gamma1=9.0)), 0.0, 2.5, 0.0, 0.0,
               (30.0, 2.5, 20.0))
     assert d.arrays["keep_out"][:, 1].tolist() == [7.0] * 5
+    # the straight edge is vertical to the bit, also where its corner is at x = 0
+    for block in (make_mpc("mpc-straight", MpcSettings(x_s=40.0)),
+                  make_mpc("mpc-sloped", MpcSettings(x_s=40.0, slope_deg=90.0))):
+        d = _call(block, 0.0, 2.5, 0.0, 0.0, (40.0, 2.5, 20.0))
+        assert d.arrays["keep_out"][:, 0].tolist() == [0.0, 0.0, 80.0, 80.0, 0.0]
 
 
 def test_profile_arrays_mark_absent_bounds_nan():
-    out = profile_arrays(np.array([1.0, 2.0, 3.0]), np.array([5.0, -INF, -INF / 2]))
-    assert out.shape == (3, 2)  # rows (x, bound), as the recorder draws them
-    assert out[:, 0].tolist() == [1.0, 2.0, 3.0]
-    assert out[0, 1] == 5.0 and np.isnan(out[1:, 1]).all()
+    out = profile_arrays(np.array([1.0, 2.0, 3.0, 4.0]), np.array([5.0, -INF, -INF / 2, -4e29]))
+    assert out.shape == (4, 2)  # rows (x, bound), as the recorder draws them
+    assert out[:, 0].tolist() == [1.0, 2.0, 3.0, 4.0]
+    # -INF (DAQP's absent bound) and down to half of it are absent; -4e29 m, from a lead at
+    # y = -4e29 (any finite y is a valid input), is drawn
+    assert out[0, 1] == 5.0 and np.isnan(out[1:3, 1]).all() and out[3, 1] == -4e29
     assert ellipse_polygon(0.0, 0.0, 1.0, 1.0).shape == (49, 2)  # 48 sides, closed
     e = ellipse_polygon(1.0, 2.0, 3.0, 0.5, n=4)
     np.testing.assert_allclose(e, [(4.0, 2.0), (1.0, 2.5), (-2.0, 2.0), (1.0, 1.5), (4.0, 2.0)],
@@ -538,6 +545,29 @@ def test_the_elliptical_plan_passes_on_the_right_at_a_kkt_point():
     dx = (xk - (40.0 + 6.0 * np.arange(16))) / s.x_safety
     h = np.where(dx**2 < 1, 7.5 - 4.5 * np.sqrt(np.maximum(1 - dx**2, 0)), np.nan)
     np.testing.assert_allclose(d.arrays["keep_out_bound"][:, 1], h[1:], atol=1e-12)
+
+
+def test_the_ellipses_tip_bounds_nothing():
+    # x_s = 20: at k = 10 the ego (x = 90) is exactly x_s behind the lead (50 + 20 * 3.0): the
+    # ellipse's tip, where g = dx^2 + dy^2 >= 1 holds for any y: no bound, NaN in the picture
+    d = _call(make_mpc("mpc-elliptical", MpcSettings(x_s=20.0)), 0.0, 2.5, 0.0, 0.0,
+              (50.0, 2.5, 20.0))
+    bound = d.arrays["keep_out_bound"]
+    assert bound[9, 0] == 90.0 and math.isnan(bound[9, 1]) and math.isnan(bound[8, 1])
+    assert bound[10, 1] == pytest.approx(2.5 + 4.5 * math.sqrt(1.0 - (17.0 / 20.0) ** 2))
+
+
+def test_the_elliptical_plan_at_a_low_slack_weight_is_the_nlps_optimum():
+    # W = 10: the QP's soft rows are cheap to violate, and DAQP reads every row's bounds,
+    # the tangent rows' absent ones (INF) included
+    s = MpcSettings(slack_weight=10.0)
+    prob = ref.Problem(0.0, 2.5, -0.3, 0.0, (20.0, 2.5, 20.0))
+    d = _call(make_mpc("mpc-elliptical", s), prob.x, prob.y, prob.theta, prob.delta_applied,
+              prob.lead)
+    assert d.status == "slack" and d.scalars["converged"] == 1.0
+    r = ref.solve_nlp("mpc-elliptical", s, prob, u_guess=d.arrays["plan"])
+    assert r.success
+    assert d.scalars["cost"] == pytest.approx(r.cost, rel=1e-6, abs=1e-6)
 
 
 def test_the_sequential_programme_reports_its_qp_solves(monkeypatch):
