@@ -133,14 +133,73 @@ def test_a_qp_without_limits_has_no_rows_and_no_bounds():
     assert res.fval == pytest.approx(0.5 * res.u @ qp.H @ res.u + np.array([1.0, -2.0, 0.5]) @ res.u)
 
 
-def test_an_overflowing_qp_is_a_one_line_scenario_error():
-    s = OcpSettings(v=1e200, T=1e200)
-    with pytest.raises(ScenarioError) as caught:
-        HorizonQP(s, CondensedModel(s.N, s.T, s.v, s.l), 0)
+@pytest.mark.parametrize("name, extra", [("mpc", 0), ("mpc-straight", 1), ("mpc-sloped", 1),
+                                         ("mpc-elliptical", 1), ("mpc-mixed-integer", 3)])
+def test_input_limits_are_hard_rows_and_state_limits_soft(name, extra):
+    block = make_mpc(name, MpcSettings())
+    # |u| <= delta_max (15 simple bounds) and the rate (15 rows) hard; y box (14), theta box
+    # (15) and each keep-out group (14) soft: DAQP's flag 8
+    assert block.qp.sense.tolist() == [0] * 30 + [8] * (14 + 15 + 14 * extra)
+    # from y = 0, 1.5 m below y_min: the soft y box gives (slack 1.5 m at y(1), which no input
+    # moves), the hard rate limit (0.05 rad/s over T = 0.3 s) holds at its bound
+    d = _call(block, 0.0, 0.0, 0.0, 0.0, (500.0, 2.5, 20.0))
+    steps = np.abs(np.diff(d.arrays["plan"], prepend=0.0))
+    assert d.status == "slack" and d.scalars["max_slack"] == pytest.approx(1.5, abs=1e-12)
+    assert steps.max() == pytest.approx(0.015, abs=1e-9)
+
+
+_OVERFLOW_FIX = ("the condensed QP overflows; use physical values (m, s, rad; e.g. l = 4.7, "
+                 "T = 0.3, q = 1, slack_weight = 1e5)")
+
+
+@pytest.mark.parametrize("changes, shown", [
+    # v T b = 1e308: Gy's entries v T b (k-1-j) overflow in the prediction model
+    ({"v": 1e154, "T": 1.0, "l": 1.0}, "v = 1e+154, l = 1.0, T = 1.0, N = 15, q = 1.0"),
+    # v T b = inf: inf * 0 is NaN in the prediction model's zero entries
+    ({"v": 1e200, "T": 1e200}, "v = 1e+200, l = 4.7, T = 1e+200, N = 15, q = 1.0"),
+    # the model is finite, H = 2 q Gy'Gy overflows (theta's map stays finite)
+    ({"q": 1e305}, "v = 30.0, l = 4.7, T = 0.3, N = 15, q = 1e+305"),
+    # 2 q = inf: inf * 0 is NaN in H's last row and column
+    ({"q": 1e308}, "v = 30.0, l = 4.7, T = 0.3, N = 15, q = 1e+308"),
+])
+def test_settings_that_overflow_the_qp_are_one_line_errors_without_a_warning(changes, shown):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's RuntimeWarning would surface as an error
+        with pytest.raises(ScenarioError) as caught:
+            make_mpc("mpc", MpcSettings(**changes))
+    assert str(caught.value) == f"mpc settings {shown}, slack_weight = 100000.0: {_OVERFLOW_FIX}"
+
+
+def test_a_qp_daqp_cannot_factor_is_a_one_line_error():
+    # q = 1e300 keeps H finite (entries ~1e305) but too large to factor: DAQP's setup fails
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ScenarioError) as caught:
+            make_mpc("mpc", MpcSettings(q=1e300))
     assert str(caught.value) == (
-        "mpc settings v = 1e+200, l = 4.7, T = 1e+200, N = 15, q = 1.0, slack_weight = 100000.0: "
-        "the condensed QP overflows; use physical values (m, s, rad; e.g. l = 4.7, T = 0.3, "
-        "q = 1, slack_weight = 1e5)")
+        "mpc: DAQP cannot set up the QP (exitflag -5): the settings q, slack_weight, r_last, v, "
+        "l, T are too far apart in scale; use physical values")
+
+
+def test_a_one_step_horizon_plans_whatever_the_speed():
+    # u(0) cannot move y(1) (relative degree 2): the model adds exactly 0 to it, even where
+    # v T b = 1e300 * 1e290 overflows
+    block = make_mpc("mpc", MpcSettings(N=1, v=1e300, T=1.0, l=1e10))
+    block.step(0.0, np.array([0.0, 2.0, 0.0, 0.0]))
+    d = block.diagnostics
+    assert d.status == "ok" and d.arrays["plan"].tolist() == [0.0]
+    assert d.arrays["prediction"].tolist() == [[0.0, 0.0, 2.0, 0.0], [1.0, 1e300, 2.0, 0.0]]
+
+
+def test_integer_settings_predict_as_their_float_values():
+    # Python ints are valid settings; k v T = k 2**60 m exceeds int64 from k = 8 on
+    d = _call(make_mpc("mpc", MpcSettings(v=2**60, T=1, l=10**36)), 0.0, 2.0, 0.0, 0.0)
+    f = _call(make_mpc("mpc", MpcSettings(v=2.0**60, T=1.0, l=1e36)), 0.0, 2.0, 0.0, 0.0)
+    assert d.status == f.status == "ok"
+    assert d.arrays["prediction"][1:, 1].tolist() == [k * 2.0**60 for k in range(1, 16)]
+    assert d.arrays["prediction"][1:, 0].tolist() == [float(k) for k in range(1, 16)]
+    np.testing.assert_array_equal(d.arrays["prediction"], f.arrays["prediction"])
+    np.testing.assert_array_equal(d.arrays["plan"], f.arrays["plan"])
 
 
 @pytest.mark.parametrize("flag, status, ok", [
@@ -384,13 +443,20 @@ def test_the_dynamic_keep_out_picture_and_bound():
     d = _call(make_mpc("mpc-straight", MpcSettings(x_s=40.0, gamma1=9.0)), 0.0, 2.5, 0.0, 0.0,
               (30.0, 2.5, 20.0))
     assert d.arrays["keep_out"][:, 1].tolist() == [7.0] * 5
+    # the straight edge is vertical to the bit, also where its corner is at x = 0
+    for block in (make_mpc("mpc-straight", MpcSettings(x_s=40.0)),
+                  make_mpc("mpc-sloped", MpcSettings(x_s=40.0, slope_deg=90.0))):
+        d = _call(block, 0.0, 2.5, 0.0, 0.0, (40.0, 2.5, 20.0))
+        assert d.arrays["keep_out"][:, 0].tolist() == [0.0, 0.0, 80.0, 80.0, 0.0]
 
 
 def test_profile_arrays_mark_absent_bounds_nan():
-    out = profile_arrays(np.array([1.0, 2.0, 3.0]), np.array([5.0, -INF, -INF / 2]))
-    assert out.shape == (3, 2)  # rows (x, bound), as the recorder draws them
-    assert out[:, 0].tolist() == [1.0, 2.0, 3.0]
-    assert out[0, 1] == 5.0 and np.isnan(out[1:, 1]).all()
+    out = profile_arrays(np.array([1.0, 2.0, 3.0, 4.0]), np.array([5.0, -INF, -INF / 2, -4e29]))
+    assert out.shape == (4, 2)  # rows (x, bound), as the recorder draws them
+    assert out[:, 0].tolist() == [1.0, 2.0, 3.0, 4.0]
+    # -INF (DAQP's absent bound) and down to half of it are absent; -4e29 m, from a lead at
+    # y = -4e29 (any finite y is a valid input), is drawn
+    assert out[0, 1] == 5.0 and np.isnan(out[1:3, 1]).all() and out[3, 1] == -4e29
     assert ellipse_polygon(0.0, 0.0, 1.0, 1.0).shape == (49, 2)  # 48 sides, closed
     e = ellipse_polygon(1.0, 2.0, 3.0, 0.5, n=4)
     np.testing.assert_allclose(e, [(4.0, 2.0), (1.0, 2.5), (-2.0, 2.0), (1.0, 1.5), (4.0, 2.0)],
@@ -481,6 +547,29 @@ def test_the_elliptical_plan_passes_on_the_right_at_a_kkt_point():
     np.testing.assert_allclose(d.arrays["keep_out_bound"][:, 1], h[1:], atol=1e-12)
 
 
+def test_the_ellipses_tip_bounds_nothing():
+    # x_s = 20: at k = 10 the ego (x = 90) is exactly x_s behind the lead (50 + 20 * 3.0): the
+    # ellipse's tip, where g = dx^2 + dy^2 >= 1 holds for any y: no bound, NaN in the picture
+    d = _call(make_mpc("mpc-elliptical", MpcSettings(x_s=20.0)), 0.0, 2.5, 0.0, 0.0,
+              (50.0, 2.5, 20.0))
+    bound = d.arrays["keep_out_bound"]
+    assert bound[9, 0] == 90.0 and math.isnan(bound[9, 1]) and math.isnan(bound[8, 1])
+    assert bound[10, 1] == pytest.approx(2.5 + 4.5 * math.sqrt(1.0 - (17.0 / 20.0) ** 2))
+
+
+def test_the_elliptical_plan_at_a_low_slack_weight_is_the_nlps_optimum():
+    # W = 10: the QP's soft rows are cheap to violate, and DAQP reads every row's bounds,
+    # the tangent rows' absent ones (INF) included
+    s = MpcSettings(slack_weight=10.0)
+    prob = ref.Problem(0.0, 2.5, -0.3, 0.0, (20.0, 2.5, 20.0))
+    d = _call(make_mpc("mpc-elliptical", s), prob.x, prob.y, prob.theta, prob.delta_applied,
+              prob.lead)
+    assert d.status == "slack" and d.scalars["converged"] == 1.0
+    r = ref.solve_nlp("mpc-elliptical", s, prob, u_guess=d.arrays["plan"])
+    assert r.success
+    assert d.scalars["cost"] == pytest.approx(r.cost, rel=1e-6, abs=1e-6)
+
+
 def test_the_sequential_programme_reports_its_qp_solves(monkeypatch):
     solves = []
     original = HorizonQP.solve
@@ -511,14 +600,33 @@ def test_the_sequential_programme_stops_at_its_iteration_limit():
     assert d.scalars["qp_solves"] == 1.0 and d.scalars["converged"] == 1.0
 
 
-def test_the_elliptical_mpc_without_a_lead_is_the_plain_qp():
-    s = MpcSettings()
+@pytest.mark.parametrize("slack_weight", [1e5, 10.0])
+def test_the_elliptical_mpc_without_a_lead_is_the_plain_qp(slack_weight):
+    # absent tangent-row bounds are exactly INF: at a low slack weight the solve reads them
+    s = MpcSettings(slack_weight=slack_weight)
     ell = make_mpc("mpc-elliptical", s)
     _call(ell, 0.0, 2.5, 0.0, 0.0, (40.0, 2.5, 20.0))  # tangent rows set by a call with a lead
     d = _call(ell, 0.0, 3.5, 0.02, 0.01, t=0.3)
     plain = _call(make_mpc("mpc", s), 0.0, 3.5, 0.02, 0.01)
     np.testing.assert_allclose(d.arrays["plan"], plain.arrays["plan"], atol=1e-9)
     assert d.status == "ok" and "keep_out" not in d.arrays
+
+
+@pytest.mark.parametrize("y1, th1, lead_y, y2, th2", [
+    (9.5, 0.3, 2.5, 2.5, 0.3),  # passing on the left: the tangent rows bound y from below
+    (0.5, -0.3, 6.5, 5.0, -0.3),  # on the right: from above
+])
+def test_after_a_lead_the_hot_start_without_it_beats_a_cold_start(y1, th1, lead_y, y2, th2):
+    # the lead call leaves its tangent rows in DAQP's working set with their own soft weights;
+    # the call without the lead resets the weights to the QP's, so hot-starting pays
+    s = MpcSettings()
+    hot = make_mpc("mpc-elliptical", s)
+    _call(hot, 0.0, y1, th1, 0.0, (40.0, lead_y, 20.0))
+    d = _call(hot, 3.0, y2, th2, 0.0, t=0.3)
+    cold = _call(make_mpc("mpc-elliptical", s), 3.0, y2, th2, 0.0, t=0.3)
+    assert d.status == cold.status
+    np.testing.assert_allclose(d.arrays["plan"], cold.arrays["plan"], atol=1e-9)
+    assert d.scalars["iterations"] < cold.scalars["iterations"]
 
 
 # -- settings, word for word -------------------------------------------------------------------
@@ -572,6 +680,7 @@ def test_the_edges_of_the_settings_are_accepted():
                 T=np.float64(0.1), rebuild=np.bool_(True), delta_max=None, delta_rate_max=None,
                 theta_max=None, gamma1=-3.0).validate()
     MpcSettings(y_min=None, y_max=None, y_ref=-1.0, solver="bonmin").validate()
+    assert make_mpc("mpc-sloped", MpcSettings(slope_deg=0.5)).slope_deg == 0.5  # a gentle edge
 
 
 def test_the_defaults_not_shown_in_fig_10():
