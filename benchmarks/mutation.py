@@ -98,11 +98,14 @@ BY_NAME = {g.name: g for g in GROUPS}
 
 
 def _status(code: int | None) -> str:
-    """mutmut's verdict for an exit code; a crash (segfault) of the suite is a kill."""
+    """mutmut's verdict for an exit code; the suite dying by a signal (a segfault, or an
+    abort: DAQP given rows it cannot hold) is a kill."""
     from mutmut.stats import status_by_exit_code
 
     status = status_by_exit_code[code]
-    return "killed" if status == "segfault" else status
+    if status == "segfault" or (status == "suspicious" and code is not None and code < 0):
+        return "killed"
+    return status
 
 
 def _tracked_files() -> list[str]:
