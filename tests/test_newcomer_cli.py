@@ -237,6 +237,15 @@ def test_out_with_another_extension_is_refused(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_out_with_no_record_is_refused_before_the_run(tmp_path):
+    """--no-record writes no file: an --out beside it would be silently ignored."""
+    done = cli("run", "--duration", "0.3", "--no-record", "--out", "runs/x.rrd", cwd=tmp_path)
+    assert done.returncode == 2
+    assert one_error_line(done) == ("testbench: error: --out runs/x.rrd with --no-record: "
+                                    "nothing would be written there; drop one of them")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_out_into_missing_folders_makes_them_and_says_so(tmp_path):
     done = cli("run", "--duration", "0.3", *UNJUDGED, "--out", "new/deeper/x.rrd", cwd=tmp_path)
     assert done.returncode == 0, done.stderr

@@ -77,6 +77,9 @@ def run_command(args: argparse.Namespace) -> int:
     overrides = list(args.set)
     if args.interface:
         overrides.append(f'plant.interface="{args.interface}"')
+    if args.out is not None and args.no_record:
+        raise ScenarioError(f"--out {args.out} with --no-record: nothing would be written there; "
+                            f"drop one of them")
     out, new_folder = checked_out(args.out)
     view = args.view
     if view and (reason := missing_display()) is not None:
