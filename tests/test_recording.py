@@ -24,7 +24,7 @@ from rerun.chunk import RrdReader
 
 from testbench.core.blocks import Diagnostics
 from testbench.core.errors import ScenarioError
-from testbench.core.observers import Geometry
+from testbench.core.observers import Geometry, Observer
 from testbench.recording import APP_ID, RerunRecorder, open_viewer, read_recording, read_texts
 from testbench.recording import reader as reader_module
 from testbench.recording.reader import rerun_binary
@@ -619,26 +619,15 @@ def test_a_run_kept_in_memory_writes_the_same_recording_as_one_streamed_to_the_f
         rows(slow, "map/road", "LineStrips2D:strips")[1][-1]
 
 
-class Stretches:
-    """An observer that takes rows in stretches, as the compiled tick loop gives them."""
+class Stretches(Observer):
+    """An observer that takes rows in stretches, as the compiled tick loop gives them (the
+    protocol's other methods do nothing)."""
 
     def __init__(self) -> None:
         self.batches: list[tuple[int, int]] = []
 
-    def start(self, info):
-        pass
-
     def steps_complete(self, first, last):
         self.batches.append((first, last))
-
-    def step_complete(self, tick):
-        pass
-
-    def block_stepped(self, tick, block, wall_time):
-        pass
-
-    def finish(self, last_tick, failure):
-        pass
 
 
 def test_a_recorded_run_keeps_the_compiled_loop_and_every_row(tmp_path, monkeypatch):

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from testbench.core.observers import Observer
 from testbench.recording import RerunRecorder, read_recording, read_texts
 from testbench.recording import recorder as recorder_module
 from testbench.recording.demo import SIGNALS, FakeMpc, QuietBlock, drive, make_run
@@ -95,16 +96,7 @@ def test_a_run_slower_than_the_wall_clock_gate_is_on_disk_as_it_goes(tmp_path):
     path = tmp_path / "slow.rrd"
     seen: list[int] = []
 
-    class Halfway:
-        def start(self, info):
-            pass
-
-        def block_stepped(self, tick, block, wall_time):
-            pass
-
-        def finish(self, last_tick, failure):
-            pass
-
+    class Halfway(Observer):  # the protocol's other methods do nothing
         def step_complete(self, tick):
             if tick != 600:
                 return
