@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from controllers.mpc import MpcSettings, make_mpc
-from controllers.mpc.casadi_solvers import formulate
+from controllers.mpc.casadi_solvers import KEEP_OUT, CasadiMpc, formulate
 
 # N = 2, every number distinct, so that a row or weight swapped for another shows.
 HAND = dict(N=2, T=0.2, period=0.1, v=10.0, l=2.5, q=2.0, R=1.0, slack_weight=50.0,
@@ -31,7 +31,7 @@ INF = math.inf
 
 def _evaluate(formulation, solver, w, settings=None):
     problem = formulate(formulation, settings or MpcSettings(**HAND), solver)
-    f, g = problem.solver.oracle()(w, P)
+    f, g = problem.solver.oracle()(w, P if formulation in KEEP_OUT else P[:4])  # lane keeping: no lead
     return problem, float(f), np.array(g).ravel()
 
 
@@ -241,7 +241,7 @@ def test_a_call_plans_around_the_lead_and_reports_the_paper_cost(formulation):
     assert d.scalars["cost"] == pytest.approx(cost, rel=1e-8)
     assert d.scalars["max_slack"] == pytest.approx(max_slack, abs=1e-8)
     assert d.status == ("slack" if max_slack > 1e-3 else "ok") == expected.status
-    stats = block._problem.solver.stats()
+    stats = block._problems[True].solver.stats()
     assert d.scalars["solve_time"] == stats["t_wall_total"] > 0.0
     assert d.scalars["build_time"] == 0.0  # built once, in the constructor
     if formulation == "mpc-mixed-integer":  # bonmin counts no iterations of its own
@@ -295,11 +295,39 @@ def test_without_a_lead_the_call_plans_the_lane_keeping_and_draws_no_keep_out(fo
 
 
 @pytest.mark.parametrize("formulation", list(CASES))
+def test_without_a_lead_the_block_solves_the_lane_keeping_problem_itself(formulation):
+    """A call without the lead solves a problem with no keep-out in it at all (no rows,
+    slacks, binaries or lead parameters, so no stand-in lead values): the plain "mpc"
+    problem with the same settings, to the bit. It is built when a call first lacks the
+    lead, and that call reports its set-up time."""
+    solver = CASES[formulation][0]
+    lead_less = formulate(formulation, MpcSettings(**{**HAND, "solver": solver}), solver, lead=False)
+    oracle = lead_less.solver.oracle()
+    assert str(oracle.sx_in(0)) == ("[z_0, z_1, z_2, z_3, z_4, z_5, u_0, u_1, s_ylo_0, s_ylo_1, "
+                                    "s_yhi_0, s_yhi_1, s_thlo_0, s_thlo_1, s_thhi_0, s_thhi_1]")
+    assert str(oracle.sx_in(1)) == "[p_0, p_1, p_2, p_3]"
+    assert set(lead_less.rows) == {"dynamics", "rate", "y_min", "y_max", "theta_min", "theta_max"}
+    assert lead_less.binaries is None and not any(lead_less.discrete)
+    block = _block(formulation)
+    plain = CasadiMpc("mpc", block.settings, "mpc")  # (make_mpc gives bonmin MIQPs only)
+    plain.reset()
+    assert set(block._problems) == {True}  # built with the block: the lead's problem only
+    for t, call in ((0.0, [0.0, 3.5, 0.0, 0.0]), (0.1, [1.0, 3.4, 0.01, 0.02])):
+        block.step(t, np.array(call + [np.nan] * 3))
+        plain.step(t, np.array(call))
+        np.testing.assert_array_equal(block.diagnostics.arrays["plan"], plain.diagnostics.arrays["plan"])
+        assert block.diagnostics.scalars["cost"] == plain.diagnostics.scalars["cost"]
+        built = block.diagnostics.scalars["build_time"]
+        assert (0.0 < built < block.diagnostics.scalars["step_time"]) if t == 0.0 else built == 0.0
+    assert set(block._problems) == {True, False}
+
+
+@pytest.mark.parametrize("formulation", list(CASES))
 def test_rebuilt_every_call_plans_as_built_once(formulation):
     """mpc.rebuild: the same problem formulated anew per call, so the same plan to the bit;
     the call reports the set-up time it paid (0 when built once)."""
     once, every = _block(formulation), _block(formulation, rebuild=True)
-    assert every._problem is None
+    assert every._problems == {}
     for t, call in ((0.0, CALL), (0.4, CALL + [10.0, 0.5, 0.02, 0.1, 40.0, 0.0, 0.0])):
         once.step(t, call)
         every.step(t, call)
@@ -328,7 +356,7 @@ def test_a_failed_solve_falls_back_and_reports_ipopts_status(capfd):
     np.testing.assert_array_equal(d.arrays["plan"], np.r_[plan[1:], plan[-1]])
     assert math.isnan(d.scalars["cost"]) and math.isnan(d.scalars["max_slack"])
     assert d.scalars["fallbacks"] == 1.0 and d.scalars["iterations"] == 0.0
-    assert d.scalars["solve_time"] == block._problem.solver.stats()["t_wall_total"] > 0.0
+    assert d.scalars["solve_time"] == block._problems[True].solver.stats()["t_wall_total"] > 0.0
     assert math.isnan(d.scalars["solver_iterations"])  # it stopped before its first iteration
     # CasADi names the formulation in its own warning (stderr, not the run's stdout)
     assert "mpc_straight:nlp_f failed: Inf detected" in capfd.readouterr().err
@@ -370,7 +398,7 @@ class _Fails:
 ])
 def test_a_plan_that_is_not_finite_is_a_failed_solve(stats, status):
     block = _block("mpc-straight")
-    block._problem.solver = _Fails(block._problem.n_w, stats)
+    block._problems[True].solver = _Fails(block._problems[True].n_w, stats)
     assert block.step(0.0, CALL)[0] == 0.0  # the applied input held
     d = block.diagnostics
     assert d.status == f"fallback-hold:{status}"
@@ -421,7 +449,7 @@ def test_the_first_warm_start_is_no_steering_and_then_the_previous_plan_shifted(
 
     lead = Lead(12.0, 2.5, 15.0)
     block = _block("mpc-mixed-integer", N=4)
-    problem = block._problem
+    problem = block._problems[True]
     w0 = block._guess(problem, 0.0, 1.0, 3.0, 0.05, lead)
     np.testing.assert_allclose(w0[problem.z], _eq10_states(1.0, 3.0, 0.05, np.zeros(4)),
                                rtol=1e-15, atol=1e-15)
@@ -446,15 +474,15 @@ def test_the_elliptical_warm_start_leaves_the_lead_centre_line_on_the_side_it_pa
     from controllers.mpc.ocp import Lead
 
     block = _block("mpc-elliptical", R=0.0)
-    w0 = block._guess(block._problem, 0.0, 0.0, lead_y, 0.0, Lead(12.0, lead_y, 15.0))
+    w0 = block._guess(block._problems[True], 0.0, 0.0, lead_y, 0.0, Lead(12.0, lead_y, 15.0))
     # relative x -8, -4, 0, 4 m: outside x_s = 5 m at step 1, then 1 - (x/5)^2 = .36, 1, .36
-    np.testing.assert_allclose(w0[block._problem.z][1::3],
+    np.testing.assert_allclose(w0[block._problems[True].z][1::3],
                                lead_y + side * 4.5 * np.array([0.0, 0.6, 1.0, 0.6]),
                                rtol=0, atol=1e-14)
     call = CALL.copy()
     call[1] = call[5] = lead_y
     daqp = _block("mpc-elliptical", solver="daqp", R=0.0)
-    spy = block._problem.solver = _Spy(block._problem.solver)
+    spy = block._problems[True].solver = _Spy(block._problems[True].solver)
     block.step(0.0, call)
     daqp.step(0.0, call)
     np.testing.assert_array_equal(np.array(spy.calls[0][0]["x0"]).ravel(), w0)  # what it starts from
@@ -633,7 +661,7 @@ class _Mute:
 
 def test_a_solver_that_reports_no_counts_gives_the_plan_with_nan_time_and_no_iterations():
     block, reference = _block("mpc-straight"), _block("mpc-straight")
-    block._problem.solver = _Mute(block._problem.solver)
+    block._problems[True].solver = _Mute(block._problems[True].solver)
     block.step(0.0, CALL)
     reference.step(0.0, CALL)
     d = block.diagnostics
@@ -649,24 +677,24 @@ def test_the_warm_start_moves_only_the_elliptical_points_on_the_lead_centre_line
     from controllers.mpc.ocp import Lead
 
     straight = _block("mpc-straight")
-    w0 = straight._guess(straight._problem, 0.0, 0.0, 2.5, 0.0, Lead(12.0, 2.5, 15.0))
-    np.testing.assert_array_equal(w0[straight._problem.z][1::3], np.full(4, 2.5))
+    w0 = straight._guess(straight._problems[True], 0.0, 0.0, 2.5, 0.0, Lead(12.0, 2.5, 15.0))
+    np.testing.assert_array_equal(w0[straight._problems[True].z][1::3], np.full(4, 2.5))
     ellipse = _block("mpc-elliptical")
-    z = ellipse._problem.z
-    w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 0.5, 0.0, Lead(12.0, 0.0, 15.0))
+    z = ellipse._problems[True].z
+    w0 = ellipse._guess(ellipse._problems[True], 0.0, 0.0, 0.5, 0.0, Lead(12.0, 0.0, 15.0))
     np.testing.assert_array_equal(w0[z][1::3], np.full(4, 0.5))  # 0.5 m off the line: kept
-    w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 1e-6, 0.0, Lead(12.0, 0.0, 15.0))
+    w0 = ellipse._guess(ellipse._problems[True], 0.0, 0.0, 1e-6, 0.0, Lead(12.0, 0.0, 15.0))
     # 1e-6 m off, the edge of "on the line": moved (y_min 1.5 and y_max 8.5: more room left)
     np.testing.assert_allclose(w0[z][1::3], [1e-6, 4.5 * 0.6, 4.5, 4.5 * 0.6], rtol=0, atol=1e-14)
     # as much room on both sides (lead at 5 m: 8.5 - 9.5 = 0.5 - 1.5): the side the ego is on
-    w0 = ellipse._guess(ellipse._problem, 0.0, 0.0, 5.0, 0.0, Lead(12.0, 5.0, 15.0))
+    w0 = ellipse._guess(ellipse._problems[True], 0.0, 0.0, 5.0, 0.0, Lead(12.0, 5.0, 15.0))
     np.testing.assert_allclose(w0[z][1::3], 5.0 + 4.5 * np.array([0.0, 0.6, 1.0, 0.6]),
                                rtol=0, atol=1e-14)
     # a point on the ellipse's x-edge (|x - xL| = x_s exactly: 10 k - (6 + 4 k) = 6 at step
     # 2) is not inside it: left where it is
     edge = _block("mpc-elliptical", T=0.5, v=20.0, x_s=6.0)
-    w0 = edge._guess(edge._problem, 0.0, 0.0, 5e-7, 0.0, Lead(6.0, 0.0, 8.0))
-    np.testing.assert_array_equal(w0[edge._problem.z][1::3], [4.5, 5e-7, 5e-7, 5e-7])
+    w0 = edge._guess(edge._problems[True], 0.0, 0.0, 5e-7, 0.0, Lead(6.0, 0.0, 8.0))
+    np.testing.assert_array_equal(w0[edge._problems[True].z][1::3], [4.5, 5e-7, 5e-7, 5e-7])
 
 
 def test_without_a_python_stdout_the_solvers_still_answer():
@@ -719,13 +747,13 @@ def test_the_solver_gets_the_calls_data_and_the_call_reports_its_answer():
     the keep-out's ymin of eq. (23) on its rows; the call reports the solver's own states
     as the prediction, bit for bit."""
     block = _block("mpc-straight")
-    spy = block._problem.solver = _Spy(block._problem.solver)
+    spy = block._problems[True].solver = _Spy(block._problems[True].solver)
     block.step(0.0, CALL)
     plan = block.diagnostics.arrays["plan"].copy()
     call = np.array([10.0, 2.6, 0.03, 0.04, 18.0, 2.5, 15.0])
     block.step(0.4, call)
     kwargs, w = spy.calls[1]
-    problem = block._problem
+    problem = block._problems[True]
     np.testing.assert_array_equal(np.array(kwargs["p"]).ravel(), call)
     shifted = np.r_[plan[1:], plan[-1]]
     np.testing.assert_allclose(np.array(kwargs["x0"]).ravel()[problem.z],

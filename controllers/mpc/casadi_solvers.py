@@ -46,7 +46,8 @@ relaxation of a bound below 1 plus the violation tolerance). The answers agree w
 ``tests/test_mpc_casadi.py`` for the bound derived from it."""
 
 PARAMETERS = ("x0", "y0", "theta0", "u_prev", "lead_x", "lead_y", "lead_v")
-"""The call's data, in the order of the problem's parameter vector."""
+"""The call's data, in the order of the problem's parameter vector; a problem without a
+keep-out has only the first four."""
 
 KEEP_OUT = ("mpc-elliptical", "mpc-mixed-integer", "mpc-straight", "mpc-sloped")
 
@@ -108,13 +109,16 @@ class _Builder:
         self._ng += n
 
 
-def formulate(formulation: str, s: MpcSettings, solver: str) -> Formulated:
-    """The uncondensed problem of one formulation and its CasADi solver."""
+def formulate(formulation: str, s: MpcSettings, solver: str, lead: bool = True) -> Formulated:
+    """The uncondensed problem of one formulation and its CasADi solver; ``lead=False``:
+    the problem of a call without a lead car, which has no keep-out at all (no rows, no
+    slacks, no binaries, no lead parameters), so that no stand-in lead enters it."""
     start = time.perf_counter()
     N, T, v, l = s.N, s.T, s.v, s.l
+    with_lead = lead and formulation in KEEP_OUT
     b = _Builder()
-    P = ca.SX.sym("p", len(PARAMETERS))
-    x0, y0, th0, u_prev, lead_x, lead_y, lead_v = (P[i] for i in range(len(PARAMETERS)))
+    P = ca.SX.sym("p", len(PARAMETERS) if with_lead else 4)
+    x0, y0, th0, u_prev = P[0], P[1], P[2], P[3]
     dmax = s.delta_max if s.delta_max is not None else math.inf
     Z, z_at = b.var("z", 3 * N, -math.inf, math.inf)
     U, u_at = b.var("u", N, -dmax, dmax)
@@ -147,15 +151,7 @@ def formulate(formulation: str, s: MpcSettings, solver: str) -> Formulated:
     if s.theta_max is not None:
         b.rows_of("theta_min", thk + slack("s_thlo") + s.theta_max, 0.0, math.inf)
         b.rows_of("theta_max", s.theta_max + slack("s_thhi") - thk, 0.0, math.inf)
-    binaries = None
-    xLk = lead_x + lead_v * T * ca.DM(np.arange(1, N + 1))
-    if formulation in ("mpc-straight", "mpc-sloped"):
-        b.rows_of("keep_out", yk + slack("s_ko"), -math.inf, math.inf)  # ymin per call
-    elif formulation == "mpc-elliptical":  # eq. (17)
-        g = ((xk - xLk) / s.x_safety) ** 2 + ((yk - lead_y) / s.y_s) ** 2 + slack("s_e")
-        b.rows_of("keep_out", g, 1.0, math.inf)
-    elif formulation == "mpc-mixed-integer":
-        binaries = _mixed_integer_rows(b, s, xk, yk, xLk, lead_y, slack)
+    binaries = _keep_out_rows(b, formulation, s, xk, yk, P, slack) if with_lead else None
     track = s.q * ca.sumsqr(yk - s.y_ref)
     penalty = s.slack_weight * sum((ca.sumsqr(sv) for sv in slacks), ca.SX(0))
     inputs = s.R * ca.sumsqr(U) if s.R != 0.0 else ca.SX(0)  # eq. (11)'s ||u||^2_R
@@ -170,6 +166,22 @@ def formulate(formulation: str, s: MpcSettings, solver: str) -> Formulated:
                       binaries, b.rows, np.concatenate(b.lbg), np.concatenate(b.ubg),
                       np.concatenate(b.lbw), np.concatenate(b.ubw), b.discrete,
                       time.perf_counter() - start)
+
+
+def _keep_out_rows(b: _Builder, formulation: str, s: MpcSettings, xk: ca.SX, yk: ca.SX,
+                   P: ca.SX, slack) -> slice | None:
+    """The keep-out around the lead (its x, y, v the parameters 4-6); returns where the
+    mixed-integer's binaries sit (None for the others)."""
+    lead_x, lead_y, lead_v = P[4], P[5], P[6]
+    xLk = lead_x + lead_v * s.T * ca.DM(np.arange(1, s.N + 1))
+    if formulation == "mpc-elliptical":  # eq. (17)
+        g = ((xk - xLk) / s.x_safety) ** 2 + ((yk - lead_y) / s.y_s) ** 2 + slack("s_e")
+        b.rows_of("keep_out", g, 1.0, math.inf)
+        return None
+    if formulation == "mpc-mixed-integer":
+        return _mixed_integer_rows(b, s, xk, yk, xLk, lead_y, slack)
+    b.rows_of("keep_out", yk + slack("s_ko"), -math.inf, math.inf)  # straight, sloped: ymin per call
+    return None
 
 
 def _mixed_integer_rows(b: _Builder, s: MpcSettings, xk: ca.SX, yk: ca.SX, xLk: ca.SX,
@@ -241,44 +253,52 @@ class CasadiMpc(MpcBlock):
         self.uses_lead = formulation in KEEP_OUT
         if not self.uses_lead:
             self.inputs = ("x", "y", "theta", "delta")
-        self._problem: Formulated | None = None
-        if not settings.rebuild:
-            try:
-                self._problem = formulate(formulation, settings, settings.solver)
-            except RuntimeError as error:  # CasADi's own: e.g. the plug-in cannot load
-                first = str(error).strip().splitlines()[-1] if str(error).strip() else "no message"
-                raise ScenarioError(f"mpc setting solver = {settings.solver!r}: CasADi cannot set "
-                                    f"up {formulation} ({first}); use solver = 'daqp'") from None
+        self._problems: dict[bool, Formulated] = {}
+        """Built once (``rebuild`` false), by whether the call has a lead car: with one and
+        without (the lead-less one when a call first lacks the lead)."""
+        if not settings.rebuild:  # now, so that a solver that cannot be set up fails here
+            self._problems[self.uses_lead] = self._formulate(self.uses_lead)
+
+    def _formulate(self, lead: bool) -> Formulated:
+        s = self.settings
+        try:
+            return formulate(self.formulation, s, s.solver, lead)
+        except RuntimeError as error:  # CasADi's own: e.g. the plug-in cannot load
+            first = str(error).strip().splitlines()[-1] if str(error).strip() else "no message"
+            raise ScenarioError(f"mpc setting solver = {s.solver!r}: CasADi cannot set "
+                                f"up {self.formulation} ({first}); use solver = 'daqp'") from None
 
     def _plan(self, t: float, x0: float, y0: float, th0: float, u_prev: float,
               lead: Lead | None) -> Plan:
         s = self.settings
-        problem = self._problem if self._problem is not None else formulate(
-            self.formulation, s, s.solver)
-        lbg, ubg = problem.lbg.copy(), problem.ubg.copy()
-        lx, ly, lv = (lead.x, lead.y, lead.v) if lead is not None else (0.0, 0.0, 0.0)
+        keep_out = lead is not None and self.uses_lead  # no lead car: no keep-out
+        problem = self._problems.get(keep_out)
+        built = problem is None
+        if problem is None:
+            problem = self._formulate(keep_out)
+            if not s.rebuild:
+                self._problems[keep_out] = problem
+        lbg, ubg = problem.lbg, problem.ubg
+        p = [x0, y0, th0, u_prev]
         xk = x0 + self.model.kvT
-        xLk = lx + lv * self.model.k * s.T
-        ko = problem.rows.get("keep_out")
         ymin = None
-        if ko is not None and lead is None:  # no lead car: no keep-out
-            lbg[ko] = -math.inf
-            if "eq20" in problem.rows:  # the mixed-integer's mode rows
-                lbg[problem.rows["eq20"]] = -math.inf
-        elif ko is not None and self.formulation in ("mpc-straight", "mpc-sloped"):
-            ymin = dynamic_ymin(xk, xLk, ly + s.y_s, s.x_safety, self.slope_deg)
-            lbg[ko] = np.where(ymin > -1e29, ymin, -math.inf)
-        p = np.array([x0, y0, th0, u_prev, lx, ly, lv])
+        if keep_out:
+            p += [lead.x, lead.y, lead.v]
+            if self.formulation in ("mpc-straight", "mpc-sloped"):
+                xLk = lead.x + lead.v * self.model.k * s.T
+                ymin = dynamic_ymin(xk, xLk, lead.y + s.y_s, s.x_safety, self.slope_deg)
+                lbg = lbg.copy()
+                lbg[problem.rows["keep_out"]] = np.where(ymin > -1e29, ymin, -math.inf)
         w0 = self._guess(problem, t, x0, y0, th0, lead)
         with quiet():  # (casadi prints bonmin's log through Python's sys.stdout too)
-            sol = problem.solver(x0=w0, p=p, lbx=problem.lbw, ubx=problem.ubw, lbg=lbg, ubg=ubg)
+            sol = problem.solver(x0=w0, p=np.array(p), lbx=problem.lbw, ubx=problem.ubw, lbg=lbg, ubg=ubg)
         stats = problem.solver.stats()
         w = np.array(sol["x"]).ravel()
         u = w[problem.u]
         z = w[problem.z]
         y, th = z[1::3], z[2::3]
         sl = w[problem.slacks]
-        scalars = {"build_time": problem.build_time if self._problem is None else 0.0,
+        scalars = {"build_time": problem.build_time if built else 0.0,
                    "solver_iterations": float(stats.get("iter_count", math.nan) or math.nan)}
         solve_time = float(stats.get("t_wall_total", math.nan) or math.nan)
         if not (stats.get("success") and np.isfinite(w).all()):
@@ -289,7 +309,7 @@ class CasadiMpc(MpcBlock):
             cost += s.R * float(np.dot(u, u))
         max_slack = float(sl.max()) if sl.size else 0.0
         status = "ok" if max_slack <= SLACK_REPORT else "slack"
-        arrays = self._keep_out_arrays(w, problem, xk, ymin, lead) if lead is not None else {}
+        arrays = self._keep_out_arrays(w, problem, xk, ymin, lead) if keep_out else {}
         return Plan(u, status, True, cost=cost, max_slack=max_slack, solve_time=solve_time,
                     iterations=int(stats.get("iter_count", 0) or 0), scalars=scalars,
                     arrays=arrays, y=y, theta=th)
