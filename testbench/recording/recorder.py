@@ -232,10 +232,8 @@ class RerunRecorder:
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.live:
-            sinks: list[rr.FileSink | rr.GrpcSink] = [self._viewer_sink(rec)]
-            if self.path is not None:
-                sinks.insert(0, rr.FileSink(self.path))
-            rec.set_sinks(*sinks)
+            files = [] if self.path is None else [rr.FileSink(self.path)]
+            rec.set_sinks(*files, self._viewer_sink(rec))
         else:
             self._memory = rec.memory_recording()
         self._rec = rec
