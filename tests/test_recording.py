@@ -106,6 +106,23 @@ def test_every_signal_has_one_row_per_tick_and_round_trips(full_run):
         np.testing.assert_array_equal(values, info.trace[:, j])
 
 
+def assert_one_chunk_per_window(path: Path, entity: str, n_rows: int, window: int) -> None:
+    """What ``flush_interval`` promises, in ticks of the 0.01 s grid: the rows of each
+    window of ``window`` ticks on the grid go out together, in one chunk of their own (a
+    crash loses at most one window; no window is split in several sends), every row of the
+    run once, in order. Said of the windows, whatever number of chunks that makes."""
+    spans = []
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path == entity:
+            ns = chunk.to_record_batch().column("sim_time").cast(pa.int64()).to_numpy()
+            spans.append(np.rint(ns / 10_000_000).astype(int))
+    ticks = np.concatenate(spans)
+    np.testing.assert_array_equal(ticks, np.arange(n_rows))
+    windows = [set((span // window).tolist()) for span in spans]
+    assert all(len(w) == 1 for w in windows), "a chunk spans two windows"
+    assert [w.pop() for w in windows] == list(range(len(spans))), "a window sent in pieces"
+
+
 def contents(path: Path) -> dict[tuple[str, str], list[tuple[float | None, object]]]:
     """Every (entity, component) of the file's recording store: its rows (time in s, value)
     in time order, however they were split into chunks; a static one's value (time None)."""
@@ -645,8 +662,8 @@ def test_a_recorded_run_keeps_the_compiled_loop_and_every_row(tmp_path, monkeypa
                            observers=[stretches, RerunRecorder(streamed, min_flush_wall=0.0)])
     assert result.ok
     assert stretches.batches[:2] == [(0, 9), (10, 19)]
-    rows = [c.num_rows for c in RrdReader(streamed).stream() if c.entity_path == "/signals/y"]
-    assert rows == [100] * 12 + [1]  # a chunk per simulated second, the last row at finish
+    # a window per simulated second, sent as it ends; the last row (t = 12 s) at finish
+    assert_one_chunk_per_window(streamed, "/signals/y", 1201, 100)
     for path in (tmp_path / "default.rrd", streamed):
         data = read_recording(path)
         for name, values in result.signals.items():
@@ -749,15 +766,13 @@ def test_chunks_not_on_the_map_grid_keep_the_map_on_it(tmp_path):
     whole; chunks of less than one tick are one row each."""
     path = tmp_path / "odd.rrd"
     info, _, _ = record(path, flush_interval=0.33, min_flush_wall=0.0)
-    sizes = [c.num_rows for c in RrdReader(path).stream() if c.entity_path == "/signals/x"]
-    assert sizes == [33] * 36 + [13]
+    assert_one_chunk_per_window(path, "/signals/x", info.n_ticks + 1, 33)
     times, _ = rows(path, "map/ego", "LineStrips2D:strips")
     assert times == info.times[::5].tolist()
     np.testing.assert_array_equal(read_recording(path)["signals/x"][1], info.trace[:, 0])
     tiny = tmp_path / "tiny.rrd"
     info, _, _ = record(tiny, flush_interval=0.001, min_flush_wall=0.0, fail_at=7)
-    sizes = [c.num_rows for c in RrdReader(tiny).stream() if c.entity_path == "/signals/x"]
-    assert sizes == [1] * 8
+    assert_one_chunk_per_window(tiny, "/signals/x", 8, 1)  # up to the failure at tick 7
 
 
 def test_a_lead_car_without_a_lateral_signal_drives_in_the_right_lane(tmp_path):
