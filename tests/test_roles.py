@@ -32,6 +32,10 @@ from testbench.recording import read_recording
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = Path(__file__).resolve().parent / "golden" / "traces.npz"
 CONTROLLERS = ["pid", "mpc-straight", "mpc-sloped", "mpc-mixed-integer", "mpc-elliptical"]
+CLI_PAIRS = [("c-fmi2", "pid"), ("c-fmi3", "mpc-straight"), ("pythonfmu", "mpc-sloped"),
+             ("pythonfmu", "mpc-mixed-integer"), ("c-fmi2", "mpc-elliptical")]
+"""What the command line runs: every controller once, every FMU (``testbench.run`` takes
+every pair); a process each, side by side, costs the suite 1-2 s of CPU a pair."""
 SIGNALS = {"x": "pos_x", "y": "pos_y", "theta": "yaw", "delta": "steer"}
 ROLES = {"v": "speed", "l": "wheelbase"}
 MAPS = {  # what a user writes for each FMU: the C one starts y0 as pos_y's start value
@@ -72,19 +76,18 @@ def assert_built_in_trajectory(golden, controller: str, signal: str, values) -> 
 
 @pytest.fixture(scope="module")
 def cli_runs(fmus, tmp_path_factory):
-    """``testbench run FMU --ctrl C --map ...`` for every FMU and controller, as processes
+    """``testbench run FMU --ctrl C --map ...`` for the pairs of ``CLI_PAIRS``, as processes
     side by side: (exit code, stderr, recording, summary JSON) by (FMU, controller)."""
     out = tmp_path_factory.mktemp("runs")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get(
         "PYTHONPATH", "")])}
     running = {}
-    for kind, path in fmus.items():
-        for controller in CONTROLLERS:
-            rrd = out / f"{kind}-{controller}.rrd"
-            command = [sys.executable, "-m", "testbench", "run", str(path), "--ctrl", controller,
-                       *map_options(MAPS[kind]), "--out", str(rrd)]
-            running[kind, controller] = (subprocess.Popen(
-                command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env), rrd)
+    for kind, controller in CLI_PAIRS:
+        rrd = out / f"{kind}-{controller}.rrd"
+        command = [sys.executable, "-m", "testbench", "run", str(fmus[kind]), "--ctrl", controller,
+                   *map_options(MAPS[kind]), "--out", str(rrd)]
+        running[kind, controller] = (subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env), rrd)
     done = {}
     for key, (process, rrd) in running.items():
         stdout, stderr = process.communicate(timeout=300)
@@ -94,8 +97,7 @@ def cli_runs(fmus, tmp_path_factory):
     return done
 
 
-@pytest.mark.parametrize("controller", CONTROLLERS)
-@pytest.mark.parametrize("kind", list(MAPS))
+@pytest.mark.parametrize("kind, controller", CLI_PAIRS)
 def test_foreign_fmu_from_the_command_line(cli_runs, golden, kind, controller):
     code, stderr, stdout, rrd, summary = cli_runs[kind, controller]
     # 3: the PID breaks the overtake scenario's eq. (25c) steering-rate limit (README
