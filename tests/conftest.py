@@ -1,10 +1,18 @@
 """Shared fixtures: every test session builds the FMUs once, into its own cache directory."""
 
 import os
+import sys
 
-import pytest
+# Bytecode caches (__pycache__, git-ignored) even where PYTHONDONTWRITEBYTECODE is set, as on
+# this project's machines: without them every xdist worker compiles the project and rewrites
+# the asserts of all 70 test modules anew (~5 s of CPU each), and each of the few hundred
+# `python -m testbench` processes the tests start compiles the project anew (~0.1 s each).
+sys.dont_write_bytecode = False
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
-import testbench  # noqa: F401  (first: pins the float kernels before numpy loads)
+import pytest  # noqa: E402
+
+import testbench  # noqa: F401,E402  (first of the project: pins the float kernels before numpy loads)
 
 
 @pytest.fixture(scope="session", autouse=True)
