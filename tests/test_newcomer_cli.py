@@ -6,6 +6,7 @@ Display-less runs drop DISPLAY and WAYLAND_DISPLAY from the environment, as on a
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -112,7 +113,8 @@ def _listening(port: int) -> bool:
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
 def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
     proc = subprocess.Popen([*COMMAND, "view", str(recording), "--web"], env=headless_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # its own group: see finally
     try:
         line: list[str] = []
         reader = threading.Thread(target=_read_line, args=(proc.stdout, line), daemon=True)
@@ -131,10 +133,10 @@ def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
         assert proc.wait(timeout=30) == 0
         assert "viewer stopped" in proc.stderr.read()
         assert not _listening(web_port) and not _listening(grpc_port)  # the server is gone
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+    finally:  # a failed assertion must not leave the viewer serving (and spinning a core)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
 
 
 def test_view_web_on_a_taken_port_is_one_line(recording):
