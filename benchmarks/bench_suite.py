@@ -1,7 +1,7 @@
 """Wall time of the default test suite (`python -m pytest`, what CI runs), interleaved
 against a baseline tree measured in the same session (issue 13: under 3 minutes here).
 
-    python benchmarks/bench_suite.py --baseline /path/to/other/worktree --rounds 2
+    python benchmarks/bench_suite.py --baseline /path/to/other/worktree --rounds 2 [--no-serial]
 
 Each round runs the baseline tree's suite and this tree's (in alternating order), each as
 CI does, then this tree's with ``-n 0`` (one process: what the parallelism buys). Prints
@@ -41,12 +41,16 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", type=Path, required=True, help="the tree to compare with")
     parser.add_argument("--rounds", type=int, default=1)
+    parser.add_argument("--no-serial", action="store_true", help="leave out the -n 0 run")
     args = parser.parse_args()
-    cases = {"baseline": (args.baseline.resolve(), []), "this tree": (HERE, []),
-             "this tree, -n 0": (HERE, ["-n", "0"])}
+    cases = {"baseline": (args.baseline.resolve(), []), "this tree": (HERE, [])}
+    if not args.no_serial:
+        cases["this tree, -n 0"] = (HERE, ["-n", "0"])
     results: dict[str, list[tuple[float, float, int, float]]] = {name: [] for name in cases}
     for i in range(args.rounds):
-        order = list(cases) if i % 2 == 0 else [list(cases)[1], list(cases)[0], list(cases)[2]]
+        order = list(cases)
+        if i % 2:  # the pair in the other order
+            order[:2] = order[1::-1]
         for name in order:
             tree, extra = cases[name]
             results[name].append(run_suite(tree, extra))
