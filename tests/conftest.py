@@ -17,8 +17,12 @@ import testbench  # noqa: F401,E402  (first of the project: pins the float kerne
 
 @pytest.fixture(scope="session", autouse=True)
 def fmu_cache(tmp_path_factory):
-    """A fresh FMU cache for the session, so tests prove that a clean machine can build."""
-    path = tmp_path_factory.mktemp("fmu-cache")
+    """A fresh FMU cache for the session, so tests prove that a clean machine can build;
+    the xdist workers of one session share it (each FMU is built once, not once a worker:
+    builds write a temporary file and rename it into place, safe side by side)."""
+    base = tmp_path_factory.getbasetemp()
+    path = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "fmu-cache"
+    path.mkdir(exist_ok=True)
     previous = os.environ.get("TESTBENCH_CACHE_DIR")
     os.environ["TESTBENCH_CACHE_DIR"] = str(path)
     yield path
