@@ -358,8 +358,9 @@ def test_a_failed_solve_falls_back_and_reports_ipopts_status(capfd):
     assert d.scalars["fallbacks"] == 1.0 and d.scalars["iterations"] == 0.0
     assert d.scalars["solve_time"] == block._problems[True].solver.stats()["t_wall_total"] > 0.0
     assert math.isnan(d.scalars["solver_iterations"])  # it stopped before its first iteration
-    # CasADi names the formulation in its own warning (stderr, not the run's stdout)
-    assert "mpc_straight:nlp_f failed: Inf detected" in capfd.readouterr().err
+    # CasADi's own warning ("mpc_straight:nlp_f failed: Inf detected") is not printed: the
+    # status above is the word (a search may meet thousands of such points)
+    assert capfd.readouterr() == ("", "")
     fresh = _block("mpc-straight")
     bad[3] = 0.5  # the applied input, held inside |delta| <= delta_max = pi/8
     assert fresh.step(0.0, bad)[0] == math.pi / 8

@@ -203,8 +203,12 @@ def _mixed_integer_rows(b: _Builder, s: MpcSettings, xk: ca.SX, yk: ca.SX, xLk: 
 
 def solver_options(solver: str, discrete: list[bool]) -> dict[str, Any]:
     """Quiet options with the tolerances of ``NLP_TOL`` (the solver's own defaults otherwise)."""
-    # record_time: without it CasADi keeps no t_wall_total, and every call's solve_time is NaN
-    base: dict[str, Any] = {"print_time": False, "record_time": True, "error_on_fail": False}
+    # record_time: without it CasADi keeps no t_wall_total, and every call's solve_time is NaN;
+    # show_eval_warnings: CasADi's line on stderr for every NaN or inf at a trial point
+    # (bonmin's search met 59,000 on one overtake call, half its 12 s); the call's status
+    # carries the solver's word instead
+    base: dict[str, Any] = {"print_time": False, "record_time": True, "error_on_fail": False,
+                            "show_eval_warnings": False}
     tols = {"tol": NLP_TOL, "dual_inf_tol": NLP_TOL, "constr_viol_tol": NLP_TOL,
             "compl_inf_tol": NLP_TOL, "bound_relax_factor": NLP_TOL}
     if solver == "ipopt":
