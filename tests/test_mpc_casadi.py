@@ -168,13 +168,13 @@ def test_ipopt_answers_as_daqp_within_its_tolerance(controller):
 
 @pytest.mark.parametrize("calls", [
     (0, 2),  # t = 0 and 0.6 s
-    pytest.param((0, 1, 2, 3), marks=pytest.mark.slow),  # + 0.3 s: bonmin's 12 s call
+    pytest.param((0, 1, 2, 3), marks=pytest.mark.slow),  # + 0.3 s: bonmin's 6 s call
 ])
 def test_bonmin_finds_the_exact_mixed_integer_optimum(calls):
     """bonmin's branch and bound on the big-M MIQP and the DAQP reduction to one QP agree
     on calls of the overtake: the same binaries, and the applied input and the predicted
     path within the bound derived from the NLP tolerance (bonmin solves its NLPs with ipopt
-    at NLP_TOL). The call at 0.3 s costs bonmin ~12 s (some 59,000 constraint evaluations,
+    at NLP_TOL). The call at 0.3 s costs bonmin ~6 s (some 59,000 constraint evaluations,
     many at NaN trial points), a call ~2 s otherwise: it runs with ``-m slow``."""
     r = testbench.run(controller="mpc-mixed-integer", scenario="overtake", record=False, duration=1.0)
     s = r.scenario.mpc_settings
