@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 import tomllib
 import urllib.request
 from pathlib import Path
@@ -134,6 +135,33 @@ def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
         assert "viewer stopped" in proc.stderr.read()
         assert not _listening(web_port) and not _listening(grpc_port)  # the server is gone
     finally:  # a failed assertion must not leave the viewer serving (and spinning a core)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+@pytest.mark.skipif(not LINUX, reason="the viewer ends with its parent through Linux's prctl")
+def test_a_killed_view_command_takes_its_viewer_with_it(recording):
+    """SIGKILL reaches no handler of `testbench view`: the web viewer it started must
+    still stop serving, not stay behind on its ports."""
+    proc = subprocess.Popen([*COMMAND, "view", str(recording), "--web"], env=headless_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        line: list[str] = []
+        reader = threading.Thread(target=_read_line, args=(proc.stdout, line), daemon=True)
+        reader.start()
+        reader.join(timeout=120)
+        assert line and line[0], f"no URL printed (exit {proc.poll()})"
+        web_port = int(re.search(r"http://127\.0\.0\.1:(\d+)/", line[0]).group(1))
+        assert _listening(web_port)
+        proc.kill()  # testbench only, not its group
+        proc.wait()
+        deadline = time.monotonic() + 30
+        while _listening(web_port) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _listening(web_port), "the viewer outlived its command"
+    finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()

@@ -11,6 +11,7 @@ other, both bound to 127.0.0.1 (reach them from elsewhere with ``ssh -L``).
 from __future__ import annotations
 
 import argparse
+import ctypes
 import os
 import signal
 import socket
@@ -32,6 +33,8 @@ HOST = "127.0.0.1"
 START_TIMEOUT = 60.0
 """Seconds the web viewer may take to listen (a loaded machine takes a few)."""
 STOP_TIMEOUT = 10.0
+PR_SET_PDEATHSIG = 1
+"""prctl(2): the signal a child gets when its parent ends (Linux)."""
 
 
 def view_command(args: argparse.Namespace) -> int:
@@ -42,7 +45,8 @@ def view_command(args: argparse.Namespace) -> int:
     if reason is not None:
         raise HostError(f"{reason} for the Rerun viewer: view {path} in a browser with "
                         f"`testbench view {path} --web`")
-    code = _until_closed(subprocess.Popen([rerun_binary(), str(path)], stdin=subprocess.DEVNULL))
+    code = _until_closed(subprocess.Popen([rerun_binary(), str(path)], stdin=subprocess.DEVNULL,
+                                          preexec_fn=_ends_with_us()))
     if code != 0:
         raise HostError(f"the Rerun viewer exited with code {code} (its messages are above); "
                         f"to view {path} in a browser: `testbench view {path} --web`")
@@ -82,7 +86,7 @@ def serve_web(path: Path, web_port: int = 0, grpc_port: int = 0) -> int:
     proc = subprocess.Popen(
         [rerun_binary(), "--web-viewer", "--bind", HOST,
          "--web-viewer-port", str(web_port), "--port", str(grpc_port), str(path)],
-        env=env, stdin=subprocess.DEVNULL)
+        env=env, stdin=subprocess.DEVNULL, preexec_fn=_ends_with_us())
 
     def announce() -> None:
         _wait_listening(proc, (web_port, grpc_port))
@@ -143,6 +147,21 @@ def _until_closed(proc: subprocess.Popen, announce: Callable[[], None] | None = 
         raise
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def _ends_with_us() -> Callable[[], None] | None:
+    """For the viewer's child process, on Linux: SIGTERM when this process ends, even
+    killed (SIGKILL skips every handler here), so a viewer never serves on alone."""
+    if not sys.platform.startswith("linux"):
+        return None
+    parent = os.getpid()
+
+    def in_child() -> None:
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:  # ended before the line above took effect
+            os._exit(1)
+
+    return in_child
 
 
 def _interrupt(signum: int, frame: object) -> None:
