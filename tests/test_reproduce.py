@@ -22,7 +22,10 @@ import golden_verdicts as golden
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduction")
-    settings = studies.ReproduceSettings.reduced_form(workers=2, progress=False)
+    # In this process: a pool of 2 costs 9 s more CPU here (each worker imports the project
+    # and CasADi anew) beside the suite's own workers; test_parallel_runs_equal_serial_runs
+    # shows that the pool gives the same runs.
+    settings = studies.ReproduceSettings.reduced_form(workers=1, progress=False)
     return rp.reproduce("all", out, settings)
 
 
