@@ -111,19 +111,32 @@ def _listening(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
-@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
-def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
+@contextlib.contextmanager
+def _web_view(recording):
+    """`testbench view RECORDING --web` in its own process group, with the first line it
+    printed (the URL); the whole group is killed at the end, so a failed assertion never
+    leaves a viewer serving (and spinning a core)."""
     proc = subprocess.Popen([*COMMAND, "view", str(recording), "--web"], env=headless_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # its own group: see finally
+                            start_new_session=True)
     try:
         line: list[str] = []
         reader = threading.Thread(target=_read_line, args=(proc.stdout, line), daemon=True)
         reader.start()
         reader.join(timeout=120)
         assert line and line[0], f"no URL printed (exit {proc.poll()})"
-        url = re.search(r"http://127\.0\.0\.1:(\d+)/\?url=(\S+)", line[0])
-        assert url, line[0]
+        yield proc, line[0]
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
+    with _web_view(recording) as (proc, line):
+        url = re.search(r"http://127\.0\.0\.1:(\d+)/\?url=(\S+)", line)
+        assert url, line
         web_port = int(url.group(1))
         grpc_port = int(re.search(r"%3A(\d+)%2Fproxy", url.group(2)).group(1))
         assert web_port != grpc_port and _listening(grpc_port)
@@ -134,26 +147,14 @@ def test_view_web_serves_the_viewer_and_stops_cleanly(recording, stop):
         assert proc.wait(timeout=30) == 0
         assert "viewer stopped" in proc.stderr.read()
         assert not _listening(web_port) and not _listening(grpc_port)  # the server is gone
-    finally:  # a failed assertion must not leave the viewer serving (and spinning a core)
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
 
 
 @pytest.mark.skipif(not LINUX, reason="the viewer ends with its parent through Linux's prctl")
 def test_a_killed_view_command_takes_its_viewer_with_it(recording):
     """SIGKILL reaches no handler of `testbench view`: the web viewer it started must
     still stop serving, not stay behind on its ports."""
-    proc = subprocess.Popen([*COMMAND, "view", str(recording), "--web"], env=headless_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    try:
-        line: list[str] = []
-        reader = threading.Thread(target=_read_line, args=(proc.stdout, line), daemon=True)
-        reader.start()
-        reader.join(timeout=120)
-        assert line and line[0], f"no URL printed (exit {proc.poll()})"
-        web_port = int(re.search(r"http://127\.0\.0\.1:(\d+)/", line[0]).group(1))
+    with _web_view(recording) as (proc, line):
+        web_port = int(re.search(r"http://127\.0\.0\.1:(\d+)/", line).group(1))
         assert _listening(web_port)
         proc.kill()  # testbench only, not its group
         proc.wait()
@@ -161,10 +162,6 @@ def test_a_killed_view_command_takes_its_viewer_with_it(recording):
         while _listening(web_port) and time.monotonic() < deadline:
             time.sleep(0.1)
         assert not _listening(web_port), "the viewer outlived its command"
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
 
 
 def test_view_web_on_a_taken_port_is_one_line(recording):
